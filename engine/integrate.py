@@ -1,0 +1,70 @@
+"""Time integration: kick-drift-kick leapfrog with a predicted velocity, and the time step.
+
+One step of length dt (SPEC §3; the scheme of Phantom, Price et al. 2018, §2.3.1):
+
+    v^1/2 = v^0 + dt/2 a^0,           eps^1/2 = eps^0 + dt/2 (deps/dt)^0   (kick)
+    r^1   = r^0 + dt v^1/2                                                 (drift)
+    v*    = v^1/2 + dt/2 a^0,          eps* likewise                        (predict)
+    a^1   = a(r^1, v*, eps*)                                               (forces)
+    v^1   = v^1/2 + dt/2 a^1,          eps^1 likewise                       (kick)
+
+It is second order and, for velocity-independent forces, time reversible. The density of
+continuity-density runs is advanced the same way as eps.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, drho, n, dt,
+                       continuity, periodic, box_lo, box):
+    """First kick, drift and prediction, in one pass over the particles."""
+    half = 0.5 * dt
+    for i in prange(n):
+        for d in range(3):
+            vh = vel[i, d] + half * acc[i, d]
+            vel[i, d] = vh
+            vpred[i, d] = vh + half * acc[i, d]
+            x = pos[i, d] + dt * vh
+            if periodic and box[d] > 0.0:
+                x = box_lo[d] + (x - box_lo[d]) % box[d]
+            pos[i, d] = x
+        eh = eint[i] + half * deint[i]
+        eint[i] = eh
+        epred[i] = eh + half * deint[i]
+        if continuity:
+            rh = rho[i] + half * drho[i]
+            rho[i] = rh
+            rhopred[i] = rh + half * drho[i]
+
+
+@njit(parallel=True, cache=True)
+def final_kick(vel, acc, eint, deint, rho, drho, n, dt, continuity):
+    """Second kick with the new derivatives."""
+    half = 0.5 * dt
+    for i in prange(n):
+        for d in range(3):
+            vel[i, d] += half * acc[i, d]
+        eint[i] += half * deint[i]
+        if continuity:
+            rho[i] += half * drho[i]
+
+
+@njit(parallel=True, cache=True)
+def timestep_limits(h, vsig, acc, n, c_cfl, c_force, dtc, dtf):
+    """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
+
+    ``dtc`` and ``dtf`` are scratch rows (kept by the caller: the step allocates nothing).
+    Returns (dt_courant, dt_force, index of the limiting particle of the smaller one).
+    """
+    for i in prange(n):
+        dtc[i] = c_cfl * h[i] / vsig[i] if vsig[i] > 0.0 else math.inf
+        a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
+        dtf[i] = c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf
+    ic = np.argmin(dtc[:n])
+    jf = np.argmin(dtf[:n])
+    if dtc[ic] <= dtf[jf]:
+        return dtc[ic], dtf[jf], ic
+    return dtc[ic], dtf[jf], jf

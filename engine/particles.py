@@ -1,0 +1,134 @@
+"""Particle state as a struct of arrays with spare capacity (SPEC §3, §10).
+
+All arrays have the same leading capacity; the first ``n`` rows are live. Vectors are
+stored N x 3 whatever the scene's dimension (unused components stay zero), so one compiled
+loop serves 1D, 2D and 3D. Values are dimensionless (``engine.units``).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+#: name -> (dtype, components, meaning [units]); every per-particle array the engine keeps.
+FIELDS = {
+    "ids": (np.int64, 1, "unique particle id, never reused"),
+    "pos": (np.float64, 3, "position r [r0]"),
+    "vel": (np.float64, 3, "velocity v; during a step the half-step velocity [v0]"),
+    "vpred": (np.float64, 3, "predicted full-step velocity used by the force evaluation [v0]"),
+    "mass": (np.float64, 1, "particle mass m [M0]"),
+    "h": (np.float64, 1, "smoothing length h [r0]"),
+    "rho": (np.float64, 1, "mass density rho [rho0]"),
+    "rhopred": (np.float64, 1, "predicted density (continuity-density runs) [rho0]"),
+    "eint": (np.float64, 1, "specific thermal energy eps; during a step the half-step value [eps0]"),
+    "epred": (np.float64, 1, "predicted specific thermal energy [eps0]"),
+    "pres": (np.float64, 1, "pressure p [p0]"),
+    "cs": (np.float64, 1, "sound speed c_s [v0]"),
+    "acc": (np.float64, 3, "acceleration dv/dt [v0/t0]"),
+    "deint": (np.float64, 1, "d eps/dt [eps0/t0]"),
+    "drho": (np.float64, 1, "d rho/dt from continuity (A.9) [rho0/t0]"),
+    "divv": (np.float64, 1, "velocity divergence [1/t0]"),
+    "curlv": (np.float64, 3, "velocity curl [1/t0]"),
+    "vsig": (np.float64, 1, "largest signal speed over the neighbours [v0]"),
+    "nnb": (np.int32, 1, "neighbour count within the kernel support"),
+}
+
+
+class Particles:
+    """Live particle arrays ``self.<field>[:n]`` with room for ``capacity`` particles."""
+
+    def __init__(self, capacity: int):
+        self.n = 0
+        self.capacity = 0
+        self.next_id = 0
+        self._grow(max(int(capacity), 1))
+
+    def _grow(self, capacity: int) -> None:
+        for name, (dtype, comps, _) in FIELDS.items():
+            shape = (capacity,) if comps == 1 else (capacity, comps)
+            new = np.zeros(shape, dtype=dtype)
+            old = getattr(self, name, None)
+            if old is not None:
+                new[: self.n] = old[: self.n]
+            setattr(self, name, new)
+        # Scratch rows for permutations: kept, so the step loop allocates nothing.
+        self._scratch1 = np.empty(capacity)
+        self._scratch3 = np.empty((capacity, 3))
+        self._scratch_i = np.empty(capacity, dtype=np.int64)
+        self.capacity = capacity
+
+    def add(self, pos, vel, mass, h, rho, eint) -> np.ndarray:
+        """Append particles (arrays of equal length); returns their new ids."""
+        pos = np.atleast_2d(np.asarray(pos, dtype=float))
+        k = pos.shape[0]
+        if self.n + k > self.capacity:
+            self._grow(max(2 * self.capacity, self.n + k))
+        s = slice(self.n, self.n + k)
+        self.pos[s] = 0.0
+        self.pos[s, : pos.shape[1]] = pos
+        vel = np.atleast_2d(np.asarray(vel, dtype=float))
+        self.vel[s] = 0.0
+        self.vel[s, : vel.shape[1]] = vel
+        self.vpred[s] = self.vel[s]
+        self.mass[s] = mass
+        self.h[s] = h
+        self.rho[s] = rho
+        self.rhopred[s] = self.rho[s]
+        self.eint[s] = eint
+        self.epred[s] = self.eint[s]
+        ids = np.arange(self.next_id, self.next_id + k, dtype=np.int64)
+        self.ids[s] = ids
+        self.next_id += k
+        self.n += k
+        return ids
+
+    def live(self, name: str) -> np.ndarray:
+        """The live rows of one field (a view)."""
+        return getattr(self, name)[: self.n]
+
+    def permute(self, order: np.ndarray) -> None:
+        """Reorder the live particles: new row k holds old row ``order[k]``."""
+        scratch1, scratch3, scratch_i = self._scratch1, self._scratch3, self._scratch_i
+        for name, (dtype, comps, _) in FIELDS.items():
+            arr = getattr(self, name)
+            if comps == 3:
+                _gather3(arr, order, scratch3)
+            elif dtype == np.float64:
+                _gather1(arr, order, scratch1)
+            else:
+                _gather_int(arr, order, scratch_i)
+
+    def state_arrays(self) -> dict:
+        """Copies of the live arrays that define the state (for checkpoints and tests)."""
+        return {name: getattr(self, name)[: self.n].copy() for name in FIELDS}
+
+
+@njit(parallel=True, cache=True)
+def _gather1(arr, order, scratch):
+    n = order.shape[0]
+    for k in prange(n):
+        scratch[k] = arr[order[k]]
+    for k in prange(n):
+        arr[k] = scratch[k]
+
+
+@njit(parallel=True, cache=True)
+def _gather3(arr, order, scratch):
+    n = order.shape[0]
+    for k in prange(n):
+        j = order[k]
+        scratch[k, 0] = arr[j, 0]
+        scratch[k, 1] = arr[j, 1]
+        scratch[k, 2] = arr[j, 2]
+    for k in prange(n):
+        arr[k, 0] = scratch[k, 0]
+        arr[k, 1] = scratch[k, 1]
+        arr[k, 2] = scratch[k, 2]
+
+
+@njit(parallel=True, cache=True)
+def _gather_int(arr, order, scratch):
+    n = order.shape[0]
+    for k in prange(n):
+        scratch[k] = arr[order[k]]
+    for k in prange(n):
+        arr[k] = scratch[k]

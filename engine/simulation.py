@@ -1,0 +1,133 @@
+"""A simulation: particles, a scheme, the clock, and one leapfrog step at a time.
+
+Orchestration only (plain Python): the per-particle work happens in the compiled kernels
+of ``engine.integrate``, ``engine.eos`` and the scheme's step variant.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from engine.eos import ideal_gas
+from engine.health import VIOLATIONS, HealthError, first_violation
+from engine.integrate import final_kick, kick_drift_predict, timestep_limits
+from engine.particles import Particles
+from engine.scheme import Physics, Scheme
+
+
+class Simulation:
+    """Advance a particle set under a scheme with a global, adaptive time step.
+
+    Parameters
+    ----------
+    physics : Physics
+        The scene's physics.
+    particles : Particles
+        Initial state (density must be set for continuity-density runs).
+    t0 : float
+        Initial time.
+    dt_max : float, optional
+        Upper bound on the step (e.g. the output cadence).
+    """
+
+    def __init__(self, physics: Physics, particles: Particles, t0: float = 0.0, dt_max: float = np.inf):
+        self.physics = physics
+        self.p = particles
+        self.t = float(t0)
+        self.step_count = 0
+        self.particle_steps = 0
+        self.dt_max = float(dt_max)
+        self.scheme = Scheme(physics, capacity=particles.capacity)
+        self._dtc = np.empty(particles.capacity)
+        self._dtf = np.empty(particles.capacity)
+        self.last_dt = np.nan
+        self.dt_limiter = ""
+        p = self.p
+        n = p.n
+        p.vpred[:n] = p.vel[:n]
+        p.epred[:n] = p.eint[:n]
+        p.rhopred[:n] = p.rho[:n]
+        self.scheme.derivatives(p)
+        self.check_health()
+
+    # -- the step -------------------------------------------------------------------------
+    def next_dt(self) -> float:
+        """Global step from the Courant and force limits (SPEC §3), capped by ``dt_max``."""
+        p = self.p
+        if self._dtc.shape[0] < p.n:
+            self._dtc = np.empty(p.capacity)
+            self._dtf = np.empty(p.capacity)
+        ph = self.physics
+        dtc, dtf, _ = timestep_limits(p.h, p.vsig, p.acc, p.n, ph.c_cfl, ph.c_force, self._dtc, self._dtf)
+        dt = min(dtc, dtf, self.dt_max)
+        self.dt_limiter = "courant" if dt == dtc else ("force" if dt == dtf else "dt_max")
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise HealthError(f"time step is {dt!r} at step {self.step_count} (t = {self.t:.6g})",
+                              step=self.step_count, quantity="dt")
+        return float(dt)
+
+    def step(self, dt: float | None = None) -> float:
+        """Advance by one leapfrog step (``engine.integrate``); returns the dt used."""
+        p = self.p
+        ph = self.physics
+        if dt is None:
+            dt = self.next_dt()
+        sc = self.scheme
+        kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.drho,
+                           p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box)
+        sc.derivatives(p)
+        final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.drho, p.n, dt, ph.continuity)
+        self.t += dt
+        self.step_count += 1
+        self.particle_steps += p.n
+        self.last_dt = dt
+        self.check_health()
+        return dt
+
+    def advance_to(self, t_target: float, callback=None) -> None:
+        """Step until ``t_target`` exactly (the last step is shortened to land on it)."""
+        while self.t < t_target * (1.0 - 1e-14) and self.t < t_target - 1e-300:
+            dt = min(self.next_dt(), t_target - self.t)
+            self.step(dt)
+            if callback is not None:
+                callback(self)
+
+    # -- diagnostics ------------------------------------------------------------------------
+    def check_health(self) -> None:
+        """Raise ``HealthError`` naming the particle, step and quantity of the first violation."""
+        p = self.p
+        i, code = first_violation(p.pos, p.vel, p.rho, p.eint, p.h, p.n)
+        if code:
+            quantity = VIOLATIONS[code]
+            raise HealthError(
+                f"particle id {int(p.ids[i])} at step {self.step_count} (t = {self.t:.6g}): {quantity} "
+                f"(rho = {p.rho[i]:.4g}, eps = {p.eint[i]:.4g}, h = {p.h[i]:.4g})",
+                particle_id=int(p.ids[i]), step=self.step_count, quantity=quantity)
+
+    def pressure(self) -> np.ndarray:
+        """Pressure of the current (not predicted) state, for output."""
+        p = self.p
+        pres = np.empty(p.n)
+        cs = np.empty(p.n)
+        ideal_gas(p.rho, p.eint, p.n, self.physics.gamma, self.physics.mu, pres, cs)
+        return pres
+
+    def totals(self) -> dict:
+        """Mass, linear and angular momentum and energy of the particles (no external field)."""
+        p = self.p
+        n = p.n
+        m = p.mass[:n]
+        v = p.vel[:n]
+        x = p.pos[:n]
+        kinetic = 0.5 * np.sum(m * np.einsum("ij,ij->i", v, v))
+        thermal = np.sum(m * p.eint[:n])
+        return {
+            "mass": float(m.sum()),
+            "momentum": (m[:, None] * v).sum(axis=0),
+            "angular_momentum": (m[:, None] * np.cross(x, v)).sum(axis=0),
+            "kinetic": float(kinetic),
+            "thermal": float(thermal),
+            "energy": float(kinetic + thermal),
+        }
+
+
+__all__ = ["Simulation", "Particles", "Physics"]
