@@ -142,9 +142,9 @@ def _solve_star(wl, wr, gamma: float) -> tuple[float, float]:
         return _f_side(p, rho_l, p_l, gamma) + _f_side(p, rho_r, p_r, gamma) + du
 
     p_hi = max(p_l, p_r)
-    while f(p_hi) <= 0.0:
+    while f(p_hi) < 0.0:
         p_hi *= 4.0
-    if f(p_hi) == 0.0:  # pragma: no cover - exact hit, only possible for trivial data
+    if f(p_hi) == 0.0:  # e.g. identical states: the root is the bracket end itself
         p_star = p_hi
     else:
         # xtol ~ 0 so the stopping test is purely relative: p* may be many orders of

@@ -33,12 +33,30 @@ thus the total energy for ``nu = 3``, the energy per unit length for ``nu = 2``,
 ``nu = 1`` the energy per unit area of the whole slab ``-r_s < x < r_s`` (both sides).
 ``delta^2 sigma_nu I`` is the ``alpha`` of Kamm & Timmes (2007), ``E = alpha rho0 r_s^(nu+2)/t^2``.
 
-Rather than the closed-form parametric solution (whose exponents are singular at
-isolated gamma, e.g. ``gamma = 2`` or ``7`` for ``nu = 3``), equations (2) are integrated
-numerically with scipy from the shock to the centre. They are written in
-``s = ln lam`` for ``V = f/lam``, ``ln g`` and ``ln h``: near the centre ``g ~ lam^(nu/(gamma-1))``
-vanishes and ``h/g`` diverges, but the right-hand sides in these variables tend to
-constants, so the integration stays well conditioned all the way to ``lam -> 0``.
+Direct inward integration of (2) as a three-dimensional system is unstable: it admits a
+spurious mode ``V - 1/gamma ~ lam^(-nu)`` (``V = f/lam``) that grows without bound towards
+the centre. That mode violates the first integral of (2) expressing that the energy
+inside any similarity surface ``lam = const`` is constant, i.e. that the energy flux
+through it vanishes, ``(rho u^2/2 + p/(gamma-1)) lam D = (rho u^2/2 + gamma p/(gamma-1)) u``
+(Landau & Lifshitz §106):
+
+    h = (gamma - 1) g lam^2 V^2 (1 - V) / (2 (gamma V - 1)).                        (5)
+
+Eliminating ``h`` with (5) leaves, in ``s = ln lam`` and ``W = V - 1/gamma > 0``,
+
+    d ln W/ds = gamma V [(nu (gamma-1) + 2) V - (nu + 2)]
+                / (2 gamma W (1 - V) - gamma (gamma-1) V^2),                       (6a)
+    d ln g/ds = -(nu V + W d ln W/ds) / (V - 1),                                    (6b)
+
+an autonomous equation for ``W`` plus a quadrature for ``g``. ``W`` falls monotonically
+from ``(gamma-1)/(gamma (gamma+1))`` at the shock to 0 at the centre, where the
+right-hand sides tend to the constants ``2 + nu/(gamma-1)`` and ``nu/(gamma-1)``
+(``rho ~ r^(nu/(gamma-1))``, ``p -> const``); in these logarithmic variables the
+integration with scipy's ``solve_ivp`` stays well conditioned all the way to
+``lam -> 0`` and has none of the isolated singular gamma of the closed-form solution.
+In spherical geometry the numerator of (6a) changes sign at the shock for
+``gamma >= 7`` and the solution has a different structure, so ``gamma < 7`` is required
+there.
 
 References
 ----------
@@ -66,7 +84,7 @@ from scipy.integrate import solve_ivp
 __all__ = ["xi0", "shock_radius", "shock_velocity", "profile"]
 
 #: Innermost similarity coordinate reached by the ODE integration; inside it the
-#: centre asymptotics (V = 1/gamma, g ~ lam^(nu/(gamma-1)), h = const) are used.
+#: centre asymptotics of eqs. (6) are used (relative error O(W) there, below 1e-20).
 _LAM_MIN = 1e-12
 _RTOL = 1e-11
 _ATOL = 1e-13
@@ -81,6 +99,8 @@ def _check_gamma_nu(gamma: float, nu: int) -> tuple[float, int]:
         raise ValueError(f"gamma must be a finite number > 1, got {gamma!r}")
     if nu not in (1, 2, 3) or isinstance(nu, bool):
         raise ValueError(f"nu must be 1 (planar), 2 (cylindrical) or 3 (spherical), got {nu!r}")
+    if nu == 3 and gamma >= 7.0:
+        raise ValueError(f"gamma must be < 7 in spherical geometry (nu = 3), got {gamma!r}")
     return gamma, int(nu)
 
 
@@ -96,82 +116,76 @@ def _check_positive(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class _Similarity:
-    """The dimensionless profiles ``V = f/lam``, ``ln g``, ``ln h`` of one (gamma, nu)."""
+    """Dimensionless profiles of one ``(gamma, nu)``, tabulated as ``(ln W, ln g)`` in ``s``."""
 
     gamma: float
     nu: int
     alpha: float          # delta^2 sigma_nu I of eq. (4)
-    sol: object           # scipy OdeSolution over s in [ln _LAM_MIN, 0]
+    sol: object           # scipy OdeSolution over s in [s_min, 0]
     s_min: float
-    end: np.ndarray       # state (ln g, V, ln h) at s_min, for the centre asymptotics
+    end: np.ndarray       # (ln W, ln g) at s_min, matched to the centre asymptotics
 
     def state(self, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(f, g, h)`` at ``0 <= lam <= 1``."""
-        f = np.zeros_like(lam)
-        g = np.zeros_like(lam)
-        h = np.full_like(lam, math.exp(self.end[2]))
-
-        inner = (lam > 0.0) & (lam < _LAM_MIN)
-        body = lam >= _LAM_MIN
+        """``(f, g, h)`` of eq. (2) at ``0 <= lam <= 1``."""
+        gamma, nu = self.gamma, self.nu
+        s = np.log(np.maximum(lam, np.finfo(float).tiny))
+        ln_w = np.empty_like(lam)
+        ln_g = np.empty_like(lam)
+        body = s >= self.s_min
         if np.any(body):
-            ln_g, v, ln_h = self.sol(np.log(lam[body]))
-            f[body], g[body], h[body] = v * lam[body], np.exp(ln_g), np.exp(ln_h)
-        if np.any(inner):
-            # Centre asymptotics of eqs. (2): V -> 1/gamma, d ln g/d ln lam -> nu/(gamma-1)
-            # and d ln h/d ln lam -> 0 (see _rhs); matched to the integration at s_min.
-            ln_l = np.log(lam[inner])
-            f[inner] = self.end[1] * lam[inner]
-            g[inner] = np.exp(self.end[0] + self.nu / (self.gamma - 1.0) * (ln_l - self.s_min))
+            ln_w[body], ln_g[body] = self.sol(s[body])[:2]
+        # Centre asymptotics of eqs. (6): d ln W/ds -> 2 + nu/(gamma-1), d ln g/ds -> nu/(gamma-1).
+        core = ~body
+        ln_w[core] = self.end[0] + (2.0 + nu / (gamma - 1.0)) * (s[core] - self.s_min)
+        ln_g[core] = self.end[1] + nu / (gamma - 1.0) * (s[core] - self.s_min)
+
+        w = np.exp(ln_w)
+        v = 1.0 / gamma + w
+        # eq. (5) in logarithms: g lam^2 / W tends to a constant at the centre although each
+        # factor vanishes, so form it before exponentiating.
+        h = np.exp(ln_g + 2.0 * s - ln_w
+                   + np.log((gamma - 1.0) * v * v * (1.0 - v) / (2.0 * gamma)))
+        g = np.exp(ln_g)
+        f = v * lam
+        g[lam == 0.0] = 0.0
         return f, g, h
 
 
 def _rhs(s: float, y: np.ndarray, gamma: float, nu: int) -> np.ndarray:
-    """Eqs. (2) in ``s = ln lam`` for ``y = (ln g, V, ln h, J)``.
-
-    Solving (2a)-(2c) for ``f'`` and dividing by the squared sound speed
-    ``C = gamma h / g`` leaves only ``Y = lam^2 / C``, which tends to 0 at the centre:
-
-        f' = [(nu-1) V - (delta-1)/delta Y V (V-1) + 2 (delta-1)/(delta gamma)] / (Y (V-1)^2 - 1)
-
-    The denominator is the (negative) sonic condition ``(f - lam)^2 - C``; the flow
-    behind a strong shock is subsonic relative to the similarity lines, so it never
-    vanishes. ``J`` accumulates the energy integrand of eq. (4).
-    """
-    ln_g, v, ln_h, _ = y
-    delta = 2.0 / (nu + 2.0)
-    k = (delta - 1.0) / delta
+    """Eqs. (6) for ``y = (ln W, ln g, J)``, ``J`` the running energy integral of eq. (4)."""
+    ln_w, ln_g, _ = y
+    w = math.exp(ln_w)
+    v = 1.0 / gamma + w
+    dln_w = gamma * v * ((nu * (gamma - 1.0) + 2.0) * v - (nu + 2.0)) \
+        / (2.0 * gamma * w * (1.0 - v) - gamma * (gamma - 1.0) * v * v)
+    dln_g = -(nu * v + w * dln_w) / (v - 1.0)
     lam = math.exp(s)
-    g, h = math.exp(ln_g), math.exp(ln_h)
-    y_son = lam * lam * g / (gamma * h)
-    fp = ((nu - 1.0) * v - k * y_son * v * (v - 1.0) + 2.0 * k / gamma) \
-        / (y_son * (v - 1.0) ** 2 - 1.0)
-    dln_g = -(fp + (nu - 1.0) * v) / (v - 1.0)
-    dv = fp - v
-    dln_h = gamma * dln_g - 2.0 * k / (v - 1.0)
-    dj = (0.5 * g * (lam * v) ** 2 + h / (gamma - 1.0)) * lam ** nu
-    return np.array([dln_g, dv, dln_h, dj])
+    ln_h = ln_g + 2.0 * s - ln_w + math.log((gamma - 1.0) * v * v * (1.0 - v) / (2.0 * gamma))
+    dj = (0.5 * math.exp(ln_g) * (lam * v) ** 2 + math.exp(ln_h) / (gamma - 1.0)) * lam ** nu
+    return np.array([dln_w, dln_g, dj])
 
 
 @lru_cache(maxsize=32)
 def _similarity(gamma: float, nu: int) -> _Similarity:
     delta = 2.0 / (nu + 2.0)
     sigma = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}[nu]
-    y_shock = np.array([math.log((gamma + 1.0) / (gamma - 1.0)),   # eq. (3)
-                        2.0 / (gamma + 1.0),
-                        math.log(2.0 / (gamma + 1.0)),
+    # eq. (3): V(1) = f(1) = 2/(gamma+1), so W(1) = (gamma-1)/(gamma (gamma+1)).
+    y_shock = np.array([math.log((gamma - 1.0) / (gamma * (gamma + 1.0))),
+                        math.log((gamma + 1.0) / (gamma - 1.0)),
                         0.0])
     s_min = math.log(_LAM_MIN)
     sol = solve_ivp(_rhs, (0.0, s_min), y_shock, method="DOP853", args=(gamma, nu),
                     rtol=_RTOL, atol=_ATOL, dense_output=True)
-    if not sol.success:  # pragma: no cover - the ODE is regular for all gamma > 1
+    if not sol.success:  # pragma: no cover - eqs. (6) are regular for the accepted gamma
         raise RuntimeError(f"Sedov similarity integration failed: {sol.message}")
     end = sol.y[:, -1]
-    # J decreases from 0 as s runs inwards; the part lam < _LAM_MIN is, to leading order,
-    # the thermal energy of the constant central pressure.
-    integral = -end[3] + math.exp(end[2]) / (gamma - 1.0) * _LAM_MIN ** nu / nu
-    alpha = delta ** 2 * sigma * integral
-    return _Similarity(gamma=gamma, nu=nu, alpha=alpha, sol=sol.sol, s_min=s_min,
-                       end=end[:3])
+    sim = _Similarity(gamma=gamma, nu=nu, alpha=0.0, sol=sol.sol, s_min=s_min, end=end[:2])
+    # J decreases from 0 as s runs inwards; below _LAM_MIN only the thermal energy of the
+    # (constant) central pressure contributes at leading order.
+    h_centre = sim.state(np.array([0.0]))[2][0]
+    integral = -end[2] + h_centre / (gamma - 1.0) * _LAM_MIN ** nu / nu
+    return _Similarity(gamma=gamma, nu=nu, alpha=delta ** 2 * sigma * integral,
+                       sol=sol.sol, s_min=s_min, end=end[:2])
 
 
 # --------------------------------------------------------------------------- public API

@@ -1,0 +1,147 @@
+"""Initial conditions of the verification scenes: one generator per ``initial_conditions.type``.
+
+Each generator takes the resolved ``initial_conditions`` mapping and the scene's dimension
+and returns the particle arrays (pos, vel, mass, h, rho, eint) as a dict. ``IC_SCHEMAS``
+declares every generator's keys with type, description and default; the scene schema
+enumerates it, so a scene can name only a generator that exists.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+STATE = {
+    "type": "object", "additionalProperties": False, "required": ["rho", "p"],
+    "properties": {
+        "rho": {"type": "number", "exclusiveMinimum": 0.0, "description": "Density."},
+        "p": {"type": "number", "exclusiveMinimum": 0.0, "description": "Pressure."},
+        "v": {"type": "number", "default": 0.0, "description": "Velocity along x."},
+    },
+}
+
+
+def _schema(properties: dict, description: str) -> dict:
+    return {"type": "object", "additionalProperties": False, "required": ["type"], "description": description,
+            "properties": {"type": {"type": "string"}, **properties}}
+
+
+IC_SCHEMAS = {
+    "shock_tube": _schema({
+        "n_per_length": {"type": "integer", "minimum": 8, "default": 400,
+                         "description": "Particles per unit length (equal spacing both sides)."},
+        "x_lo": {"type": "number", "default": -1.0, "description": "Left end of the tube."},
+        "x_hi": {"type": "number", "default": 1.0, "description": "Right end of the tube."},
+        "x0": {"type": "number", "default": 0.0, "description": "Initial discontinuity."},
+        "left": {**STATE, "default": {"rho": 1.0, "p": 1.0, "v": 0.0}},
+        "right": {**STATE, "default": {"rho": 0.125, "p": 0.1, "v": 0.0}},
+        "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.5,
+                     "description": "h / particle spacing (constant h)."},
+    }, "1D Riemann problem on equally spaced particles of unequal mass (m = rho dx), so that "
+       "constant h resolves both states; with a periodic box the tube's ends form a second, "
+       "mirrored discontinuity far from the first."),
+    "sedov": _schema({
+        "n_side": {"type": "integer", "minimum": 8, "default": 32, "description": "Lattice particles per side."},
+        "box": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Side of the cubic box."},
+        "rho": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Ambient density."},
+        "p_ambient": {"type": "number", "exclusiveMinimum": 0.0, "default": 1e-6,
+                      "description": "Ambient pressure (nearly zero: the similarity solution assumes 0)."},
+        "energy": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Blast energy E."},
+        "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2,
+                     "description": "h / lattice spacing (constant h)."},
+        "r_inject": {"type": "number", "exclusiveMinimum": 0.0, "default": 2.0,
+                     "description": "Radius of the energy deposit, in units of h (kernel-weighted)."},
+        "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,
+                  "description": "Adiabatic index used to convert pressure to energy (must match physics.gamma)."},
+    }, "Sedov-Taylor point blast in a uniform periodic cube (3D lattice centred on the origin)."),
+    "blob": _schema({
+        "n": {"type": "integer", "minimum": 8, "default": 2000, "description": "Number of particles."},
+        "radius": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.5, "description": "Sphere radius."},
+        "mass": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Total mass."},
+        "eint": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.05,
+                 "description": "Specific thermal energy."},
+        "omega": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+                  "default": [0.0, 0.0, 0.5], "description": "Rigid rotation vector."},
+        "v_bulk": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+                   "default": [0.1, 0.0, 0.0], "description": "Bulk velocity."},
+        "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2,
+                     "description": "h / mean particle spacing (constant h)."},
+        "seed": {"type": "integer", "default": 1, "description": "Random seed of the positions."},
+    }, "Isolated uniform gas sphere (random positions) that rotates, drifts and expands into vacuum: "
+       "a conservation test."),
+}
+
+
+def shock_tube(ic: dict, dim: int, gamma: float) -> dict:
+    """Equal-spacing particles with m = rho dx on [x_lo, x_hi), discontinuity at x0."""
+    if dim != 1:
+        raise ValueError(f"initial_conditions.type shock_tube is 1D only (dimension: {dim})")
+    dx = 1.0 / ic["n_per_length"]
+    x = np.arange(ic["x_lo"] + 0.5 * dx, ic["x_hi"], dx)
+    left = x < ic["x0"]
+    rho = np.where(left, ic["left"]["rho"], ic["right"]["rho"])
+    p = np.where(left, ic["left"]["p"], ic["right"]["p"])
+    v = np.where(left, ic["left"]["v"], ic["right"]["v"])
+    n = x.size
+    pos = np.zeros((n, 3))
+    pos[:, 0] = x
+    vel = np.zeros((n, 3))
+    vel[:, 0] = v
+    return {"pos": pos, "vel": vel, "mass": rho * dx, "h": np.full(n, ic["h_factor"] * dx), "rho": rho,
+            "eint": p / ((gamma - 1.0) * rho)}
+
+
+def sedov(ic: dict, dim: int, gamma: float) -> dict:
+    """Cubic lattice in [-box/2, box/2)^3 with the blast energy in the central particles."""
+    if dim != 3:
+        raise ValueError(f"initial_conditions.type sedov is 3D only (dimension: {dim})")
+    ns = ic["n_side"]
+    side = ic["box"]
+    dx = side / ns
+    g = -0.5 * side + (np.arange(ns) + 0.5) * dx
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    n = pos.shape[0]
+    m = ic["rho"] * side**3 / n
+    h = ic["h_factor"] * dx
+    eint = np.full(n, ic["p_ambient"] / ((gamma - 1.0) * ic["rho"]))
+    # Kernel-like (cubic) weights spread the energy over a few h, as SPH codes do: a single
+    # hot particle would set a needlessly tiny first time step.
+    r = np.linalg.norm(pos, axis=1) / (ic["r_inject"] * h / 2.0)
+    w = np.where(r < 1, 1 - 1.5 * r**2 + 0.75 * r**3, np.where(r < 2, 0.25 * (2 - r) ** 3, 0.0))
+    if w.sum() <= 0:
+        raise ValueError("initial_conditions.r_inject: the deposit radius holds no particle")
+    eint += ic["energy"] * w / (w.sum() * m)
+    return {"pos": pos, "vel": np.zeros((n, 3)), "mass": np.full(n, m), "h": np.full(n, h),
+            "rho": np.full(n, ic["rho"]), "eint": eint}
+
+
+def blob(ic: dict, dim: int, gamma: float) -> dict:
+    """Uniform random sphere (disc, segment) with rigid rotation and a bulk velocity."""
+    rng = np.random.default_rng(ic["seed"])
+    n = ic["n"]
+    radius = ic["radius"]
+    pts = []
+    while sum(len(p) for p in pts) < n:
+        cand = rng.uniform(-radius, radius, size=(2 * n, dim))
+        pts.append(cand[np.linalg.norm(cand, axis=1) < radius])
+    x = np.concatenate(pts)[:n]
+    pos = np.zeros((n, 3))
+    pos[:, :dim] = x
+    omega = np.asarray(ic["omega"], float)
+    vel = np.cross(omega, pos) + np.asarray(ic["v_bulk"], float)
+    vel[:, dim:] = 0.0
+    volume = {1: 2 * radius, 2: math.pi * radius**2, 3: 4.0 / 3.0 * math.pi * radius**3}[dim]
+    spacing = (volume / n) ** (1.0 / dim)
+    rho = ic["mass"] / volume
+    return {"pos": pos, "vel": vel, "mass": np.full(n, ic["mass"] / n), "h": np.full(n, ic["h_factor"] * spacing),
+            "rho": np.full(n, rho), "eint": np.full(n, ic["eint"])}
+
+
+GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob}
+assert set(GENERATORS) == set(IC_SCHEMAS)
+
+
+def make_initial_conditions(ic: dict, dim: int, gamma: float) -> dict:
+    """Particle arrays of a resolved ``initial_conditions`` mapping."""
+    return GENERATORS[ic["type"]](ic, dim, gamma)

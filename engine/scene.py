@@ -1,0 +1,225 @@
+"""Scene files: the YAML that says what to simulate, validated against one schema.
+
+Every key has a type, a description and a default in ``SCHEMA`` (JSON Schema, draft 2020-12);
+unknown keys are refused (``additionalProperties: false``), so a typo fails loudly instead of
+being ignored. ``load_scene`` returns the resolved scene: the file, then ``--set`` overrides,
+then the defaults, validated, with the combination rules of SPEC §7 checked. Errors are
+``SceneError`` with a message naming the key path and the allowed values.
+"""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+from engine.ics import IC_SCHEMAS
+from engine.kernels import KERNELS
+
+NUMBER = {"type": "number"}
+
+PHYSICS_SCHEMA = {
+    "type": "object",
+    "additionalProperties": False,
+    "description": "Which effects the step includes and their coefficients (SPEC §3-4).",
+    "properties": {
+        "kernel": {"enum": list(KERNELS), "default": "cubic", "description": "SPH kernel (SPEC §2)."},
+        "adaptive": {"enum": ["constant"], "default": "constant",
+                     "description": "Smoothing-length mode: constant h per particle."},
+        "density": {"enum": ["summation", "continuity", "auto"], "default": "auto",
+                    "description": "Density by summation (A.8) or continuity (A.9); auto = continuity "
+                                   "for Werf, summation otherwise."},
+        "dissipation": {"enum": ["av", "none"], "default": "av",
+                        "description": "Dissipative pressure: Monaghan AV in pressure form (B.2-B.4) or none."},
+        "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,
+                  "description": "Adiabatic index of the ideal-gas EoS (B.1); must exceed 1."},
+        "mu": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+               "description": "Mean molecular weight (B.1)."},
+        "av": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Artificial-viscosity coefficients (B.3-B.4).",
+            "properties": {
+                "alpha": {"type": "number", "minimum": 0.0, "default": 1.0, "description": "alpha_* (linear term)."},
+                "beta": {"type": "number", "minimum": 0.0, "default": 2.0, "description": "beta_* (quadratic term)."},
+                "xi_frac": {"type": "number", "minimum": 0.0, "default": 0.01,
+                            "description": "xi^2 / h_ij^2, the softening of B.4."},
+            },
+        },
+        "q_min": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 0.5, "default": 1e-3,
+                  "description": "Floor of r/h in W and grad W for kernels with no finite self term (Werf)."},
+        "curl": {"type": "boolean", "default": False, "description": "Compute curl v (diagnostic)."},
+    },
+}
+
+SCHEMA = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["name", "dimension", "initial_conditions", "time"],
+    "properties": {
+        "name": {"type": "string", "pattern": "^[A-Za-z0-9_.-]+$", "description": "Scene (case) name."},
+        "description": {"type": "string", "default": "", "description": "What the scene tests and against what."},
+        "dimension": {"enum": [1, 2, 3], "description": "Number of spatial dimensions."},
+        "physics": {**PHYSICS_SCHEMA, "default": {}},
+        "boundaries": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Domain boundaries.",
+            "properties": {
+                "periodic": {"type": "boolean", "default": False, "description": "Periodic box."},
+                "box_lo": {"type": "array", "items": NUMBER, "minItems": 1, "maxItems": 3, "default": [0.0, 0.0, 0.0],
+                           "description": "Lower corner of the periodic box (first `dimension` entries used)."},
+                "box_hi": {"type": "array", "items": NUMBER, "minItems": 1, "maxItems": 3, "default": [1.0, 1.0, 1.0],
+                           "description": "Upper corner of the periodic box."},
+            },
+        },
+        "time": {
+            "type": "object", "additionalProperties": False, "required": ["t_end"],
+            "description": "Clock and time-step control.",
+            "properties": {
+                "t_start": {"type": "number", "default": 0.0, "description": "Initial time."},
+                "t_end": {"type": "number", "description": "End time (must exceed t_start)."},
+                "c_cfl": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.3,
+                          "description": "Courant factor."},
+                "c_force": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
+                            "description": "Force time-step factor."},
+                "max_steps": {"type": "integer", "minimum": 1, "default": 10_000_000,
+                              "description": "Refuse to run past this many steps (a clear error, not a hang)."},
+            },
+        },
+        "output": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "What is written and how often.",
+            "properties": {
+                "dt_snapshot": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1,
+                                "description": "Interval between snapshots (t_start and t_end always written)."},
+                "dt_rates": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1,
+                             "description": "Interval between rows of rates.csv."},
+                "log_every_s": {"type": "number", "exclusiveMinimum": 0.0, "default": 10.0,
+                                "description": "Seconds between progress log lines."},
+            },
+        },
+        "initial_conditions": {
+            "type": "object", "required": ["type"],
+            "description": "Initial particle set: `type` names a generator of engine.ics.",
+            "properties": {"type": {"enum": sorted(IC_SCHEMAS)}},
+        },
+    },
+}
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run, with the offending key path in the message."""
+
+
+def _extend_with_default(validator_class):
+    """A validator that fills in defaults while validating (jsonschema FAQ recipe)."""
+    validate_properties = validator_class.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for key, sub in properties.items():
+                if "default" in sub and key not in instance:
+                    instance[key] = copy.deepcopy(sub["default"])
+        yield from validate_properties(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+
+
+_Validator = _extend_with_default(jsonschema.Draft202012Validator)
+
+
+def _describe(error) -> str:
+    path = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+    sch = error.schema if isinstance(error.schema, dict) else {}
+    if error.validator == "additionalProperties":
+        allowed = sorted(sch.get("properties", {}))
+        extra = sorted(set(error.instance) - set(allowed))
+        where = path if path != "(top level)" else "scene"
+        return f"{where}: unknown key(s) {', '.join(map(repr, extra))}; allowed: {', '.join(allowed)}"
+    if error.validator == "enum":
+        return f"{path}: invalid value {error.instance!r}; allowed: {', '.join(map(repr, error.validator_value))}"
+    if error.validator == "required":
+        return f"{path}: {error.message}"
+    hint = sch.get("description", "")
+    return f"{path}: {error.message}" + (f" ({hint})" if hint else "")
+
+
+def validate(scene: dict) -> dict:
+    """Validate a scene dict, fill defaults, check combinations; returns the resolved copy."""
+    resolved = copy.deepcopy(scene)
+    if not isinstance(resolved, dict):
+        raise SceneError(f"a scene must be a mapping of keys to values, got {type(scene).__name__}")
+    errors = sorted(_Validator(SCHEMA).iter_errors(resolved), key=lambda e: list(e.absolute_path))
+    if errors:
+        raise SceneError("invalid scene: " + "; ".join(_describe(e) for e in errors))
+    ic = resolved["initial_conditions"]
+    ic_errors = sorted(_Validator(IC_SCHEMAS[ic["type"]]).iter_errors(ic), key=lambda e: list(e.absolute_path))
+    if ic_errors:
+        raise SceneError("invalid scene: " + "; ".join(
+            "initial_conditions." + _describe(e) for e in ic_errors))
+    _check_combinations(resolved)
+    return resolved
+
+
+def _check_combinations(scene: dict) -> None:
+    t = scene["time"]
+    if not t["t_end"] > t["t_start"]:
+        raise SceneError(f"time.t_end: {t['t_end']!r} must exceed time.t_start ({t['t_start']!r})")
+    ph = scene["physics"]
+    kernel = KERNELS[ph["kernel"]]
+    if ph["density"] == "summation" and not kernel.finite_self_term:
+        raise SceneError(f"physics.density: summation is not available with kernel {ph['kernel']!r} "
+                         "(no finite self term, SPEC §2); allowed: continuity, auto")
+    b = scene["boundaries"]
+    dim = scene["dimension"]
+    if b["periodic"]:
+        for key in ("box_lo", "box_hi"):
+            if len(b[key]) < dim:
+                raise SceneError(f"boundaries.{key}: needs {dim} entries for a {dim}D scene (got {b[key]!r})")
+        if any(hi <= lo for lo, hi in zip(b["box_lo"][:dim], b["box_hi"][:dim])):
+            raise SceneError("boundaries: box_hi must exceed box_lo in every used dimension")
+
+
+def set_key(scene: dict, dotted: str, value) -> None:
+    """Apply one ``--set key.path=value`` override (the value is parsed as YAML)."""
+    parts = dotted.split(".")
+    node = scene
+    for part in parts[:-1]:
+        if not isinstance(node.get(part, {}), dict):
+            raise SceneError(f"--set {dotted}: {part!r} is not a mapping")
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """Split ``key.path=value`` and parse the value as YAML (numbers, lists, booleans)."""
+    if "=" not in text:
+        raise SceneError(f"--set {text!r}: expected key.path=value")
+    key, raw = text.split("=", 1)
+    try:
+        return key.strip(), yaml.safe_load(raw)
+    except yaml.YAMLError as exc:
+        raise SceneError(f"--set {text!r}: value is not valid YAML ({exc})") from None
+
+
+def load_scene(path, overrides=()) -> dict:
+    """Read a scene file, apply ``key.path=value`` overrides, validate and resolve it."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"scene file {str(path)!r} does not exist")
+    try:
+        scene = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise SceneError(f"scene file {str(path)!r} is not valid YAML: {exc}") from None
+    if not isinstance(scene, dict):
+        raise SceneError(f"scene file {str(path)!r} must hold a mapping of keys to values")
+    for item in overrides:
+        key, value = parse_override(item) if isinstance(item, str) else item
+        set_key(scene, key, value)
+    return validate(scene)
+
+
+def dump(scene: dict) -> str:
+    """The resolved scene as YAML (what snapshots and records carry)."""
+    return yaml.safe_dump(scene, sort_keys=False)
