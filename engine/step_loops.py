@@ -84,13 +84,17 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
     p*_i = p_i (1 + eta_ij) of B.2:
 
         dv_i/dt   = - sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) grad_i W_ij
-        deps_i/dt = 1/2 sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) v_ij . grad_i W_ij
+        deps_i/dt = sum_j m_j [p_i/rho_i^2 + eta_ij (p_i/rho_i^2 + p_j/rho_j^2)/2] v_ij . grad_i W_ij
         drho_i/dt = sum_j m_j v_ij . grad_i W_ij                                   (A.9)
         div v_i   = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij
         curl v_i  = -(1/rho_i) sum_j m_j v_ij x grad_i W_ij
 
-    The pair terms are antisymmetric, so momentum and sum m (eps + v^2/2) are conserved to
-    round-off. The signal speed of a pair is c_ij sqrt(1 + eta_ij) plus the approach speed,
+    Momentum and sum m (eps + v^2/2) are conserved to round-off. The reversible part of the
+    energy equation is the standard p_i/rho_i^2 form, not SPEC §3's symmetric half-half split:
+    both conserve energy exactly with this momentum equation, but the symmetric split charges
+    half of a hot particle's pdV work to its cold neighbour, whose eps then turns negative in a
+    blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
+    The dissipative part is split evenly and heats both particles of an approaching pair. The signal speed of a pair is c_ij sqrt(1 + eta_ij) plus the approach speed,
     the effective sound speed of the pressure p (1 + eta) seen by an approaching pair.
     """
     bx, by, bz = box[0], box[1], box[2]
@@ -137,13 +141,13 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
                 eta = av_eta(vr, r2, hij, cij, alpha, beta, xi_frac)
                 if COUNT_EFFECTS:
                     counters[i, 0] += 1
-            pij = (pri + pres[j] / (rhoj * rhoj)) * (1.0 + eta)
-            f = mj * pij * dwdr_r
+            prj = pres[j] / (rhoj * rhoj)
+            f = mj * (pri + prj) * (1.0 + eta) * dwdr_r
             ax -= f * dx
             ay -= f * dy
             az -= f * dz
             s = mj * vr * dwdr_r
-            de += 0.5 * pij * s
+            de += (pri + 0.5 * eta * (pri + prj)) * s
             dv += s
             if CURL:
                 # v_ij x r_ij, times m_j (dW/dr)/r

@@ -84,7 +84,8 @@ from scipy.integrate import solve_ivp
 __all__ = ["xi0", "shock_radius", "shock_velocity", "profile"]
 
 #: Innermost similarity coordinate reached by the ODE integration; inside it the
-#: centre asymptotics of eqs. (6) are used (relative error O(W) there, below 1e-20).
+#: centre asymptotics of eqs. (6) are used, whose relative error O(W) = O(lam^2) is
+#: below 1e-23 there.
 _LAM_MIN = 1e-12
 _RTOL = 1e-11
 _ATOL = 1e-13
@@ -239,9 +240,16 @@ def shock_radius(t: float, E: float, rho0: float, gamma: float, nu: int = 3) -> 
 
 
 def shock_velocity(t: float, E: float, rho0: float, gamma: float, nu: int = 3) -> float:
-    """Shock speed ``D = dr_s/dt = 2 r_s / ((nu + 2) t)``.
+    """Shock speed ``D = dr_s/dt = 2 r_s / ((nu + 2) t)``, the time derivative of eq. (1).
 
-    Parameters are those of :func:`shock_radius`.
+    Parameters
+    ----------
+    t, E, rho0, gamma, nu
+        As in :func:`shock_radius`.
+
+    Returns
+    -------
+    float
     """
     return 2.0 / (nu + 2.0) * shock_radius(t, E, rho0, gamma, nu) / float(t)
 
