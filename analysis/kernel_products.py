@@ -108,12 +108,22 @@ def summation_error_float32(kernel: str, dx: float, window: float) -> float:
 
 
 def werf_2h_asymptote(dx: float) -> float:
-    """Leading small-dx form of the Werf 0 <= x <= 2h entry: erfc(2) - dx W(2).
+    """Small-dx form of the Werf 0 <= x <= 2h entry: erfc(2) - dx W(2) + (2/3) dx^2 W(2).
 
     The window truncation loses erfc(2) (A.28); keeping the end points with full (not
-    trapezoidal half) weight adds dx W(2) back, W(2) = e^-4 / sqrt(pi) in 1D.
+    trapezoidal half) weight adds dx W(2) back, and the Euler–Maclaurin term of the
+    trapezoidal rule, -(dx^2/12) [W'(2) - W'(-2)] = (2/3) dx^2 W(2), takes a little off
+    again (W(2) = e^-4/sqrt(pi) in 1D, W'(x) = -2x W). The next term is O(dx^4).
     """
-    return math.erfc(2.0) - dx * math.exp(-4.0) / math.sqrt(math.pi)
+    w2 = math.exp(-4.0) / math.sqrt(math.pi)
+    return math.erfc(2.0) - dx * w2 + (2.0 / 3.0) * dx * dx * w2
+
+
+def werf_2h_spacing(value: float) -> float:
+    """The spacing dx whose Werf 2h entry is ``value``, inverting :func:`werf_2h_asymptote`."""
+    w2 = math.exp(-4.0) / math.sqrt(math.pi)
+    a, b, c = (2.0 / 3.0) * w2, -w2, math.erfc(2.0) - value
+    return (-b - math.sqrt(b * b - 4.0 * a * c)) / (2.0 * a)
 
 
 def euler_maclaurin_error(label: str, dx: float) -> float:
@@ -207,7 +217,7 @@ def table_a1_notes(df: pd.DataFrame) -> list[str]:
     werf_002 = summation_error("erf", 0.02, 2.0)
     werf_001 = summation_error("erf", 0.01, 2.0)
     printed = PAPER_TABLE_A1["Werf_2h"][-1]
-    dx_fit = (math.erfc(2.0) - printed) / (math.exp(-4.0) / math.sqrt(math.pi))
+    dx_fit = werf_2h_spacing(printed)
     return [
         "(a) Float32 round-off. Every printed entry is an integer multiple of 2^-24 = "
         f"{FLOAT32_GRAIN:.7e} (e.g. 1.1920929e-7 = 2^-23), the grain of 1 - S for a sum S ~ 1 "
@@ -226,7 +236,8 @@ def table_a1_notes(df: pd.DataFrame) -> list[str]:
         f"dx/h = 0.02 sum: we get {werf_002:.7e} at 0.02 (relative difference "
         f"{(werf_002 - printed) / printed:+.1e}) but {werf_001:.7e} at 0.01 "
         f"({(werf_001 - printed) / printed:+.1e}). Inverting the small-dx form "
-        f"E ~ erfc(2) - dx e^-4/sqrt(pi) for the printed value gives dx = {dx_fit:.4f}. The "
+        f"E ~ erfc(2) - dx W(2) + (2/3) dx^2 W(2), W(2) = e^-4/sqrt(pi), for the printed value "
+        f"gives dx = {dx_fit:.4f}. The "
         "*_rel_diff of that row is taken against the 0.02 sum.",
         "(c) Truncation loss. The 4h window of the untruncated Gaussian loses "
         f"erfc(4) = {math.erfc(4.0):.4e} of the weight (the engine's Werf, cut at q < 4, loses "
@@ -235,7 +246,7 @@ def table_a1_notes(df: pd.DataFrame) -> list[str]:
         "(A.33) is a slip: the four-term series A.32 itself gives "
         f"{_erfc_asymptotic(4.0, 4):.4e}. Likewise erfc(2) = {math.erfc(2.0):.4e}, not the "
         f"printed 4.744e-3 (four-term series: {_erfc_asymptotic(2.0, 4):.4e}). As dx -> 0 the "
-        "Werf 2h column tends to erfc(2) - dx e^-4/sqrt(pi) (end points at full weight).",
+        "Werf 2h column tends to erfc(2) - dx W(2) + (2/3) dx^2 W(2) (end points at full weight).",
         "(d) Setup: h = 1, x_j = j dx for j = -J..J with J = round(window/dx), end points "
         "included, two-sided sum of the engine's normalised 1D kernels (engine.kernels), "
         "accumulated in float64 with math.fsum.",

@@ -67,6 +67,10 @@ IC_SCHEMAS = {
         "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2,
                      "description": "h / mean particle spacing (constant h)."},
         "seed": {"type": "integer", "default": 1, "description": "Random seed of the positions."},
+        "arrangement": {"enum": ["random", "lattice"], "default": "random",
+                        "description": "Random positions, or a cubic lattice cut to the sphere (n is then "
+                                       "approximate). Werf needs the lattice: random close pairs make its "
+                                       "divergent kernel explode in the first step."},
     }, "Isolated uniform gas sphere (random positions) that rotates, drifts and expands into vacuum: "
        "a conservation test."),
 }
@@ -121,17 +125,25 @@ def blob(ic: dict, dim: int, gamma: float) -> dict:
     rng = np.random.default_rng(ic["seed"])
     n = ic["n"]
     radius = ic["radius"]
-    pts = []
-    while sum(len(p) for p in pts) < n:
-        cand = rng.uniform(-radius, radius, size=(2 * n, dim))
-        pts.append(cand[np.linalg.norm(cand, axis=1) < radius])
-    x = np.concatenate(pts)[:n]
+    volume = {1: 2 * radius, 2: math.pi * radius**2, 3: 4.0 / 3.0 * math.pi * radius**3}[dim]
+    if ic["arrangement"] == "lattice":
+        spacing = (volume / n) ** (1.0 / dim)
+        g = np.arange(-radius + 0.5 * spacing, radius, spacing)
+        grids = np.meshgrid(*([g] * dim), indexing="ij")
+        cand = np.column_stack([a.ravel() for a in grids])
+        x = cand[np.linalg.norm(cand, axis=1) < radius]
+        n = x.shape[0]
+    else:
+        pts = []
+        while sum(len(p) for p in pts) < n:
+            cand = rng.uniform(-radius, radius, size=(2 * n, dim))
+            pts.append(cand[np.linalg.norm(cand, axis=1) < radius])
+        x = np.concatenate(pts)[:n]
     pos = np.zeros((n, 3))
     pos[:, :dim] = x
     omega = np.asarray(ic["omega"], float)
     vel = np.cross(omega, pos) + np.asarray(ic["v_bulk"], float)
     vel[:, dim:] = 0.0
-    volume = {1: 2 * radius, 2: math.pi * radius**2, 3: 4.0 / 3.0 * math.pi * radius**3}[dim]
     spacing = (volume / n) ** (1.0 / dim)
     rho = ic["mass"] / volume
     return {"pos": pos, "vel": vel, "mass": np.full(n, ic["mass"] / n), "h": np.full(n, ic["h_factor"] * spacing),

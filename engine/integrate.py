@@ -9,7 +9,10 @@ One step of length dt (SPEC §3; the scheme of Phantom, Price et al. 2018, §2.3
     v^1   = v^1/2 + dt/2 a^1,          eps^1 likewise                       (kick)
 
 It is second order and, for velocity-independent forces, time reversible. The density of
-continuity-density runs is advanced the same way as eps.
+continuity-density runs is advanced the same way but in logarithmic form,
+rho <- rho exp(-dt/2 div v) with div v = -(1/rho) drho/dt (A.9), which keeps it positive
+whatever the step: a Werf close pair separating can have |div v| dt >> 1, and a linear
+update would then give a negative density.
 """
 import math
 
@@ -18,7 +21,7 @@ from numba import njit, prange
 
 
 @njit(parallel=True, cache=True)
-def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, drho, n, dt,
+def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, divv, n, dt,
                        continuity, periodic, box_lo, box):
     """First kick, drift and prediction, in one pass over the particles."""
     half = 0.5 * dt
@@ -35,13 +38,13 @@ def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, d
         eint[i] = eh
         epred[i] = eh + half * deint[i]
         if continuity:
-            rh = rho[i] + half * drho[i]
-            rho[i] = rh
-            rhopred[i] = rh + half * drho[i]
+            growth = math.exp(-half * divv[i])
+            rho[i] *= growth
+            rhopred[i] = rho[i] * growth
 
 
 @njit(parallel=True, cache=True)
-def final_kick(vel, acc, eint, deint, rho, drho, n, dt, continuity):
+def final_kick(vel, acc, eint, deint, rho, divv, n, dt, continuity):
     """Second kick with the new derivatives."""
     half = 0.5 * dt
     for i in prange(n):
@@ -49,18 +52,29 @@ def final_kick(vel, acc, eint, deint, rho, drho, n, dt, continuity):
             vel[i, d] += half * acc[i, d]
         eint[i] += half * deint[i]
         if continuity:
-            rho[i] += half * drho[i]
+            rho[i] *= math.exp(-half * divv[i])
 
 
 @njit(parallel=True, cache=True)
-def timestep_limits(h, vsig, acc, n, c_cfl, c_force, dtc, dtf):
+def timestep_limits(h, vsig, acc, divv, eint, deint, n, c_cfl, c_force, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
+
+    ``h`` is the particles' time-step length (``hdt``: h, or a closer Werf neighbour's distance).
+    The Courant step is also capped by C_cfl / |div v_i|, so that no density changes by more
+    than a fraction C_cfl in one step: with Werf, a close pair's continuity rate can exceed
+    v_sig / h by orders of magnitude. Likewise a cooling particle may lose at most a
+    fraction C_cfl of eps per step (C_cfl eps / |deps/dt|), so that a linear update cannot
+    step eps through zero in a violent expansion.
 
     ``dtc`` and ``dtf`` are scratch rows (kept by the caller: the step allocates nothing).
     Returns (dt_courant, dt_force, index of the limiting particle of the smaller one).
     """
     for i in prange(n):
         dtc[i] = c_cfl * h[i] / vsig[i] if vsig[i] > 0.0 else math.inf
+        if divv[i] != 0.0:
+            dtc[i] = min(dtc[i], c_cfl / abs(divv[i]))
+        if deint[i] < 0.0:
+            dtc[i] = min(dtc[i], -c_cfl * eint[i] / deint[i])
         a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
         dtf[i] = c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf
     ic = np.argmin(dtc[:n])

@@ -217,8 +217,8 @@ class Kernel:
     adaptive_allowed : bool
         Whether ASPH may use it (Werf is constant-h only, SPEC §5).
     normalise_to_infinity : bool
-        Normalise over [0, inf) rather than over the support (Werf: its truncation loss is
-        part of the paper's kernel, Table A.1).
+        Normalise the untruncated Gaussian radial weight over [0, inf) rather than over the
+        support (Werf: its truncation loss erfc(4) is part of the paper's kernel, Table A.1).
     """
 
     name: str
@@ -243,12 +243,13 @@ class Kernel:
         """C_d such that the integral of C_d h^-d f(r/h) over R^d is one (SPEC §2)."""
         dim = _check_dim(dim)
         if dim not in self._norm_cache:
-            self._norm_cache[dim] = 1.0 / radial_integral(self.f(dim), dim, self.quad_limit)
+            weight = radial_integral(self.f(dim), dim, self.support)
+            if self.normalise_to_infinity:
+                # The profile is cut at the support; beyond it the untruncated radial weight
+                # S_d q^(d-1) f is S_d exp(-q^2) in every dimension (A.31), whose tail is exact.
+                weight += SPHERE_SURFACE[dim] * math.sqrt(math.pi) / 2.0 * math.erfc(self.support)
+            self._norm_cache[dim] = 1.0 / weight
         return self._norm_cache[dim]
-
-    @property
-    def quad_limit(self) -> float:
-        return math.inf if self.normalise_to_infinity else self.support
 
     # -- vectorised evaluation for tables, figures and tests (not used in the step) -------
     def w(self, r, h, dim: int):
@@ -273,10 +274,6 @@ def radial_integral(f, dim: int, upper: float) -> float:
 
     # Split at the profile's breakpoints (q = 1, 2) so quad sees smooth pieces.
     points = [p for p in (1.0, 2.0) if p < upper]
-    if math.isinf(upper):
-        total, _ = quad(integrand, 0.0, 4.0, epsabs=1e-14, epsrel=1e-13, limit=200, points=points)
-        tail, _ = quad(integrand, 4.0, math.inf, epsabs=1e-16, epsrel=1e-13, limit=200)
-        return total + tail
     total, _ = quad(integrand, 0.0, upper, epsabs=1e-14, epsrel=1e-13, limit=200, points=points or None)
     return total
 

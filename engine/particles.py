@@ -29,6 +29,7 @@ FIELDS = {
     "divv": (np.float64, 1, "velocity divergence [1/t0]"),
     "curlv": (np.float64, 3, "velocity curl [1/t0]"),
     "vsig": (np.float64, 1, "largest signal speed over the neighbours [v0]"),
+    "hdt": (np.float64, 1, "length of the time-step limits: h, or a closer neighbour's distance for Werf [r0]"),
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
 }
 

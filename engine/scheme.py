@@ -169,4 +169,4 @@ class Scheme:
         ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, nbr, nnb, n, self.box, self.qmin,
                           ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv, p.curlv, p.vsig,
-                          self.counters)
+                          p.hdt, self.counters)

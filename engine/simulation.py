@@ -57,7 +57,7 @@ class Simulation:
             self._dtc = np.empty(p.capacity)
             self._dtf = np.empty(p.capacity)
         ph = self.physics
-        dtc, dtf, _ = timestep_limits(p.h, p.vsig, p.acc, p.n, ph.c_cfl, ph.c_force, self._dtc, self._dtf)
+        dtc, dtf, _ = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.n, ph.c_cfl, ph.c_force, self._dtc, self._dtf)
         dt = min(dtc, dtf, self.dt_max)
         self.dt_limiter = "courant" if dt == dtc else ("force" if dt == dtf else "dt_max")
         if not np.isfinite(dt) or dt <= 0.0:
@@ -72,10 +72,10 @@ class Simulation:
         if dt is None:
             dt = self.next_dt()
         sc = self.scheme
-        kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.drho,
+        kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box)
         sc.derivatives(p)
-        final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.drho, p.n, dt, ph.continuity)
+        final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity)
         self.t += dt
         self.step_count += 1
         self.particle_steps += p.n

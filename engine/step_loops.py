@@ -77,7 +77,7 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH)
 def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
-           acc, deint, drho, divv, curlv, vsig, counters):
+           acc, deint, drho, divv, curlv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
     Momentum (A.10) and thermal energy (SPEC §3 [decision]) with the dissipative pressure
@@ -96,6 +96,11 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
     blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
     The dissipative part is split evenly and heats both particles of an approaching pair. The signal speed of a pair is c_ij sqrt(1 + eta_ij) plus the approach speed,
     the effective sound speed of the pressure p (1 + eta) seen by an approaching pair.
+
+    ``hdt`` is the length the time-step limits use: h_i, or, for a kernel that diverges at
+    r = 0 (Werf), the nearest neighbour's distance when it is closer (floored at q_min h_i):
+    such a kernel has no scale below h, and a close pair's forces change on the scale of
+    its separation.
     """
     bx, by, bz = box[0], box[1], box[2]
     for i in prange(n):
@@ -114,6 +119,7 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
         cy = 0.0
         cz = 0.0
         vmax = ci
+        rmin = hi
         for k in range(nnb[i]):
             j = nbr[i, k]
             dx = _wrap(xi - pos[j, 0], bx)
@@ -154,6 +160,8 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
                 cx += mj * (wy * dz - wz * dy) * dwdr_r
                 cy += mj * (wz * dx - wx * dz) * dwdr_r
                 cz += mj * (wx * dy - wy * dx) * dwdr_r
+            if not SELF_TERM:
+                rmin = min(rmin, r)
             approach = -vr / max(r, 1e-300) if vr < 0.0 else 0.0
             vmax = max(vmax, cij * math.sqrt(1.0 + eta) + approach)
         acc[i, 0] = ax
@@ -168,3 +176,4 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
             curlv[i, 1] = -cy / rhoi
             curlv[i, 2] = -cz / rhoi
         vsig[i] = vmax
+        hdt[i] = max(rmin, qmin * hi)
