@@ -21,6 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from engine.jitopts import STRICT_FP
+
 ENGINE_DIR = Path(__file__).resolve().parent
 HEADER = re.compile(r"# <variant-header>\n.*?# </variant-header>\n", re.S)
 _loaded: dict[str, object] = {}
@@ -30,10 +32,10 @@ def variant_dir() -> Path:
     """Where generated modules live: $LMCB_VARIANT_DIR, else beside numba's cache."""
     env = os.environ.get("LMCB_VARIANT_DIR")
     if env:
-        return Path(env)
+        return Path(env).resolve()
     numba_cache = os.environ.get("NUMBA_CACHE_DIR")
     if numba_cache:
-        return Path(numba_cache) / "lmcb_variants"
+        return (Path(numba_cache) / "lmcb_variants").resolve()
     return Path.home() / ".cache" / "lmcb" / "variants"
 
 
@@ -80,7 +82,8 @@ def load_variant(template: str, constants: dict):
     if not HEADER.search(source):
         raise ValueError(f"{source_path} has no variant header block")
     header = render_header(constants)
-    key = hashlib.sha256((template + header + engine_source_hash()).encode()).hexdigest()[:20]
+    fp_mode = "strict" if STRICT_FP else "fast"
+    key = hashlib.sha256((template + header + fp_mode + engine_source_hash()).encode()).hexdigest()[:20]
     name = f"lmcb_{template.rsplit('.', 1)[1]}_{key}"
     if name in _loaded:
         return _loaded[name]

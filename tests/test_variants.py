@@ -1,0 +1,95 @@
+"""Compile-time specialisation: each scene's effects give their own generated, cached module,
+and an effect that is off is absent from it (SPEC §9, user demand 3)."""
+import subprocess
+import sys
+
+import numpy as np
+
+from engine.particles import Particles
+from engine.scheme import Physics, Scheme
+from engine.variants import load_variant, variant_dir
+
+from conftest import ROOT
+
+
+def _lattice_particles(n_side=8):
+    g = (np.arange(n_side) + 0.5) / n_side
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    rng = np.random.default_rng(0)
+    vel = rng.normal(scale=0.3, size=pos.shape)  # approaching pairs everywhere: AV is active
+    p = Particles(pos.shape[0])
+    p.add(pos, vel, 1.0 / pos.shape[0], 1.3 / n_side, 1.0, 1.0)
+    p.vpred[: p.n] = p.vel[: p.n]
+    p.epred[: p.n] = p.eint[: p.n]
+    return p
+
+
+def test_variants_differ_by_constants_and_are_files():
+    on = Physics(dissipation="av").variant_constants()
+    off = Physics(dissipation="none").variant_constants()
+    mod_on = load_variant("engine.step_loops", on)
+    mod_off = load_variant("engine.step_loops", off)
+    assert mod_on is not mod_off
+    assert mod_on.DISSIPATION == 1 and mod_off.DISSIPATION == 0
+    assert mod_on.__file__.startswith(str(variant_dir()))
+    assert load_variant("engine.step_loops", dict(on)) is mod_on  # same key, same module
+
+
+def test_dissipation_off_runs_no_av_code():
+    """Counters compiled in only under COUNT_EFFECTS: the off variant never reaches the AV term."""
+    counts = {}
+    for diss in ("av", "none"):
+        p = _lattice_particles()
+        scheme = Scheme(Physics(dissipation=diss, count_effects=True), capacity=p.capacity)
+        scheme.derivatives(p)
+        counts[diss] = int(scheme.counters[: p.n, 0].sum())
+    assert counts["av"] > 0
+    assert counts["none"] == 0
+
+
+_ZERO_VS_OFF = """
+import sys
+import numpy as np
+sys.path.insert(0, "tests")
+from test_variants import _lattice_particles
+from engine.scheme import Physics, Scheme
+out = {}
+for diss, alpha, beta in (("av", 0.0, 0.0), ("none", 1.0, 2.0)):
+    p = _lattice_particles()
+    Scheme(Physics(dissipation=diss, alpha=alpha, beta=beta), capacity=p.capacity).derivatives(p)
+    order = np.argsort(p.ids[: p.n])
+    out[diss] = np.concatenate([p.acc[: p.n][order].ravel(), p.deint[: p.n][order]])
+print(int(np.array_equal(out["av"], out["none"])), float(np.abs(out["av"] - out["none"]).max()))
+"""
+
+
+def test_zero_coefficients_equal_the_off_variant_bit_for_bit(tmp_path):
+    """alpha = beta = 0 with `av` gives exactly the accelerations and heating of `none`.
+
+    Compiled IEEE-strict (LMCB_STRICT_FP=1, own cache): with fast-math the compiler may
+    reassociate the two variants' sums differently, which moves the last bit (measured:
+    <= 2e-15 relative) without any AV being computed.
+    """
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "strict"), "LMCB_STRICT_FP": "1", "PATH": "/usr/bin:/bin"}
+    res = subprocess.run([sys.executable, "-c", _ZERO_VS_OFF], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stderr
+    identical, diff = res.stdout.split()
+    assert identical == "1", f"max difference {diff}"
+
+
+def test_second_process_loads_the_variant_from_cache(tmp_path):
+    """A fresh process compiles nothing for a variant already on disk (numba cache=True works)."""
+    code = ("import time; t = time.perf_counter();"
+            "import numpy as np; from engine.scheme import Physics, Scheme;"
+            "import sys; sys.path.insert(0, 'tests'); from test_variants import _lattice_particles;"
+            "p = _lattice_particles(); Scheme(Physics(dim=3, kernel='wendland_c2'), capacity=p.capacity).derivatives(p);"
+            "print(time.perf_counter() - t)")
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PATH": "/usr/bin:/bin"}
+    first = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+                                 check=True).stdout)
+    second = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+                                  check=True).stdout)
+    # Compiling the step costs seconds; loading it from the cache a fraction of that.
+    assert second < 0.5 * first, (first, second)
