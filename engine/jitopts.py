@@ -14,4 +14,4 @@ strict builds (the tests do).
 import os
 
 STRICT_FP = os.environ.get("LMCB_STRICT_FP", "0") == "1"
-FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "nsz", "afn"}
+FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "nsz", "afn", "nnan"}

@@ -38,7 +38,7 @@ SPHERE_SURFACE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}
 
 
 # --- profiles (unnormalised), one pair (f, df/dq) per kernel and dimension -------------
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def cubic_f(q):
     """B-spline M4 profile (A.22)."""
     if q < 1.0:
@@ -49,7 +49,7 @@ def cubic_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def cubic_df(q):
     """d/dq of the B-spline profile (A.22)."""
     if q < 1.0:
@@ -60,7 +60,7 @@ def cubic_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def wendland_c2_f(q):
     """Wendland C2 profile (1 - q)^4 (1 + 4q), 2D and 3D (A.23)."""
     if q < 1.0:
@@ -69,7 +69,7 @@ def wendland_c2_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def wendland_c2_df(q):
     """d/dq (1 - q)^4 (1 + 4q) = -20 q (1 - q)^3 (A.23)."""
     if q < 1.0:
@@ -78,7 +78,7 @@ def wendland_c2_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def wendland_c2_1d_f(q):
     """Wendland C2 profile of 1D, (1 - q)^3 (1 + 3q) (A.23)."""
     if q < 1.0:
@@ -87,7 +87,7 @@ def wendland_c2_1d_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def wendland_c2_1d_df(q):
     """d/dq (1 - q)^3 (1 + 3q) = -12 q (1 - q)^2 (A.23)."""
     if q < 1.0:
@@ -96,7 +96,7 @@ def wendland_c2_1d_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def fulk_quinn_f(q):
     """Fulk & Quinn profile (2 - q)^4 (1 + 2q), 2D and 3D (A.24)."""
     if q < 2.0:
@@ -105,7 +105,7 @@ def fulk_quinn_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def fulk_quinn_df(q):
     """d/dq (2 - q)^4 (1 + 2q) = -10 q (2 - q)^3 (A.24)."""
     if q < 2.0:
@@ -114,7 +114,7 @@ def fulk_quinn_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def fulk_quinn_1d_f(q):
     """Fulk & Quinn profile of 1D, (2 - q)^3 (1 + 1.5q) (A.24)."""
     if q < 2.0:
@@ -123,7 +123,7 @@ def fulk_quinn_1d_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def fulk_quinn_1d_df(q):
     """d/dq (2 - q)^3 (1 + 1.5q) = -6 q (2 - q)^2 (A.24)."""
     if q < 2.0:
@@ -132,7 +132,7 @@ def fulk_quinn_1d_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def gauss_f(q):
     """Gaussian profile exp(-q^2) (A.25), truncated at 3 (the registry's support)."""
     if q < 3.0:
@@ -140,7 +140,7 @@ def gauss_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def gauss_df(q):
     """d/dq exp(-q^2) (A.25)."""
     if q < 3.0:
@@ -148,7 +148,7 @@ def gauss_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_1d_f(q):
     """Werf of 1D, exp(-q^2) (A.26 two-sided), truncated at 4."""
     if q < 4.0:
@@ -156,7 +156,7 @@ def erf_1d_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_1d_df(q):
     """d/dq exp(-q^2)."""
     if q < 4.0:
@@ -164,7 +164,7 @@ def erf_1d_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_2d_f(q):
     """Werf of 2D, exp(-q^2)/q (A.26): the radial weight 2 pi r W is Gaussian."""
     if q < 4.0:
@@ -172,7 +172,7 @@ def erf_2d_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_2d_df(q):
     """d/dq exp(-q^2)/q = -exp(-q^2) (1/q^2 + 2)."""
     if q < 4.0:
@@ -180,7 +180,7 @@ def erf_2d_df(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_3d_f(q):
     """Werf of 3D, exp(-q^2)/q^2 (A.26): the radial weight 4 pi r^2 W is Gaussian."""
     if q < 4.0:
@@ -188,7 +188,7 @@ def erf_3d_f(q):
     return 0.0
 
 
-@njit(cache=True, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def erf_3d_df(q):
     """d/dq exp(-q^2)/q^2 = -2 exp(-q^2) (1 + q^2)/q^3."""
     if q < 4.0:

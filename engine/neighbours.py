@@ -124,6 +124,8 @@ def gather_neighbours(pos, h, n, support, hmax, lo, cell_size, ncell, periodic, 
     """
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     cap = nbr.shape[1]
+    last = cap - 1
+    half_support = 0.5 * support
     inv = 1.0 / cell_size
     total = 0
     largest = 0
@@ -145,6 +147,7 @@ def gather_neighbours(pos, h, n, support, hmax, lo, cell_size, ncell, periodic, 
         if nz == 1:
             sz = 0
         count = 0
+        slot = 0
         for ox in range(cx - sx, cx + sx + 1):
             shx = 0.0
             gx = ox
@@ -190,12 +193,13 @@ def gather_neighbours(pos, h, n, support, hmax, lo, cell_size, ncell, periodic, 
                         dx = xs - pos[j, 0]
                         dy = ys - pos[j, 1]
                         dz = zs - pos[j, 2]
-                        rmax = support * 0.5 * (hi + h[j])
-                        inside = (dx * dx + dy * dy + dz * dz < rmax * rmax) and j != i
-                        if inside:
-                            if count < cap:
-                                nbr[i, count] = j
-                            count += 1
+                        rmax = half_support * (hi + h[j])
+                        inside = (dx * dx + dy * dy + dz * dz < rmax * rmax) & (j != i)
+                        # Branch-free compaction (as in ../shared/bench): always store, advance
+                        # only for a neighbour; past the stride keep overwriting the last slot.
+                        nbr[i, slot] = j
+                        count += inside
+                        slot = count if count < last else last
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)
@@ -289,7 +293,7 @@ class NeighbourList:
         while True:
             total, largest = gather_neighbours(pos, h, n, self.support, hmax, g.lo, g.cell_size, g.ncell,
                                                g.periodic, g.box, g_bins, self.nbr, self.nnb)
-            if largest <= self.nbr.shape[1]:
+            if largest < self.nbr.shape[1]:  # the last slot is the compaction scratch
                 break
             # Grow with head-room so that a slowly densifying flow does not search twice each step.
             self.nbr = np.zeros((self.nbr.shape[0], int(largest * 1.25) + 8), dtype=np.int32)

@@ -23,6 +23,7 @@ FIELDS = {
     "epred": (np.float64, 1, "predicted specific thermal energy [eps0]"),
     "pres": (np.float64, 1, "pressure p [p0]"),
     "cs": (np.float64, 1, "sound speed c_s [v0]"),
+    "prho2": (np.float64, 1, "p / rho^2, the pair loops' pressure factor [p0 / rho0^2]"),
     "acc": (np.float64, 3, "acceleration dv/dt [v0/t0]"),
     "deint": (np.float64, 1, "d eps/dt [eps0/t0]"),
     "drho": (np.float64, 1, "d rho/dt from continuity (A.9) [rho0/t0]"),

@@ -167,6 +167,6 @@ class Scheme:
         if not ph.continuity:
             self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho)
         ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
-        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, nbr, nnb, n, self.box, self.qmin,
+        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, p.prho2, nbr, nnb, n, self.box, self.qmin,
                           ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv, p.curlv, p.vsig,
                           p.hdt, self.counters)

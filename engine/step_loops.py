@@ -18,6 +18,7 @@ Lanzafame (2024), Eqs. A.8-A.10, B.1-B.4; SPEC §3-4.
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from engine.jitopts import FASTMATH
@@ -41,19 +42,69 @@ COUNT_EFFECTS = False
 # </variant-header>
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def _wrap(d, box):
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _wrap(d, box, inv_box):
     """Minimum-image separation along one axis (compiled away when not periodic)."""
-    if PERIODIC and box > 0.0:
-        return d - box * math.floor(d / box + 0.5)
+    if PERIODIC:
+        return d - box * math.floor(d * inv_box + 0.5)
     return d
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
+@njit(cache=True, inline="always")
+def _inverse_box(box):
+    """1/L per axis, 0 for an axis without period (so the wrap leaves it alone)."""
+    return (1.0 / box[0] if box[0] > 0.0 else 0.0, 1.0 / box[1] if box[1] > 0.0 else 0.0,
+            1.0 / box[2] if box[2] > 0.0 else 0.0)
+
+
+# Integer signal-speed accumulation: resolution and cap in units of the particle's scale.
+SIGNAL_RESOLUTION = 1048576.0  # 2^20
+SIGNAL_CAP = 1.0e12
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _pair_signal(cij, eta, vr, rinv):
+    """Signal speed of a pair: c_ij (1 + eta/2) plus the approach speed."""
+    approach = -vr * rinv if vr < 0.0 else 0.0
+    return cij * (1.0 + 0.5 * eta) + approach
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _signal_units(v, inv_scale):
+    """v in integer units of 2^-20 scale, rounded up (so max never underestimates)."""
+    return np.int64(min(v * inv_scale, SIGNAL_CAP) * SIGNAL_RESOLUTION) + 1
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, qmin, alpha, beta, xi_frac):
+    """Plain max over the neighbours: the fallback when the integer scale saturates."""
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    ci = cs[i]
+    vmax = ci
+    for k in range(nnb[i]):
+        j = nbr[i, k]
+        dx = _wrap(pos[i, 0] - pos[j, 0], bx, ibx)
+        dy = _wrap(pos[i, 1] - pos[j, 1], by, iby)
+        dz = _wrap(pos[i, 2] - pos[j, 2], bz, ibz)
+        r2 = dx * dx + dy * dy + dz * dz
+        rinv = 1.0 / max(math.sqrt(r2), 1e-300)
+        vr = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy + (vel[i, 2] - vel[j, 2]) * dz)
+        hij = h[i] if CONSTANT_H else 0.5 * (h[i] + h[j])
+        cij = 0.5 * (ci + cs[j])
+        eta = 0.0
+        if DISSIPATION == AV:
+            eta = av_eta(vr, r2, hij, cij, alpha, beta, xi_frac)
+        vmax = max(vmax, _pair_signal(cij, eta, vr, rinv))
+    return vmax
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
 def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
     """Density by summation, rho_i = sum_j m_j W(r_ij, h_ij) (A.8), self term included
     when the kernel has a finite one (SPEC §2)."""
     bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
@@ -62,9 +113,9 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
             acc = mass[i] * kernel_f(0.0) / hi**DIM
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx)
-            dy = _wrap(yi - pos[j, 1], by)
-            dz = _wrap(zi - pos[j, 2], bz)
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
             if CONSTANT_H:
                 hinv = 1.0 / hi
@@ -75,12 +126,12 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
         rho[i] = KERNEL_NORM * acc
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH)
-def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
            acc, deint, drho, divv, curlv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
-    Momentum (A.10) and thermal energy (SPEC §3 [decision]) with the dissipative pressure
+    Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure
     p*_i = p_i (1 + eta_ij) of B.2:
 
         dv_i/dt   = - sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) grad_i W_ij
@@ -94,8 +145,15 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
     both conserve energy exactly with this momentum equation, but the symmetric split charges
     half of a hot particle's pdV work to its cold neighbour, whose eps then turns negative in a
     blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
-    The dissipative part is split evenly and heats both particles of an approaching pair. The signal speed of a pair is c_ij sqrt(1 + eta_ij) plus the approach speed,
-    the effective sound speed of the pressure p (1 + eta) seen by an approaching pair.
+    The dissipative part is split evenly and heats both particles of an approaching pair.
+
+    The signal speed of the Courant limit is the largest over the neighbours of
+    c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the
+    pressure p (1 + eta) (c (1 + eta/2) bounds c sqrt(1 + eta)) plus the approach speed.
+    LLVM does not vectorise a floating-point max-reduction, which made this loop 2.7x slower
+    (measured), but it vectorises an integer one: the candidates are accumulated as integer
+    multiples of 2^-20 c_i, rounded up so the result never underestimates (``_signal_units``);
+    a candidate too large for that scale falls back to an exact second pass.
 
     ``hdt`` is the length the time-step limits use: h_i, or, for a kernel that diverges at
     r = 0 (Werf), the nearest neighbour's distance when it is closer (floored at q_min h_i):
@@ -103,13 +161,16 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
     its separation.
     """
     bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    # p/rho^2 once per particle rather than once per pair.
+    for i in prange(n):
+        prho2[i] = pres[i] / (rho[i] * rho[i])
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
-        rhoi = rho[i]
         ci = cs[i]
-        pri = pres[i] / (rhoi * rhoi)
+        pri = prho2[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -118,13 +179,15 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
         cx = 0.0
         cy = 0.0
         cz = 0.0
-        vmax = ci
         rmin = hi
+        scale = ci if ci > 0.0 else 1.0
+        inv_scale = 1.0 / scale
+        vunits = _signal_units(ci, inv_scale)
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx)
-            dy = _wrap(yi - pos[j, 1], by)
-            dz = _wrap(zi - pos[j, 2], bz)
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
             r2 = dx * dx + dy * dy + dz * dz
             r = math.sqrt(r2)
             if CONSTANT_H:
@@ -133,21 +196,21 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
                 hij = 0.5 * (hi + h[j])
             hinv = 1.0 / hij
             q = max(r * hinv, qmin)
-            # dW/dr / r; coincident particles (r = 0) get no force, not 0/0.
-            dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            # Coincident particles (r = 0) get no force, not 0/0.
+            rinv = 1.0 / max(r, 1e-300)
+            dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) * rinv  # (dW/dr) / r
             wx = vxi - vel[j, 0]
             wy = vyi - vel[j, 1]
             wz = vzi - vel[j, 2]
             vr = wx * dx + wy * dy + wz * dz
             mj = mass[j]
-            rhoj = rho[j]
             cij = 0.5 * (ci + cs[j])
             eta = 0.0
             if DISSIPATION == AV:
                 eta = av_eta(vr, r2, hij, cij, alpha, beta, xi_frac)
                 if COUNT_EFFECTS:
                     counters[i, 0] += 1
-            prj = pres[j] / (rhoj * rhoj)
+            prj = prho2[j]
             f = mj * (pri + prj) * (1.0 + eta) * dwdr_r
             ax -= f * dx
             ay -= f * dy
@@ -162,18 +225,22 @@ def forces(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, alpha, beta
                 cz += mj * (wx * dy - wy * dx) * dwdr_r
             if not SELF_TERM:
                 rmin = min(rmin, r)
-            approach = -vr / max(r, 1e-300) if vr < 0.0 else 0.0
-            vmax = max(vmax, cij * math.sqrt(1.0 + eta) + approach)
+            vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv), inv_scale))
+        rhoi = rho[i]
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
         deint[i] = de
         if CONTINUITY:
             drho[i] = dv
-        divv[i] = -dv / rhoi
+        div = -dv / rhoi
+        divv[i] = div
         if CURL:
             curlv[i, 0] = -cx / rhoi
             curlv[i, 1] = -cy / rhoi
             curlv[i, 2] = -cz / rhoi
-        vsig[i] = vmax
+        if vunits > np.int64(SIGNAL_CAP * SIGNAL_RESOLUTION):
+            vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, qmin, alpha, beta, xi_frac)
+        else:
+            vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
         hdt[i] = max(rmin, qmin * hi)

@@ -8,7 +8,7 @@ from numba import njit
 from engine.jitopts import FASTMATH
 
 
-@njit(cache=True, fastmath=FASTMATH, inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def av_eta(vr, r2, hij, cij, alpha, beta, xi_frac):
     """Monaghan's artificial viscosity in the paper's pressure form (B.2-B.4).
 
