@@ -5,6 +5,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
+# Snakemake rules call `lmcb`, so the venv's bin goes first on PATH.
+export PATH := $(CURDIR)/$(BIN):$(PATH)
+CORES ?= 2
 
 .PHONY: venv reproduce test test-slow bench clean
 
@@ -17,7 +20,8 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 reproduce: $(STAMP)
-	$(BIN)/lmcb verify --out results/verification
+	$(BIN)/snakemake reproduce_all --cores $(CORES)
+	@echo "figures and tables: results/kernels/ (Table A.1, Figs. A.40/A.41), results/verification/ (Sod, Sedov, summary.md)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

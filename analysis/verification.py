@@ -1,9 +1,9 @@
 """Verification of the engine against known answers: Sod, Sedov-Taylor and the kernel products.
 
-``run_verification(out)`` is the project's main job until the pipeline exists: it runs the
-verification scenes (Sod at three resolutions for gamma = 1.4 and 5/3, Sedov-Taylor in 3D),
-compares them with the exact solutions of ``analysis.exact``, writes figures and a summary
-table, and regenerates Table A.1 and Figs. A.40/A.41.
+``run_verification(out)`` runs the verification scenes (Sod at three resolutions for
+gamma = 1.4 and 5/3, Sedov-Taylor in 3D), compares them with the exact solutions of
+``analysis.exact`` and writes figures and a summary table (Table A.1 and Figs. A.40/A.41
+come from ``analysis.kernel_products``).
 
 Measures
 --------
@@ -157,8 +157,6 @@ def _save(fig, path: Path) -> None:
 
 def run_verification(out, quick: bool = False) -> dict:
     """Run every verification scene into ``out`` and write figures plus ``summary.json``/``.md``."""
-    from analysis.kernel_products import write_kernel_figures, write_table_a1
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"sod": [], "sedov": None}
@@ -184,12 +182,9 @@ def run_verification(out, quick: bool = False) -> dict:
     _plot_sedov(shock, out / "sedov.png")
     summary["sedov"] = {k: v for k, v in shock.items() if not k.startswith("profile")}
     summary["sedov"].update(status=record["status"], wall_s=record["wall_s"])
-    kernels_dir = out / "kernels"
-    write_table_a1(kernels_dir)
-    write_kernel_figures(kernels_dir)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (out / "summary.md").write_text(_markdown(summary))
-    print(f"verification written to {out}: sod.png, sedov.png, kernels/ (Table A.1, Figs. A.40/A.41), summary.md")
+    print(f"verification written to {out}: sod.png, sedov.png, summary.md")
     print(_markdown(summary))
     return summary
 

@@ -53,7 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.h5")
     run.set_defaults(func=_cmd_run)
 
-    verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov, kernels)")
+    verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")
     verify.add_argument("--quick", action="store_true", help="lowest resolutions only")
     verify.set_defaults(func=_cmd_verify)

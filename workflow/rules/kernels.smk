@@ -1,0 +1,35 @@
+# Kernel products of the paper (App. A.2): Table A.1 and Figs. A.40/A.41, from engine.kernels.
+
+KERNEL_OUT = "results/kernels"
+
+
+rule kernel_products:
+    output:
+        table_csv=f"{KERNEL_OUT}/table_A1.csv",
+        table_md=f"{KERNEL_OUT}/table_A1.md",
+        fig40=f"{KERNEL_OUT}/figA40.png",
+        fig40_nc=f"{KERNEL_OUT}/figA40.nc",
+        fig41=f"{KERNEL_OUT}/figA41.png",
+        fig41_nc=f"{KERNEL_OUT}/figA41.nc",
+    log:
+        f"{KERNEL_OUT}/logs/kernel_products.log",
+    shell:
+        "lmcb kernels --out {KERNEL_OUT} > {log} 2>&1"
+
+
+rule tableA1:
+    input:
+        rules.kernel_products.output.table_csv,
+        rules.kernel_products.output.table_md,
+
+
+rule figA40:
+    input:
+        rules.kernel_products.output.fig40,
+        rules.kernel_products.output.fig40_nc,
+
+
+rule figA41:
+    input:
+        rules.kernel_products.output.fig41,
+        rules.kernel_products.output.fig41_nc,
