@@ -18,7 +18,7 @@ FIELDS = {
     "mass": (np.float64, 1, "particle mass m [M0]"),
     "h": (np.float64, 1, "smoothing length h [r0]"),
     "rho": (np.float64, 1, "mass density rho [rho0]"),
-    "rhopred": (np.float64, 1, "predicted density (continuity-density runs) [rho0]"),
+    "rhopred": (np.float64, 1, "predicted density (continuity-density runs only) [rho0]"),
     "eint": (np.float64, 1, "specific thermal energy eps; during a step the half-step value [eps0]"),
     "epred": (np.float64, 1, "predicted specific thermal energy [eps0]"),
     "pres": (np.float64, 1, "pressure p [p0]"),
@@ -26,30 +26,46 @@ FIELDS = {
     "prho2": (np.float64, 1, "p / rho^2, the pair loops' pressure factor [p0 / rho0^2]"),
     "acc": (np.float64, 3, "acceleration dv/dt [v0/t0]"),
     "deint": (np.float64, 1, "d eps/dt [eps0/t0]"),
-    "drho": (np.float64, 1, "d rho/dt from continuity (A.9) [rho0/t0]"),
+    "drho": (np.float64, 1, "d rho/dt from continuity (A.9; continuity-density runs only) [rho0/t0]"),
     "divv": (np.float64, 1, "velocity divergence [1/t0]"),
-    "curlv": (np.float64, 3, "velocity curl [1/t0]"),
+    "curlv": (np.float64, 3, "velocity curl (runs that need it only) [1/t0]"),
     "vsig": (np.float64, 1, "largest signal speed over the neighbours [v0]"),
     "hdt": (np.float64, 1, "length of the time-step limits: h, or a closer neighbour's distance for Werf [r0]"),
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
 }
+#: Fields that exist only when an effect needs them: field -> the effect's name. An effect
+#: that is off leaves them as empty placeholders (the compiled loops never touch them).
+OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl"}
 
 
 class Particles:
-    """Live particle arrays ``self.<field>[:n]`` with room for ``capacity`` particles."""
+    """Live particle arrays ``self.<field>[:n]`` with room for ``capacity`` particles.
 
-    def __init__(self, capacity: int):
+    Parameters
+    ----------
+    capacity : int
+        Rows to allocate (grown by doubling when particles are added beyond it).
+    effects : iterable of str
+        Effects that are on (``continuity``, ``curl``, ...); the optional fields of the
+        others are zero-length placeholders, so an effect that is off allocates nothing.
+    """
+
+    def __init__(self, capacity: int, effects=("continuity", "curl")):
         self.n = 0
         self.capacity = 0
         self.next_id = 0
+        self.effects = frozenset(effects)
+        self.fields = [name for name in FIELDS
+                       if name not in OPTIONAL_FIELDS or OPTIONAL_FIELDS[name] in self.effects]
         self._grow(max(int(capacity), 1))
 
     def _grow(self, capacity: int) -> None:
         for name, (dtype, comps, _) in FIELDS.items():
-            shape = (capacity,) if comps == 1 else (capacity, comps)
+            rows = capacity if name in self.fields else 0
+            shape = (rows,) if comps == 1 else (rows, comps)
             new = np.zeros(shape, dtype=dtype)
             old = getattr(self, name, None)
-            if old is not None:
+            if old is not None and rows:
                 new[: self.n] = old[: self.n]
             setattr(self, name, new)
         # Scratch rows for permutations: kept, so the step loop allocates nothing.
@@ -74,7 +90,8 @@ class Particles:
         self.mass[s] = mass
         self.h[s] = h
         self.rho[s] = rho
-        self.rhopred[s] = self.rho[s]
+        if "rhopred" in self.fields:
+            self.rhopred[s] = self.rho[s]
         self.eint[s] = eint
         self.epred[s] = self.eint[s]
         ids = np.arange(self.next_id, self.next_id + k, dtype=np.int64)
@@ -90,7 +107,8 @@ class Particles:
     def permute(self, order: np.ndarray) -> None:
         """Reorder the live particles: new row k holds old row ``order[k]``."""
         scratch1, scratch3, scratch_i = self._scratch1, self._scratch3, self._scratch_i
-        for name, (dtype, comps, _) in FIELDS.items():
+        for name in self.fields:
+            dtype, comps, _ = FIELDS[name]
             arr = getattr(self, name)
             if comps == 3:
                 _gather3(arr, order, scratch3)
@@ -101,7 +119,7 @@ class Particles:
 
     def state_arrays(self) -> dict:
         """Copies of the live arrays that define the state (for checkpoints and tests)."""
-        return {name: getattr(self, name)[: self.n].copy() for name in FIELDS}
+        return {name: getattr(self, name)[: self.n].copy() for name in self.fields}
 
 
 @njit(parallel=True, cache=True)

@@ -27,7 +27,7 @@ import numpy as np
 from engine import scene as scene_mod
 from engine.health import HealthError
 from engine.ics import make_initial_conditions
-from engine.particles import FIELDS, Particles
+from engine.particles import Particles
 from engine.provenance import code_version
 from engine.scheme import Physics
 from engine.simulation import Simulation
@@ -57,10 +57,10 @@ def physics_from_scene(scene: dict) -> Physics:
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"])
 
 
-def particles_from_scene(scene: dict) -> Particles:
+def particles_from_scene(scene: dict, physics: Physics) -> Particles:
     arrays = make_initial_conditions(scene["initial_conditions"], scene["dimension"], scene["physics"]["gamma"])
     n = arrays["pos"].shape[0]
-    p = Particles(n)
+    p = Particles(n, effects=physics.effects())
     p.add(arrays["pos"], arrays["vel"], arrays["mass"], arrays["h"], arrays["rho"], arrays["eint"])
     return p
 
@@ -109,7 +109,7 @@ class Run:
         path = self.out / CHECKPOINT
         tmp = self.out / f".{CHECKPOINT}.tmp-{os.getpid()}"
         with h5py.File(tmp, "w") as f:
-            for name in FIELDS:
+            for name in sim.p.fields:
                 f.create_dataset(name, data=getattr(sim.p, name)[: sim.p.n])
             f.attrs.update({"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
                             "next_id": sim.p.next_id, "next_snapshot": next_snapshot, "yaml": self.scene_yaml,
@@ -129,7 +129,7 @@ class Run:
                 if n > p.capacity:
                     p._grow(n)
                 p.n = n
-                for name in FIELDS:
+                for name in p.fields:
                     getattr(p, name)[:n] = f[name][...]
                 sim.t = float(f.attrs["t"])
                 sim.step_count = int(f.attrs["step"])
@@ -149,10 +149,11 @@ class Run:
         sim = None
         try:
             t_compile = time.perf_counter()
-            particles = particles_from_scene(self.scene)
+            physics = physics_from_scene(self.scene)
+            particles = particles_from_scene(self.scene, physics)
             tcfg = self.scene["time"]
             ocfg = self.scene["output"]
-            sim = Simulation(physics_from_scene(self.scene), particles, t0=tcfg["t_start"],
+            sim = Simulation(physics, particles, t0=tcfg["t_start"],
                              dt_max=min(ocfg["dt_snapshot"], ocfg["dt_rates"]))
             self.record["compile_s"] = time.perf_counter() - t_compile
             self._e0 = sim.totals()["energy"]

@@ -121,6 +121,15 @@ class Physics:
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def effects(self) -> frozenset:
+        """Names of the optional effects that are on (they decide which arrays exist)."""
+        on = set()
+        if self.continuity:
+            on.add("continuity")
+        if self.curl:
+            on.add("curl")
+        return frozenset(on)
+
 
 def _require(ok, key, value, allowed):
     if not ok:
@@ -147,7 +156,8 @@ class Scheme:
         self.box_lo = np.zeros(3)
         self.box_lo[: ph.dim] = np.asarray(ph.box_lo, float)[: ph.dim]
         self.qmin = 0.0 if ph.kernel_obj.finite_self_term else ph.q_min
-        self.counters = np.zeros((self.capacity, 4), dtype=np.int64)
+        # Instrumentation exists only in builds that count effects (tests).
+        self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
 
     def derivatives(self, p) -> None:
         """Sort, find neighbours, then density (summation runs), EoS and forces.
@@ -161,7 +171,10 @@ class Scheme:
         p.permute(order)
         nbr, nnb = self.neighbours.search(p.pos, p.h, n)
         p.nnb[:n] = nnb[:n]
-        if self.counters.shape[0] < n:
+        missing = self.physics.effects() - p.effects
+        if missing:
+            raise ValueError(f"particle arrays lack the fields of effect(s) {sorted(missing)}")
+        if self.physics.count_effects and self.counters.shape[0] < n:
             self.counters = np.zeros((p.capacity, 4), dtype=np.int64)
         rho = p.rhopred if ph.continuity else p.rho
         if not ph.continuity:

@@ -45,7 +45,8 @@ class Simulation:
         n = p.n
         p.vpred[:n] = p.vel[:n]
         p.epred[:n] = p.eint[:n]
-        p.rhopred[:n] = p.rho[:n]
+        if physics.continuity:
+            p.rhopred[:n] = p.rho[:n]
         self.scheme.derivatives(p)
         self.check_health()
 
