@@ -12,12 +12,13 @@ import sys
 
 
 def _cmd_run(args) -> int:
+    from engine.checkpoint import CheckpointError
     from engine.run import run_scene
     from engine.scene import SceneError
 
     try:
         record = run_scene(args.scene, args.out, overrides=args.set or (), resume=args.resume)
-    except SceneError as exc:
+    except (SceneError, CheckpointError) as exc:
         print(f"lmcb run: {exc}", file=sys.stderr)
         return 2
     print(f"{record['case_id']}: {record['status']} in {record['wall_s']:.1f} s, {record['steps']} steps"

@@ -2,8 +2,11 @@
 
 FASTMATH lets LLVM reassociate floating-point sums, which is what vectorises the neighbour
 reductions (the reference benchmarks gain 2.5-3x from it, ../shared/bench/README.md). It omits
-the ``nnan`` and ``ninf`` flags on purpose: with them LLVM may assume values are finite and
-fold away the NaN and infinity checks that the run's health monitor relies on.
+three flags on purpose: ``nnan`` and ``ninf``, with which LLVM may assume values are finite and
+fold away the NaN and infinity checks the run's health monitor relies on; and ``nsz``, with
+which (together with ``reassoc`` and ``contract``) a freshly compiled variant and the same
+variant loaded from numba's cache round differently in the last bit (measured on numba 0.68),
+which would break bit-for-bit restarts in a new process.
 
 ``LMCB_STRICT_FP=1`` compiles IEEE-strict code instead (no reassociation, no fused
 multiply-add). Two specialisations of the step then round identically wherever they compute
@@ -14,4 +17,4 @@ strict builds (the tests do).
 import os
 
 STRICT_FP = os.environ.get("LMCB_STRICT_FP", "0") == "1"
-FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "nsz", "afn", "nnan"}
+FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "afn"}

@@ -1,15 +1,18 @@
-"""Run one scene to an output directory (SPEC §10): snapshots, rates.csv, record.json, checkpoint.
+"""Run one scene to an output directory (SPEC §10): snapshots, rates.csv, record.json, checkpoints.
 
 Layout of ``DIR``::
 
-    scene.yaml            the resolved scene (what was run)
+    scene.yaml             the resolved scene (what was run)
     snapshots/snap_NNNNN.h5
-    rates.csv             time,n_domain,injected,accreted,lost (cumulative counts)
-    record.json           status, timings, health counters
-    checkpoint.h5         full state at the last snapshot; ``--resume`` continues from it
+    rates.csv              time,n_domain,injected,accreted,lost (cumulative counts)
+    record.json            status, timings, health counters
+    checkpoint.h5          full state (and checkpoint.prev.h5, the one before)
 
 Every file is written atomically (temporary file + rename), so a killed run never leaves a
-half-written file under a final name.
+half-written file under a final name. Checkpoints are written at every snapshot, every
+``output.checkpoint_every_s`` seconds of wall time and when SIGINT or SIGTERM stops the
+run; ``--resume`` continues from the newest valid one and reaches the same final state,
+bit for bit, as a run that was never interrupted.
 """
 from __future__ import annotations
 
@@ -21,25 +24,25 @@ import socket
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 
+from engine import checkpoint
 from engine import scene as scene_mod
 from engine.health import HealthError
 from engine.ics import make_initial_conditions
 from engine.particles import Particles
+from engine.progress import Progress
 from engine.provenance import code_version
 from engine.scheme import Physics
 from engine.simulation import Simulation
-from engine.snapshots import snapshot_path, write_snapshot
+from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
 from engine.units import CODE_UNITS
 
 log = logging.getLogger("lmcb.run")
-CHECKPOINT = "checkpoint.h5"
 
 
 class Interrupted(RuntimeError):
-    """SIGINT or SIGTERM arrived; the run stops at the end of the current step."""
+    """SIGINT or SIGTERM arrived; the run stopped at the end of a step."""
 
 
 def physics_from_scene(scene: dict) -> Physics:
@@ -58,6 +61,7 @@ def physics_from_scene(scene: dict) -> Physics:
 
 
 def particles_from_scene(scene: dict, physics: Physics) -> Particles:
+    """The initial particle set of a resolved scene, with the arrays its effects need."""
     arrays = make_initial_conditions(scene["initial_conditions"], scene["dimension"], scene["physics"]["gamma"])
     n = arrays["pos"].shape[0]
     p = Particles(n, effects=physics.effects())
@@ -71,21 +75,44 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-class Run:
-    """One scene run into ``out``; ``execute()`` returns the record dict."""
+def _jsonable(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
-    def __init__(self, scene: dict, out, resume: bool = False):
+
+class Run:
+    """One scene run into ``out``; ``execute()`` returns the record dict.
+
+    Parameters
+    ----------
+    scene : dict
+        A resolved scene (``engine.scene.load_scene``).
+    out : path
+        Output directory.
+    resume : bool
+        Continue from the newest valid checkpoint in ``out`` (a fresh start when there is none).
+    stop_after_steps : int, optional
+        Stop as if interrupted after this many steps of this invocation (tests of restart).
+    """
+
+    def __init__(self, scene: dict, out, resume: bool = False, stop_after_steps: int | None = None):
         self.scene = scene
         self.out = Path(out)
         self.resume = resume
+        self.stop_after_steps = stop_after_steps
         self.case_id = scene["name"]
         self.version = code_version()
         self.scene_yaml = scene_mod.dump(scene)
         self.record = {"case_id": self.case_id, "config": scene, "status": "running", "error": None,
-                       "t_end": scene["time"]["t_end"], "steps": 0, "particle_steps": 0, "wall_s": 0.0,
-                       "cpu_s": 0.0, "compile_s": 0.0, "code_version": self.version, "host": socket.gethostname(),
-                       "health": {}}
+                       "t_end": scene["time"]["t_end"], "t_reached": None, "steps": 0, "particle_steps": 0,
+                       "wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0, "code_version": self.version,
+                       "host": socket.gethostname(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                       "resumed_from": None, "health": {}}
         self._stop_signal = None
+        self._baseline = None
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
@@ -104,70 +131,69 @@ class Run:
                        dimension=self.scene["dimension"], case_id=self.case_id, code_version=self.version,
                        config_yaml=self.scene_yaml, units=CODE_UNITS, box_size=box)
 
-    def write_checkpoint(self, sim: Simulation, next_snapshot: int, rates_rows: list) -> None:
-        """Full state, written to a temporary file then renamed over the previous checkpoint."""
-        path = self.out / CHECKPOINT
-        tmp = self.out / f".{CHECKPOINT}.tmp-{os.getpid()}"
-        with h5py.File(tmp, "w") as f:
-            for name in sim.p.fields:
-                f.create_dataset(name, data=getattr(sim.p, name)[: sim.p.n])
-            f.attrs.update({"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
-                            "next_id": sim.p.next_id, "next_snapshot": next_snapshot, "yaml": self.scene_yaml,
-                            "energy0": self._e0})
-            f.create_dataset("rates", data=np.asarray(rates_rows, dtype=float).reshape(-1, 5))
-        os.replace(tmp, path)
+    def save_checkpoint(self, sim: Simulation, next_snapshot: int, rates: list) -> None:
+        clock = {"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
+                 "energy0": self._baseline["energy"]}
+        loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
+                "momentum0": self._baseline["momentum"]}
+        checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
+        self._last_checkpoint = time.perf_counter()
 
-    def load_checkpoint(self, sim: Simulation):
-        path = self.out / CHECKPOINT
-        try:
-            with h5py.File(path, "r") as f:
-                if f.attrs["yaml"] != self.scene_yaml:
-                    raise scene_mod.SceneError(
-                        f"--resume: the checkpoint in {self.out} belongs to a different scene configuration")
-                n = f["ids"].shape[0]
-                p = sim.p
-                if n > p.capacity:
-                    p._grow(n)
-                p.n = n
-                for name in p.fields:
-                    getattr(p, name)[:n] = f[name][...]
-                sim.t = float(f.attrs["t"])
-                sim.step_count = int(f.attrs["step"])
-                sim.particle_steps = int(f.attrs["particle_steps"])
-                p.next_id = int(f.attrs["next_id"])
-                self._e0 = float(f.attrs["energy0"])
-                return int(f.attrs["next_snapshot"]), [list(r) for r in f["rates"][...]]
-        except (OSError, KeyError) as exc:
-            raise scene_mod.SceneError(f"--resume: checkpoint {path} is missing or corrupt ({exc})") from None
+    def _clear_previous_outputs(self) -> None:
+        """A fresh start must not mix with files of an earlier run in the same directory."""
+        for path in list_snapshots(self.out):
+            path.unlink()
+        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json"):
+            (self.out / name).unlink(missing_ok=True)
+
+    # -- set-up -----------------------------------------------------------------------------
+    def _start(self):
+        """Simulation and loop state: from the checkpoint (resume) or from the initial conditions."""
+        physics = physics_from_scene(self.scene)
+        if self.resume and checkpoint.exists(self.out):
+            particles = Particles(1, effects=physics.effects())
+            clock, loop, path = checkpoint.load_latest(self.out, particles, self.scene_yaml)
+            sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False)
+            sim.step_count = int(clock["step"])
+            sim.particle_steps = int(clock["particle_steps"])
+            self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
+            self.record["resumed_from"] = str(path.name)
+            log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
+            return sim, int(loop["next_snapshot"]), [list(r) for r in loop["rates"]]
+        if self.resume:
+            log.info("%s: no checkpoint in %s, starting from the initial conditions", self.case_id, self.out)
+        self._clear_previous_outputs()
+        particles = particles_from_scene(self.scene, physics)
+        sim = Simulation(physics, particles, t0=self.scene["time"]["t_start"], dt_max=self._dt_max())
+        totals = sim.totals()
+        self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
+        return sim, 0, []
+
+    def _dt_max(self) -> float:
+        o = self.scene["output"]
+        return min(o["dt_snapshot"], o["dt_rates"])
 
     # -- the run ----------------------------------------------------------------------------
     def execute(self) -> dict:
+        if self.resume and checkpoint.exists(self.out):
+            # Refuse an unusable checkpoint before touching anything in the directory.
+            checkpoint.load_latest(self.out, Particles(1, effects=physics_from_scene(self.scene).effects()),
+                                   self.scene_yaml)
         self.out.mkdir(parents=True, exist_ok=True)
         _atomic_write_text(self.out / "scene.yaml", self.scene_yaml)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         handlers = self._install_signal_handlers()
         sim = None
         try:
-            t_compile = time.perf_counter()
-            physics = physics_from_scene(self.scene)
-            particles = particles_from_scene(self.scene, physics)
-            tcfg = self.scene["time"]
-            ocfg = self.scene["output"]
-            sim = Simulation(physics, particles, t0=tcfg["t_start"],
-                             dt_max=min(ocfg["dt_snapshot"], ocfg["dt_rates"]))
-            self.record["compile_s"] = time.perf_counter() - t_compile
-            self._e0 = sim.totals()["energy"]
-            self._p0 = sim.totals()["momentum"]
-            if self.resume and (self.out / CHECKPOINT).exists():
-                next_snap, rates = self.load_checkpoint(sim)
-                log.info("resumed %s at t = %.6g (step %d)", self.case_id, sim.t, sim.step_count)
-            else:
-                next_snap, rates = 0, []
+            sim, next_snap, rates = self._start()
+            self.record["compile_s"] = time.perf_counter() - wall0
+            self._last_checkpoint = time.perf_counter()
             self._loop(sim, next_snap, rates)
             self.record["status"] = "completed"
         except HealthError as exc:
             self.record.update(status="failed", error=str(exc))
-            log.error("run failed: %s", exc)
+            self.record["health_error"] = {"particle_id": exc.particle_id, "step": exc.step, "quantity": exc.quantity}
+            log.error("%s failed: %s (last good checkpoint kept)", self.case_id, exc)
         except Interrupted as exc:
             self.record.update(status="interrupted", error=str(exc))
             log.warning("%s", exc)
@@ -176,51 +202,55 @@ class Run:
             self.record["wall_s"] = time.perf_counter() - wall0
             self.record["cpu_s"] = time.process_time() - cpu0
             if sim is not None:
-                self.record.update(steps=sim.step_count, particle_steps=sim.particle_steps,
+                self.record.update(steps=sim.step_count, particle_steps=sim.particle_steps, t_reached=sim.t,
                                    health=self._health(sim))
+            self.record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
             self.write_record()
         return self.record
 
+    def _event_times(self):
+        t, o = self.scene["time"], self.scene["output"]
+        t0, t_end = t["t_start"], t["t_end"]
+
+        def grid(dt):
+            k = int(np.ceil((t_end - t0) / dt - 1e-9))
+            return [min(t0 + i * dt, t_end) for i in range(k + 1)]
+
+        return grid(o["dt_snapshot"]), grid(o["dt_rates"])
+
     def _loop(self, sim: Simulation, next_snap: int, rates: list) -> None:
         tcfg, ocfg = self.scene["time"], self.scene["output"]
-        t0, t_end = tcfg["t_start"], tcfg["t_end"]
-        dt_snap, dt_rates = ocfg["dt_snapshot"], ocfg["dt_rates"]
-        n_snap = int(np.ceil((t_end - t0) / dt_snap - 1e-9))
-        snap_times = [min(t0 + k * dt_snap, t_end) for k in range(n_snap + 1)]
-        n_rate = int(np.ceil((t_end - t0) / dt_rates - 1e-9))
-        rate_times = [min(t0 + k * dt_rates, t_end) for k in range(n_rate + 1)]
-        events = sorted(set(snap_times) | set(rate_times))
-        last_log = time.perf_counter()
-        t_wall = time.perf_counter()
-        steps_at_start = sim.particle_steps
-        for t_event in events:
-            if t_event < sim.t - 1e-12 * max(1.0, abs(sim.t)):
-                continue
-            while sim.t < t_event - 1e-12 * max(1.0, abs(t_event)):
-                if sim.step_count >= tcfg["max_steps"]:
-                    raise HealthError(f"time.max_steps = {tcfg['max_steps']} reached at t = {sim.t:.6g} "
-                                      f"(dt = {sim.last_dt:.3g}, limited by {sim.dt_limiter})",
-                                      step=sim.step_count, quantity="steps")
-                dt = min(sim.next_dt(), t_event - sim.t)
-                sim.step(dt)
-                if self._stop_signal:
-                    raise Interrupted(f"{self._stop_signal} received at t = {sim.t:.6g}, step {sim.step_count}; "
-                                      f"rerun with --resume to continue from the last checkpoint")
-                now = time.perf_counter()
-                if now - last_log > ocfg["log_every_s"]:
-                    rate = (sim.particle_steps - steps_at_start) / max(now - t_wall, 1e-9)
-                    frac = (sim.t - t0) / (t_end - t0)
-                    eta = (now - t_wall) * (1 - frac) / max(frac, 1e-12)
-                    log.info("t = %.5g / %.5g  dt = %.3g (%s)  N = %d  %.3g particle-steps/s  ETA %.0f s",
-                             sim.t, t_end, sim.last_dt, sim.dt_limiter, sim.p.n, rate, eta)
-                    last_log = now
-            if t_event in rate_times and (not rates or rates[-1][0] < t_event):
-                rates.append([sim.t, sim.p.n, 0, 0, 0])
-                self._write_rates(rates)
-            if next_snap < len(snap_times) and abs(t_event - snap_times[next_snap]) <= 1e-12 * max(1, abs(t_event)):
-                self.write_snapshot(sim, next_snap)
-                next_snap += 1
-                self.write_checkpoint(sim, next_snap, rates)
+        snap_times, rate_times = self._event_times()
+        rate_set = set(rate_times)
+        progress = Progress(tcfg["t_start"], tcfg["t_end"], ocfg["log_every_s"], self.case_id)
+        steps_here = 0
+        try:
+            for t_event in sorted(set(snap_times) | rate_set):
+                while sim.t < t_event - 1e-12 * max(1.0, abs(t_event)):
+                    if sim.step_count >= tcfg["max_steps"]:
+                        raise HealthError(f"time.max_steps = {tcfg['max_steps']} reached at t = {sim.t:.6g} "
+                                          f"(dt = {sim.last_dt:.3g}, limited by {sim.dt_limiter})",
+                                          step=sim.step_count, quantity="steps")
+                    sim.step(min(sim.next_dt(), t_event - sim.t))
+                    steps_here += 1
+                    progress.update(sim)
+                    if self.stop_after_steps is not None and steps_here >= self.stop_after_steps:
+                        self._stop_signal = self._stop_signal or "stop_after_steps"
+                    if self._stop_signal:
+                        self.save_checkpoint(sim, next_snap, rates)
+                        raise Interrupted(f"{self._stop_signal} received at t = {sim.t:.6g}, step {sim.step_count}; "
+                                          "a checkpoint was written: rerun with --resume to continue")
+                    if time.perf_counter() - self._last_checkpoint > ocfg["checkpoint_every_s"]:
+                        self.save_checkpoint(sim, next_snap, rates)
+                if t_event in rate_set and (not rates or rates[-1][0] < t_event - 1e-12 * max(1.0, abs(t_event))):
+                    rates.append([sim.t, sim.p.n, 0, 0, 0])
+                    self._write_rates(rates)
+                if next_snap < len(snap_times) and abs(t_event - snap_times[next_snap]) <= 1e-12 * max(1, abs(t_event)):
+                    self.write_snapshot(sim, next_snap)
+                    next_snap += 1
+                    self.save_checkpoint(sim, next_snap, rates)
+        finally:
+            progress.close()
 
     def _write_rates(self, rows: list) -> None:
         lines = ["time,n_domain,injected,accreted,lost"]
@@ -232,13 +262,16 @@ class Run:
         n = p.n
         tot = sim.totals()
         scale = float(np.sum(p.mass[:n] * np.linalg.norm(p.vel[:n], axis=1))) or 1.0
-        finite = np.isfinite(p.rho[:n]).all() and np.isfinite(p.eint[:n]).all()
+        finite = bool(np.isfinite(p.rho[:n]).all() and np.isfinite(p.eint[:n]).all()
+                      and np.isfinite(p.pos[:n]).all() and np.isfinite(p.vel[:n]).all())
+        e0 = self._baseline["energy"] if self._baseline else None
         return {
-            "nonfinite_events": 0 if finite else 1,
+            "nonfinite_events": 0 if finite and self.record.get("health_error") is None else 1,
             "min_density": float(p.rho[:n].min()) if n else None,
             "min_internal_energy": float(p.eint[:n].min()) if n else None,
-            "energy_error": abs(tot["energy"] - self._e0) / abs(self._e0) if self._e0 else None,
-            "momentum_error": float(np.linalg.norm(tot["momentum"] - self._p0)) / scale,
+            "energy_error": abs(tot["energy"] - e0) / abs(e0) if e0 else None,
+            "momentum_error": float(np.linalg.norm(tot["momentum"] - self._baseline["momentum"])) / scale
+            if self._baseline else None,
         }
 
     def _install_signal_handlers(self):
@@ -249,7 +282,7 @@ class Run:
         for sig in (signal.SIGINT, signal.SIGTERM):
             try:
                 old[sig] = signal.signal(sig, handler)
-            except ValueError:  # not the main thread (e.g. under a test runner thread)
+            except ValueError:  # not the main thread (e.g. a runner thread)
                 pass
         return old
 
@@ -259,15 +292,7 @@ class Run:
             signal.signal(sig, h)
 
 
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def run_scene(path, out, overrides=(), resume=False) -> dict:
+def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None) -> dict:
     """Load, validate and run a scene file; returns the record."""
     scene = scene_mod.load_scene(path, overrides)
-    return Run(scene, out, resume=resume).execute()
+    return Run(scene, out, resume=resume, stop_after_steps=stop_after_steps).execute()

@@ -96,7 +96,10 @@ SCHEMA = {
                 "dt_rates": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1,
                              "description": "Interval between rows of rates.csv."},
                 "log_every_s": {"type": "number", "exclusiveMinimum": 0.0, "default": 10.0,
-                                "description": "Seconds between progress log lines."},
+                                "description": "Seconds between progress log lines (when not on a terminal)."},
+                "checkpoint_every_s": {"type": "number", "exclusiveMinimum": 0.0, "default": 600.0,
+                                       "description": "Wall-clock seconds between checkpoints (besides those "
+                                                      "written with every snapshot)."},
             },
         },
         "initial_conditions": {

@@ -27,9 +27,13 @@ class Simulation:
         Initial time.
     dt_max : float, optional
         Upper bound on the step (e.g. the output cadence).
+    initialise : bool
+        Evaluate the derivatives of the initial state (False when the state, derivatives
+        included, comes from a checkpoint).
     """
 
-    def __init__(self, physics: Physics, particles: Particles, t0: float = 0.0, dt_max: float = np.inf):
+    def __init__(self, physics: Physics, particles: Particles, t0: float = 0.0, dt_max: float = np.inf,
+                 initialise: bool = True):
         self.physics = physics
         self.p = particles
         self.t = float(t0)
@@ -43,11 +47,12 @@ class Simulation:
         self.dt_limiter = ""
         p = self.p
         n = p.n
-        p.vpred[:n] = p.vel[:n]
-        p.epred[:n] = p.eint[:n]
-        if physics.continuity:
-            p.rhopred[:n] = p.rho[:n]
-        self.scheme.derivatives(p)
+        if initialise:
+            p.vpred[:n] = p.vel[:n]
+            p.epred[:n] = p.eint[:n]
+            if physics.continuity:
+                p.rhopred[:n] = p.rho[:n]
+            self.scheme.derivatives(p)
         self.check_health()
 
     # -- the step -------------------------------------------------------------------------

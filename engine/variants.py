@@ -7,9 +7,9 @@ on-disk cache (``cache=True``) keys a closure or a function passed as an argumen
 objects that change with every process, so such variants recompile in every run (measured:
 docs/design.md); a generated module is an ordinary source file and caches like one.
 
-The module name is a hash of the constants and of the source of every engine module, so
-an edit anywhere in the engine gives new names (numba itself would not notice an edit in a
-called function of another file and would load a stale cache).
+The module name is a hash of the constants and of the source of the modules a variant
+compiles (``COMPILED_SOURCES``), so an edit there gives new names (numba itself would not
+notice an edit in a called function of another file and would load a stale cache).
 """
 from __future__ import annotations
 
@@ -39,10 +39,18 @@ def variant_dir() -> Path:
     return Path.home() / ".cache" / "lmcb" / "variants"
 
 
+#: What a generated variant compiles: the template and everything its header imports.
+COMPILED_SOURCES = ("jitopts.py", "kernels.py", "step_loops.py", "physics")
+
+
 def engine_source_hash() -> str:
-    """Hash of every engine source file (the code a variant depends on)."""
+    """Hash of the engine sources that compiled variants are built from."""
     digest = hashlib.sha256()
-    for path in sorted(ENGINE_DIR.rglob("*.py")):
+    paths = []
+    for entry in COMPILED_SOURCES:
+        target = ENGINE_DIR / entry
+        paths += sorted(target.rglob("*.py")) if target.is_dir() else [target]
+    for path in paths:
         digest.update(path.relative_to(ENGINE_DIR).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()

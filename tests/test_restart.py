@@ -1,0 +1,100 @@
+"""Checkpoint and restart (SPEC §8, §10): an interrupted run resumes to the same state, bit for bit."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from engine import checkpoint
+from engine.run import run_scene
+from engine.snapshots import list_snapshots, read_snapshot
+
+from conftest import ROOT, SCENES
+
+SEDOV_SMALL = [("initial_conditions.n_side", 16), ("time.t_end", 0.02), ("output.dt_snapshot", 0.005),
+               ("output.dt_rates", 0.0025)]
+
+
+def _assert_same_snapshots(a, b):
+    sa, sb = list_snapshots(a), list_snapshots(b)
+    assert [p.name for p in sa] == [p.name for p in sb] and sa
+    for pa, pb in zip(sa, sb):
+        fa, fb = read_snapshot(pa), read_snapshot(pb)
+        assert fa["header"]["Time"] == fb["header"]["Time"]
+        assert fa["header"]["Step"] == fb["header"]["Step"]
+        for name, arr in fa["fields"].items():
+            assert np.array_equal(arr, fb["fields"][name]), f"{pa.name}:{name} differs"
+    assert (a / "rates.csv").read_text() == (b / "rates.csv").read_text()
+
+
+def test_stop_and_resume_is_bit_identical(tmp_path):
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole", overrides=SEDOV_SMALL)
+    assert whole["status"] == "completed"
+    # Stop mid-interval (not at a snapshot), twice, resuming each time.
+    first = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=SEDOV_SMALL, stop_after_steps=7)
+    assert first["status"] == "interrupted" and "--resume" in first["error"]
+    second = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=SEDOV_SMALL, resume=True,
+                       stop_after_steps=11)
+    assert second["status"] == "interrupted" and second["resumed_from"] == "checkpoint.h5"
+    third = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=SEDOV_SMALL, resume=True)
+    assert third["status"] == "completed"
+    assert third["steps"] == whole["steps"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+
+
+def test_sigterm_interrupts_and_resume_completes(tmp_path):
+    out = tmp_path / "run"
+    args = [sys.executable, "-m", "engine.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
+            "--set", "initial_conditions.n_side=20", "--set", "time.t_end=0.03"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while not (out / "snapshots" / "snap_00001.h5").exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() < deadline
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    record = json.loads((out / "record.json").read_text())
+    if record["status"] == "completed":
+        pytest.skip("the run finished before SIGTERM arrived")  # machine faster than the probe
+    assert proc.returncode == 1
+    assert record["status"] == "interrupted" and "SIGTERM" in record["error"]
+    assert checkpoint.exists(out)
+    res = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert json.loads((out / "record.json").read_text())["status"] == "completed"
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole",
+                      overrides=[("initial_conditions.n_side", 20), ("time.t_end", 0.03)])
+    assert whole["status"] == "completed"
+    _assert_same_snapshots(tmp_path / "whole", out)
+
+
+def test_corrupt_checkpoint_falls_back_then_refuses(tmp_path):
+    out = tmp_path / "run"
+    run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=9)
+    assert (out / checkpoint.PREVIOUS).exists()
+    current = out / checkpoint.CURRENT
+    current.write_bytes(current.read_bytes()[: current.stat().st_size // 2])  # truncated
+    resumed = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, resume=True, stop_after_steps=1)
+    assert resumed["resumed_from"] == checkpoint.PREVIOUS
+    # Both corrupt: a clear error and nothing in the directory touched.
+    for name in (checkpoint.CURRENT, checkpoint.PREVIOUS):
+        (out / name).write_bytes(b"not an HDF5 file")
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    res = subprocess.run([sys.executable, "-m", "engine.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
+                          "--resume"] + [f"--set={k}={v}" for k, v in SEDOV_SMALL],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2
+    assert "no usable checkpoint" in res.stderr and "corrupt" in res.stderr
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+
+
+def test_resume_refuses_a_checkpoint_of_another_scene(tmp_path):
+    out = tmp_path / "run"
+    run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=3)
+    with pytest.raises(checkpoint.CheckpointError, match="different scene"):
+        run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL + [("physics.av.alpha", 0.5)], resume=True)
