@@ -51,8 +51,6 @@ IC_SCHEMAS = {
                      "description": "h / lattice spacing (constant h)."},
         "r_inject": {"type": "number", "exclusiveMinimum": 0.0, "default": 2.0,
                      "description": "Radius of the energy deposit, in units of h (kernel-weighted)."},
-        "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,
-                  "description": "Adiabatic index used to convert pressure to energy (must match physics.gamma)."},
     }, "Sedov-Taylor point blast in a uniform periodic cube (3D lattice centred on the origin)."),
     "blob": _schema({
         "n": {"type": "integer", "minimum": 8, "default": 2000, "description": "Number of particles."},
@@ -151,7 +149,9 @@ def blob(ic: dict, dim: int, gamma: float) -> dict:
 
 
 GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob}
-assert set(GENERATORS) == set(IC_SCHEMAS)
+#: Dimensions each generator supports (checked when a scene is validated).
+IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3)}
+assert set(GENERATORS) == set(IC_SCHEMAS) == set(IC_DIMENSIONS)
 
 
 def make_initial_conditions(ic: dict, dim: int, gamma: float) -> dict:

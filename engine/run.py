@@ -61,8 +61,28 @@ def physics_from_scene(scene: dict) -> Physics:
 
 
 def particles_from_scene(scene: dict, physics: Physics) -> Particles:
-    """The initial particle set of a resolved scene, with the arrays its effects need."""
-    arrays = make_initial_conditions(scene["initial_conditions"], scene["dimension"], scene["physics"]["gamma"])
+    """The initial particle set of a resolved scene, with the arrays its effects need.
+
+    Raises ``SceneError`` when the initial conditions cannot be built or do not fit the
+    scene (particles outside the periodic box, non-positive h, density or energy).
+    """
+    try:
+        arrays = make_initial_conditions(scene["initial_conditions"], scene["dimension"], scene["physics"]["gamma"])
+    except ValueError as exc:
+        raise scene_mod.SceneError(f"initial_conditions: {exc}") from None
+    dim = scene["dimension"]
+    b = scene["boundaries"]
+    if b["periodic"]:
+        lo, hi = np.asarray(b["box_lo"][:dim]), np.asarray(b["box_hi"][:dim])
+        x = arrays["pos"][:, :dim]
+        if np.any(x < lo) or np.any(x >= hi):
+            raise scene_mod.SceneError(
+                f"initial_conditions: particles lie outside the periodic box [{lo.tolist()}, {hi.tolist()}) "
+                f"(they span [{x.min(axis=0).tolist()}, {x.max(axis=0).tolist()}]); set boundaries.box_lo/box_hi "
+                "to the initial conditions' domain")
+    for key in ("h", "rho", "eint", "mass"):
+        if not np.all(np.asarray(arrays[key]) > 0.0):
+            raise scene_mod.SceneError(f"initial_conditions: {key} must be positive for every particle")
     n = arrays["pos"].shape[0]
     p = Particles(n, effects=physics.effects())
     p.add(arrays["pos"], arrays["vel"], arrays["mass"], arrays["h"], arrays["rho"], arrays["eint"])
@@ -113,6 +133,7 @@ class Run:
                        "resumed_from": None, "health": {}}
         self._stop_signal = None
         self._baseline = None
+        self._initial = None
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
@@ -163,7 +184,7 @@ class Run:
         if self.resume:
             log.info("%s: no checkpoint in %s, starting from the initial conditions", self.case_id, self.out)
         self._clear_previous_outputs()
-        particles = particles_from_scene(self.scene, physics)
+        particles = self._initial if self._initial is not None else particles_from_scene(self.scene, physics)
         sim = Simulation(physics, particles, t0=self.scene["time"]["t_start"], dt_max=self._dt_max())
         totals = sim.totals()
         self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
@@ -174,11 +195,19 @@ class Run:
         return min(o["dt_snapshot"], o["dt_rates"])
 
     # -- the run ----------------------------------------------------------------------------
-    def execute(self) -> dict:
+    def validate(self) -> None:
+        """Refuse a run that cannot start before anything in the directory is touched."""
+        try:
+            physics = physics_from_scene(self.scene)
+        except ValueError as exc:
+            raise scene_mod.SceneError(str(exc)) from None
         if self.resume and checkpoint.exists(self.out):
-            # Refuse an unusable checkpoint before touching anything in the directory.
-            checkpoint.load_latest(self.out, Particles(1, effects=physics_from_scene(self.scene).effects()),
-                                   self.scene_yaml)
+            checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml)
+        else:
+            self._initial = particles_from_scene(self.scene, physics)
+
+    def execute(self) -> dict:
+        self.validate()
         self.out.mkdir(parents=True, exist_ok=True)
         _atomic_write_text(self.out / "scene.yaml", self.scene_yaml)
         wall0, cpu0 = time.perf_counter(), time.process_time()

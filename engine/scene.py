@@ -14,7 +14,7 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-from engine.ics import IC_SCHEMAS
+from engine.ics import IC_DIMENSIONS, IC_SCHEMAS
 from engine.kernels import KERNELS
 
 NUMBER = {"type": "number"}
@@ -25,8 +25,9 @@ PHYSICS_SCHEMA = {
     "description": "Which effects the step includes and their coefficients (SPEC §3-4).",
     "properties": {
         "kernel": {"enum": list(KERNELS), "default": "cubic", "description": "SPH kernel (SPEC §2)."},
-        "adaptive": {"enum": ["constant"], "default": "constant",
-                     "description": "Smoothing-length mode: constant h per particle."},
+        "adaptive": {"enum": ["constant", "asph"], "default": "constant",
+                     "description": "Smoothing-length mode: constant h per particle, or ASPH (C.5; compact "
+                                    "kernels only)."},
         "density": {"enum": ["summation", "continuity", "auto"], "default": "auto",
                     "description": "Density by summation (A.8) or continuity (A.9); auto = continuity "
                                    "for Werf, summation otherwise."},
@@ -171,11 +172,21 @@ def _check_combinations(scene: dict) -> None:
         raise SceneError(f"time.t_end: {t['t_end']!r} must exceed time.t_start ({t['t_start']!r})")
     ph = scene["physics"]
     kernel = KERNELS[ph["kernel"]]
+    if ph["adaptive"] != "constant" and not kernel.adaptive_allowed:
+        raise SceneError(f"physics.adaptive: {ph['adaptive']!r} is not allowed with kernel {ph['kernel']!r} "
+                         "(Werf is used with constant h only, SPEC §5); allowed: 'constant'")
+    if ph["adaptive"] == "asph":
+        raise SceneError("physics.adaptive: 'asph' is not implemented in this version of the engine "
+                         "(the physics-options issue adds it); allowed now: 'constant'")
     if ph["density"] == "summation" and not kernel.finite_self_term:
         raise SceneError(f"physics.density: summation is not available with kernel {ph['kernel']!r} "
                          "(no finite self term, SPEC §2); allowed: continuity, auto")
     b = scene["boundaries"]
     dim = scene["dimension"]
+    ic_type = scene["initial_conditions"]["type"]
+    if dim not in IC_DIMENSIONS[ic_type]:
+        raise SceneError(f"dimension: initial_conditions.type {ic_type!r} needs dimension "
+                         f"{' or '.join(map(str, IC_DIMENSIONS[ic_type]))} (got {dim})")
     if b["periodic"]:
         for key in ("box_lo", "box_hi"):
             if len(b[key]) < dim:

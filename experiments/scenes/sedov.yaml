@@ -27,4 +27,3 @@ initial_conditions:
   box: 1.0
   energy: 1.0
   h_factor: 1.2
-  gamma: 1.6666666666666667
