@@ -27,6 +27,7 @@ def _schema(properties: dict, description: str) -> dict:
 
 
 IC_SCHEMAS = {
+    "empty": _schema({}, "No particles: the domain fills through injection (the binary scene)."),
     "shock_tube": _schema({
         "n_per_length": {"type": "integer", "minimum": 8, "default": 400,
                          "description": "Particles per unit length (equal spacing both sides)."},
@@ -62,6 +63,8 @@ IC_SCHEMAS = {
                   "default": [0.0, 0.0, 0.5], "description": "Rigid rotation vector."},
         "v_bulk": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
                    "default": [0.1, 0.0, 0.0], "description": "Bulk velocity."},
+        "centre": {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3,
+                   "default": [0.0, 0.0, 0.0], "description": "Centre of the sphere."},
         "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2,
                      "description": "h / mean particle spacing (constant h)."},
         "seed": {"type": "integer", "default": 1, "description": "Random seed of the positions."},
@@ -142,15 +145,22 @@ def blob(ic: dict, dim: int, gamma: float) -> dict:
     omega = np.asarray(ic["omega"], float)
     vel = np.cross(omega, pos) + np.asarray(ic["v_bulk"], float)
     vel[:, dim:] = 0.0
+    pos[:, :dim] += np.asarray(ic["centre"], float)[:dim]
     spacing = (volume / n) ** (1.0 / dim)
     rho = ic["mass"] / volume
     return {"pos": pos, "vel": vel, "mass": np.full(n, ic["mass"] / n), "h": np.full(n, ic["h_factor"] * spacing),
             "rho": np.full(n, rho), "eint": np.full(n, ic["eint"])}
 
 
-GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob}
+def empty(ic: dict, dim: int, gamma: float) -> dict:
+    """No particles at all (the binary's domain starts empty and fills from L1)."""
+    return {"pos": np.zeros((0, 3)), "vel": np.zeros((0, 3)), "mass": np.zeros(0), "h": np.zeros(0),
+            "rho": np.zeros(0), "eint": np.zeros(0)}
+
+
+GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob, "empty": empty}
 #: Dimensions each generator supports (checked when a scene is validated).
-IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3)}
+IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": (2, 3)}
 assert set(GENERATORS) == set(IC_SCHEMAS) == set(IC_DIMENSIONS)
 
 

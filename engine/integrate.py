@@ -56,6 +56,30 @@ def final_kick(vel, acc, eint, deint, rho, divv, n, dt, continuity):
 
 
 @njit(parallel=True, cache=True)
+def final_kick_rotating(vel, acc, eint, deint, rho, divv, n, dt, continuity, omega):
+    """Second kick in a frame rotating at Omega about z, the Coriolis term implicit.
+
+    Solves v^1 = v^1/2 + dt/2 (a^1 - 2 Omega x v^1) exactly for v^1. With the explicit
+    Coriolis term of the first kick (``engine.physics.external.add_coriolis`` before
+    ``kick_drift_predict``) this is the trapezoidal rule for the rotation, a Cayley
+    transform that preserves |v| exactly: the Coriolis force does no work and the step
+    stays time-reversible, so the Jacobi constant does not drift (tests/test_binary.py).
+    """
+    half = 0.5 * dt
+    k = dt * omega
+    inv = 1.0 / (1.0 + k * k)
+    for i in prange(n):
+        bx = vel[i, 0] + half * acc[i, 0]
+        by = vel[i, 1] + half * acc[i, 1]
+        vel[i, 0] = (bx + k * by) * inv
+        vel[i, 1] = (by - k * bx) * inv
+        vel[i, 2] += half * acc[i, 2]
+        eint[i] += half * deint[i]
+        if continuity:
+            rho[i] *= math.exp(-half * divv[i])
+
+
+@njit(parallel=True, cache=True)
 def timestep_limits(h, vsig, acc, divv, eint, deint, n, c_cfl, c_force, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
 

@@ -105,7 +105,13 @@ class Particles:
         return getattr(self, name)[: self.n]
 
     def permute(self, order: np.ndarray) -> None:
-        """Reorder the live particles: new row k holds old row ``order[k]``."""
+        """Reorder the live particles: new row k holds old row ``order[k]``.
+
+        Skipped when ``order`` is the identity, as it is whenever no particle changed cell
+        since the last sort (every step of a slowly moving set, and every step of a tiny one).
+        """
+        if _is_identity(order):
+            return
         scratch1, scratch3, scratch_i = self._scratch1, self._scratch3, self._scratch_i
         for name in self.fields:
             dtype, comps, _ = FIELDS[name]
@@ -120,6 +126,14 @@ class Particles:
     def state_arrays(self) -> dict:
         """Copies of the live arrays that define the state (for checkpoints and tests)."""
         return {name: getattr(self, name)[: self.n].copy() for name in self.fields}
+
+
+@njit(cache=True)
+def _is_identity(order):
+    for k in range(order.shape[0]):
+        if order[k] != k:
+            return False
+    return True
 
 
 @njit(parallel=True, cache=True)

@@ -31,12 +31,15 @@ from engine import scene as scene_mod
 from engine.health import HealthError
 from engine.ics import make_initial_conditions
 from engine.particles import Particles
+from engine.physics.external import roche_potential_array
 from engine.progress import Progress
 from engine.provenance import code_version
 from engine.scheme import Physics
 from engine.simulation import Simulation
 from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
-from engine.units import CODE_UNITS
+from engine.domain import Accounting, ShellBoundary
+from engine.injection import L1Injector
+from engine.units import CODE_UNITS, UnitSystem
 
 log = logging.getLogger("lmcb.run")
 
@@ -45,9 +48,21 @@ class Interrupted(RuntimeError):
     """SIGINT or SIGTERM arrived; the run stopped at the end of a step."""
 
 
+def units_of_scene(scene: dict):
+    """The scene's unit system: the binary's (SPEC §1) or, without a binary, code units = cgs."""
+    if "binary" not in scene:
+        return None
+    b = scene["binary"]
+    return UnitSystem(b["m1_msun"], b["m2_msun"], b["separation_cm"])
+
+
 def physics_from_scene(scene: dict) -> Physics:
     """The engine's ``Physics`` of a resolved scene."""
     ph = scene["physics"]
+    binary = None
+    if "binary" in scene:
+        m1, m2 = scene["binary"]["m1_msun"], scene["binary"]["m2_msun"]
+        binary = (m1 / (m1 + m2), m2 / (m1 + m2), 1.0)
     b = scene["boundaries"]
     t = scene["time"]
     dim = scene["dimension"]
@@ -57,7 +72,23 @@ def physics_from_scene(scene: dict) -> Physics:
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
                    gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
                    xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
-                   periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"])
+                   periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary)
+
+
+def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:
+    """The per-step effects that add or remove particles, in the order they apply."""
+    effects = []
+    units = units_of_scene(scene)
+    binary = physics.binary_obj
+    inj = scene.get("injection")
+    if inj is not None and inj["enabled"]:
+        effects.append(L1Injector(
+            binary, inj["delta"], units.velocity_from_km_s(inj["v_km_s"]), units.density_from_cgs(inj["rho_g_cm3"]),
+            units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), inj["h"],
+            inj["opening_rad"], inj["height"], scene["dimension"], accounting))
+    if "domain" in scene:
+        effects.append(ShellBoundary(scene["domain"]["r_in"], scene["domain"]["r_out"], binary, accounting))
+    return effects
 
 
 def particles_from_scene(scene: dict, physics: Physics) -> Particles:
@@ -134,6 +165,10 @@ class Run:
         self._stop_signal = None
         self._baseline = None
         self._initial = None
+        self.accounting = Accounting()
+        units = units_of_scene(scene)
+        self.units_dict = units.as_dict() if units is not None else dict(CODE_UNITS)
+        self.record["units"] = self.units_dict
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
@@ -150,13 +185,14 @@ class Run:
         box = float(b["box_hi"][0] - b["box_lo"][0]) if b["periodic"] else 0.0
         write_snapshot(snapshot_path(self.out, index), fields, time=sim.t, step=sim.step_count,
                        dimension=self.scene["dimension"], case_id=self.case_id, code_version=self.version,
-                       config_yaml=self.scene_yaml, units=CODE_UNITS, box_size=box)
+                       config_yaml=self.scene_yaml, units=self.units_dict, box_size=box)
 
     def save_checkpoint(self, sim: Simulation, next_snapshot: int, rates: list) -> None:
         clock = {"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
                  "energy0": self._baseline["energy"]}
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
-                "momentum0": self._baseline["momentum"]}
+                "momentum0": self._baseline["momentum"],
+                "accounting": np.bytes_(json.dumps(self.accounting.as_dict()))}
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
         self._last_checkpoint = time.perf_counter()
 
@@ -174,7 +210,10 @@ class Run:
         if self.resume and checkpoint.exists(self.out):
             particles = Particles(1, effects=physics.effects())
             clock, loop, path = checkpoint.load_latest(self.out, particles, self.scene_yaml)
-            sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False)
+            self.accounting = Accounting.from_dict(json.loads(bytes(loop["accounting"]).decode()))
+            sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
+                             effects=effects_from_scene(self.scene, physics, self.accounting),
+                             dt_empty=self._dt_empty(physics))
             sim.step_count = int(clock["step"])
             sim.particle_steps = int(clock["particle_steps"])
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
@@ -185,10 +224,29 @@ class Run:
             log.info("%s: no checkpoint in %s, starting from the initial conditions", self.case_id, self.out)
         self._clear_previous_outputs()
         particles = self._initial if self._initial is not None else particles_from_scene(self.scene, physics)
-        sim = Simulation(physics, particles, t0=self.scene["time"]["t_start"], dt_max=self._dt_max())
+        sim = Simulation(physics, particles, t0=self.scene["time"]["t_start"], dt_max=self._dt_max(),
+                         effects=effects_from_scene(self.scene, physics, self.accounting),
+                         dt_empty=self._dt_empty(physics))
+        if particles.n:
+            from engine.domain import Tally
+
+            self.accounting.initial = Tally()
+            phi = np.zeros(particles.n)
+            if sim.binary is not None:
+                b = sim.binary
+                roche_potential_array(particles.pos, particles.n, b.m1, b.m2, b.separation, b.omega, phi)
+            self.accounting.initial.add(particles.mass[: particles.n], particles.vel[: particles.n],
+                                        particles.eint[: particles.n], phi)
         totals = sim.totals()
         self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
         return sim, 0, []
+
+    def _dt_empty(self, physics: Physics):
+        """Step while the domain is empty: a fraction of the time a new particle takes to leave its site."""
+        for effect in effects_from_scene(self.scene, physics, Accounting()):
+            if isinstance(effect, L1Injector):
+                return physics.c_cfl * effect.delta / effect.v_inj
+        return None
 
     def _dt_max(self) -> float:
         o = self.scene["output"]
@@ -226,13 +284,17 @@ class Run:
         except Interrupted as exc:
             self.record.update(status="interrupted", error=str(exc))
             log.warning("%s", exc)
+        except Exception as exc:  # a bug, not a physics failure: record it, then let it surface
+            self.record.update(status="failed", error=f"internal error: {exc.__class__.__name__}: {exc}")
+            raise
         finally:
             self._restore_signal_handlers(handlers)
             self.record["wall_s"] = time.perf_counter() - wall0
             self.record["cpu_s"] = time.process_time() - cpu0
             if sim is not None:
                 self.record.update(steps=sim.step_count, particle_steps=sim.particle_steps, t_reached=sim.t,
-                                   health=self._health(sim))
+                                   health=self._health(sim), accounting=self.accounting.as_dict(),
+                                   n_final=sim.p.n)
             self.record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
             self.write_record()
         return self.record
@@ -272,7 +334,8 @@ class Run:
                     if time.perf_counter() - self._last_checkpoint > ocfg["checkpoint_every_s"]:
                         self.save_checkpoint(sim, next_snap, rates)
                 if t_event in rate_set and (not rates or rates[-1][0] < t_event - 1e-12 * max(1.0, abs(t_event))):
-                    rates.append([sim.t, sim.p.n, 0, 0, 0])
+                    acc = self.accounting
+                    rates.append([sim.t, sim.p.n, acc.injected.count, acc.accreted.count, acc.lost.count])
                     self._write_rates(rates)
                 if next_snap < len(snap_times) and abs(t_event - snap_times[next_snap]) <= 1e-12 * max(1, abs(t_event)):
                     self.write_snapshot(sim, next_snap)
@@ -293,14 +356,20 @@ class Run:
         scale = float(np.sum(p.mass[:n] * np.linalg.norm(p.vel[:n], axis=1))) or 1.0
         finite = bool(np.isfinite(p.rho[:n]).all() and np.isfinite(p.eint[:n]).all()
                       and np.isfinite(p.pos[:n]).all() and np.isfinite(p.vel[:n]).all())
-        e0 = self._baseline["energy"] if self._baseline else None
+        a = self.accounting
+        # Energy budget: what is in the domain plus what left, against what was there plus what entered.
+        budget_in = a.initial.energy + a.injected.energy if (a.injected.count or a.initial.count) else None
+        e0 = budget_in if budget_in is not None and a.injected.count else (
+            self._baseline["energy"] if self._baseline else None)
+        e_now = tot["energy"] + a.accreted.energy + a.lost.energy
         return {
             "nonfinite_events": 0 if finite and self.record.get("health_error") is None else 1,
             "min_density": float(p.rho[:n].min()) if n else None,
             "min_internal_energy": float(p.eint[:n].min()) if n else None,
-            "energy_error": abs(tot["energy"] - e0) / abs(e0) if e0 else None,
+            "energy_error": abs(e_now - e0) / abs(e0) if e0 else None,
+            # Momentum is conserved only without an external field and without particles entering or leaving.
             "momentum_error": float(np.linalg.norm(tot["momentum"] - self._baseline["momentum"])) / scale
-            if self._baseline else None,
+            if self._baseline and sim.binary is None and not sim.effects else None,
         }
 
     def _install_signal_handlers(self):

@@ -9,6 +9,7 @@ then the defaults, validated, with the combination rules of SPEC §7 checked. Er
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 
 import jsonschema
@@ -103,6 +104,52 @@ SCHEMA = {
                                                       "written with every snapshot)."},
             },
         },
+        "binary": {
+            "type": "object", "additionalProperties": False,
+            "description": "External field of the binary in its co-rotating frame, origin on the primary "
+                           "(SPEC §1); absent = no external field. Sets the units: M0 = M1 + M2, r0 = d12.",
+            "properties": {
+                "m1_msun": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                            "description": "Primary (accretor) mass in solar masses."},
+                "m2_msun": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                            "description": "Secondary (donor) mass in solar masses."},
+                "separation_cm": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e11,
+                                  "description": "Separation d12 = r0 in cm."},
+            },
+        },
+        "domain": {
+            "type": "object", "additionalProperties": False,
+            "description": "Spherical shell around the primary (paper §2): particles inside r_in are accreted, "
+                           "outside r_out or within r_in of the secondary lost. Needs `binary`.",
+            "properties": {
+                "r_in": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.01,
+                         "description": "Accretion radius about the primary [r0]."},
+                "r_out": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                          "description": "Outer radius of the domain [r0]."},
+            },
+        },
+        "injection": {
+            "type": "object", "additionalProperties": False,
+            "description": "Mass transfer through L1: the injection cone and its native sites (SPEC §1). "
+                           "Needs `binary`.",
+            "properties": {
+                "enabled": {"type": "boolean", "default": True, "description": "Switch the stream on or off."},
+                "v_km_s": {"type": "number", "exclusiveMinimum": 0.0, "default": 130.0,
+                           "description": "Stream speed at L1 [km/s]."},
+                "rho_g_cm3": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-14,
+                              "description": "Injection density [g/cm^3], converted with rho0 = M0 / r0^3."},
+                "temperature_k": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e4,
+                                  "description": "Injection temperature [K]; eps = R T / (mu (gamma - 1))."},
+                "delta": {"type": "number", "exclusiveMinimum": 0.0, "default": 5.0e-3,
+                          "description": "Site spacing and creation radius [r0]."},
+                "h": {"type": "number", "exclusiveMinimum": 0.0, "default": 5.0e-3,
+                      "description": "Smoothing length of injected particles (constant-h runs) [r0]."},
+                "opening_rad": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 3.14159,
+                                "default": 1.0, "description": "Full opening angle of the cone [rad]."},
+                "height": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.03,
+                           "description": "Height of the cone along -x from L1 [r0]."},
+            },
+        },
         "initial_conditions": {
             "type": "object", "required": ["type"],
             "description": "Initial particle set: `type` names a generator of engine.ics.",
@@ -110,6 +157,25 @@ SCHEMA = {
         },
     },
 }
+
+
+class SceneLoader(yaml.SafeLoader):
+    """YAML 1.1's float rule needs a signed exponent (``1e+11``); scenes may write ``1e11``."""
+
+
+SceneLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def load_yaml(text: str):
+    """Parse scene YAML (safe loader, with exponent floats such as 1e11 read as numbers)."""
+    return yaml.load(text, Loader=SceneLoader)
 
 
 class SceneError(ValueError):
@@ -187,6 +253,18 @@ def _check_combinations(scene: dict) -> None:
     if dim not in IC_DIMENSIONS[ic_type]:
         raise SceneError(f"dimension: initial_conditions.type {ic_type!r} needs dimension "
                          f"{' or '.join(map(str, IC_DIMENSIONS[ic_type]))} (got {dim})")
+    for key in ("domain", "injection"):
+        if key in scene and "binary" not in scene:
+            raise SceneError(f"{key}: needs the `binary` section (the shell and the L1 stream are defined "
+                             "around the binary's stars)")
+    if "binary" in scene and b["periodic"]:
+        raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
+    if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:
+        raise SceneError(f"domain.r_in: {scene['domain']['r_in']!r} must be smaller than domain.r_out "
+                         f"({scene['domain']['r_out']!r})")
+    if "injection" in scene and scene["injection"]["height"] < scene["injection"]["delta"]:
+        raise SceneError(f"injection.height: {scene['injection']['height']!r} holds no site of spacing "
+                         f"injection.delta = {scene['injection']['delta']!r}")
     if b["periodic"]:
         for key in ("box_lo", "box_hi"):
             if len(b[key]) < dim:
@@ -212,7 +290,7 @@ def parse_override(text: str) -> tuple[str, object]:
         raise SceneError(f"--set {text!r}: expected key.path=value")
     key, raw = text.split("=", 1)
     try:
-        return key.strip(), yaml.safe_load(raw)
+        return key.strip(), load_yaml(raw)
     except yaml.YAMLError as exc:
         raise SceneError(f"--set {text!r}: value is not valid YAML ({exc})") from None
 
@@ -223,7 +301,7 @@ def load_scene(path, overrides=()) -> dict:
     if not path.is_file():
         raise SceneError(f"scene file {str(path)!r} does not exist")
     try:
-        scene = yaml.safe_load(path.read_text())
+        scene = load_yaml(path.read_text())
     except yaml.YAMLError as exc:
         raise SceneError(f"scene file {str(path)!r} is not valid YAML: {exc}") from None
     if not isinstance(scene, dict):

@@ -15,6 +15,7 @@ from engine import step_loops
 from engine.eos import ideal_gas
 from engine.kernels import get_kernel
 from engine.neighbours import NeighbourList
+from engine.physics.external import roche_acceleration
 from engine.variants import load_variant
 
 DENSITY_MODES = ("summation", "continuity")
@@ -51,6 +52,10 @@ class Physics:
         Periodic box ``[box_lo, box_hi)`` in the used dimensions.
     curl : bool
         Compute curl v (diagnostic; Balsara's switch needs it).
+    count_effects : bool
+        Compile instrumentation counters into the pair loops (tests only).
+    binary : (m1, m2, separation) or None
+        External field of the binary in its co-rotating frame (SPEC §1), or none.
     """
 
     dim: int = 3
@@ -71,6 +76,7 @@ class Physics:
     box_hi: tuple = (1.0, 1.0, 1.0)
     curl: bool = False
     count_effects: bool = False
+    binary: tuple | None = None
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -128,7 +134,15 @@ class Physics:
             on.add("continuity")
         if self.curl:
             on.add("curl")
+        if self.binary is not None:
+            on.add("roche")
         return frozenset(on)
+
+    @property
+    def binary_obj(self):
+        from engine.binary import Binary
+
+        return None if self.binary is None else Binary(*self.binary)
 
 
 def _require(ok, key, value, allowed):
@@ -156,6 +170,8 @@ class Scheme:
         self.box_lo = np.zeros(3)
         self.box_lo[: ph.dim] = np.asarray(ph.box_lo, float)[: ph.dim]
         self.qmin = 0.0 if ph.kernel_obj.finite_self_term else ph.q_min
+        self.binary = ph.binary_obj
+        self.grid_valid = False
         # Instrumentation exists only in builds that count effects (tests).
         self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
 
@@ -167,6 +183,9 @@ class Scheme:
         """
         ph = self.physics
         n = p.n
+        if n == 0:
+            self.grid_valid = False
+            return
         order = self.neighbours.sort_order(p.pos, p.h, n)
         p.permute(order)
         nbr, nnb = self.neighbours.search(p.pos, p.h, n)
@@ -183,3 +202,11 @@ class Scheme:
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, p.prho2, nbr, nnb, n, self.box, self.qmin,
                           ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv, p.curlv, p.vsig,
                           p.hdt, self.counters)
+        if self.binary is not None:
+            b = self.binary
+            roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
+        self.grid_valid = True
+
+    def invalidate_grid(self) -> None:
+        """The particle arrays changed (removal, injection): the neighbour grid no longer applies."""
+        self.grid_valid = False

@@ -9,7 +9,8 @@ import numpy as np
 
 from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
-from engine.integrate import final_kick, kick_drift_predict, timestep_limits
+from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
+from engine.physics.external import add_coriolis, roche_potential_array
 from engine.particles import Particles
 from engine.scheme import Physics, Scheme
 
@@ -30,10 +31,15 @@ class Simulation:
     initialise : bool
         Evaluate the derivatives of the initial state (False when the state, derivatives
         included, comes from a checkpoint).
+    effects : list
+        Per-step effects that add or remove particles (``engine.injection.L1Injector``,
+        ``engine.domain.ShellBoundary``), applied in order after each step.
+    dt_empty : float
+        Step used while the domain holds no particle (before the first injection).
     """
 
     def __init__(self, physics: Physics, particles: Particles, t0: float = 0.0, dt_max: float = np.inf,
-                 initialise: bool = True):
+                 initialise: bool = True, effects=(), dt_empty: float | None = None):
         self.physics = physics
         self.p = particles
         self.t = float(t0)
@@ -45,6 +51,9 @@ class Simulation:
         self._dtf = np.empty(particles.capacity)
         self.last_dt = np.nan
         self.dt_limiter = ""
+        self.effects = list(effects)
+        self.dt_empty = dt_empty
+        self.binary = physics.binary_obj
         p = self.p
         n = p.n
         if initialise:
@@ -59,6 +68,14 @@ class Simulation:
     def next_dt(self) -> float:
         """Global step from the Courant and force limits (SPEC §3), capped by ``dt_max``."""
         p = self.p
+        if p.n == 0:
+            # Nothing to integrate: step at the injection cadence, or straight to the next output.
+            dt = min(self.dt_empty if self.dt_empty is not None else np.inf, self.dt_max)
+            if not np.isfinite(dt):
+                raise HealthError("the domain is empty, nothing will enter it and no output time bounds the step",
+                                  step=self.step_count, quantity="particles")
+            self.dt_limiter = "empty"
+            return float(dt)
         if self._dtc.shape[0] < p.n:
             self._dtc = np.empty(p.capacity)
             self._dtf = np.empty(p.capacity)
@@ -78,15 +95,24 @@ class Simulation:
         if dt is None:
             dt = self.next_dt()
         sc = self.scheme
+        if self.binary is not None:
+            # Coriolis term of the first kick, explicit (its implicit half is in the final kick).
+            add_coriolis(p.vel, p.n, self.binary.omega, p.acc)
         kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box)
         sc.derivatives(p)
-        final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity)
+        if self.binary is not None:
+            final_kick_rotating(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity,
+                                self.binary.omega)
+        else:
+            final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity)
         self.t += dt
         self.step_count += 1
         self.particle_steps += p.n
         self.last_dt = dt
         self.check_health()
+        for effect in self.effects:
+            effect.apply(self)
         return dt
 
     def advance_to(self, t_target: float, callback=None) -> None:
@@ -118,7 +144,11 @@ class Simulation:
         return pres
 
     def totals(self) -> dict:
-        """Mass, linear and angular momentum and energy of the particles (no external field)."""
+        """Mass, momentum, angular momentum and energy of the particles.
+
+        In the binary's frame ``energy`` includes the Roche potential, so that it is the
+        (mass-weighted) Jacobi integral, conserved by the external field.
+        """
         p = self.p
         n = p.n
         m = p.mass[:n]
@@ -126,13 +156,20 @@ class Simulation:
         x = p.pos[:n]
         kinetic = 0.5 * np.sum(m * np.einsum("ij,ij->i", v, v))
         thermal = np.sum(m * p.eint[:n])
+        potential = 0.0
+        if self.binary is not None and n:
+            phi = np.empty(n)
+            b = self.binary
+            roche_potential_array(p.pos, n, b.m1, b.m2, b.separation, b.omega, phi)
+            potential = float(np.sum(m * phi))
         return {
             "mass": float(m.sum()),
             "momentum": (m[:, None] * v).sum(axis=0),
             "angular_momentum": (m[:, None] * np.cross(x, v)).sum(axis=0),
             "kinetic": float(kinetic),
             "thermal": float(thermal),
-            "energy": float(kinetic + thermal),
+            "potential": potential,
+            "energy": float(kinetic + thermal + potential),
         }
 
 

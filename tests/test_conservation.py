@@ -16,7 +16,7 @@ from engine.scheme import Physics
 from engine.simulation import Simulation
 
 IC = {"type": "blob", "n": 1500, "radius": 0.5, "mass": 1.0, "eint": 0.05, "omega": [0.2, 0.0, 0.5],
-      "v_bulk": [0.1, -0.05, 0.02], "h_factor": 1.2, "seed": 4}
+      "v_bulk": [0.1, -0.05, 0.02], "centre": [0.0, 0.0, 0.0], "h_factor": 1.2, "seed": 4}
 
 
 def _simulation(c_cfl=0.3, kernel="cubic", density=None, c_force=0.25, dissipation="av"):

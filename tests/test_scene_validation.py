@@ -48,7 +48,7 @@ BAD = [
     ("unknown dissipation", "physics.dissipation", "magic", "physics.dissipation: invalid value 'magic'; allowed: "
      "'av', 'none'"),
     ("unknown initial conditions", "initial_conditions", {"type": "kelvin"}, "initial_conditions.type: invalid value "
-     "'kelvin'; allowed: 'blob', 'sedov', 'shock_tube'"),
+     "'kelvin'; allowed: 'blob', 'empty', 'sedov', 'shock_tube'"),
     ("initial conditions of another dimension", "dimension", 3,
      "dimension: initial_conditions.type 'shock_tube' needs dimension 1 (got 3)"),
     ("periodic box too short", "boundaries.box_hi", [], "boundaries.box_hi: [] should be non-empty"),
@@ -105,7 +105,9 @@ def test_every_schema_key_has_a_description_and_type():
             if key != "type" or path:
                 assert "description" in sub or sub.get("enum") or "$ref" in sub, here
             assert "type" in sub or "enum" in sub, here
-            if here not in ("name", "dimension", "initial_conditions", "time", "time.t_end") and key != "type":
+            # Required keys, and the sections of optional effects (absent = the effect is off).
+            exempt = ("name", "dimension", "initial_conditions", "time", "time.t_end", "binary", "domain", "injection")
+            if here not in exempt and key != "type":
                 assert "default" in sub or sub.get("required"), f"{here} has no default"
             walk(sub, here)
 

@@ -1,0 +1,141 @@
+"""The domain boundary of the binary scene and the run's mass accounting (SPEC §1, §10).
+
+A particle with |r| < R_in is accreted by the primary; with |r| > R_out it is lost
+(outflow); closer than R_in to the secondary it is also lost (SPEC [decision]). Removed
+particles leave the arrays (a stable, in-place compaction: the survivors keep their order),
+and their count, mass, momentum and energy go into ``Accounting``.
+
+Invariant at every step (tests/test_domain.py):
+    initial + injected = in domain + accreted + lost,   for counts and for mass.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from engine.physics.external import roche_potential
+
+
+@njit(cache=True)
+def classify(pos, n, r_in, r_out, separation, fate):
+    """fate[i] = 0 stays, 1 accreted (|r| < r_in), 2 lost (|r| > r_out or near the secondary)."""
+    removed = 0
+    for i in range(n):
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        r2 = x * x + y * y + z * z
+        s2 = (x - separation) ** 2 + y * y + z * z
+        if r2 < r_in * r_in:
+            fate[i] = 1
+            removed += 1
+        elif r2 > r_out * r_out or s2 < r_in * r_in:
+            fate[i] = 2
+            removed += 1
+        else:
+            fate[i] = 0
+    return removed
+
+
+@njit(cache=True)
+def _compact_1(arr, fate, n):
+    k = 0
+    for i in range(n):
+        if fate[i] == 0:
+            arr[k] = arr[i]
+            k += 1
+
+
+@njit(cache=True)
+def _compact_3(arr, fate, n):
+    k = 0
+    for i in range(n):
+        if fate[i] == 0:
+            arr[k, 0] = arr[i, 0]
+            arr[k, 1] = arr[i, 1]
+            arr[k, 2] = arr[i, 2]
+            k += 1
+
+
+@dataclass
+class Tally:
+    """Count, mass, momentum and energy (thermal + kinetic + Roche potential) of particles."""
+
+    count: int = 0
+    mass: float = 0.0
+    momentum: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    energy: float = 0.0
+
+    def add(self, mass, vel, eint, phi) -> None:
+        self.count += int(mass.shape[0])
+        self.mass += float(mass.sum())
+        self.momentum = self.momentum + (mass[:, None] * vel).sum(axis=0)
+        self.energy += float(np.sum(mass * (eint + 0.5 * np.einsum("ij,ij->i", vel, vel) + phi)))
+
+    def as_dict(self) -> dict:
+        return {"count": self.count, "mass": self.mass, "momentum": self.momentum.tolist(), "energy": self.energy}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Tally":
+        return cls(int(d["count"]), float(d["mass"]), np.asarray(d["momentum"], float), float(d["energy"]))
+
+
+@dataclass
+class Accounting:
+    """What entered and left the domain since the start of the run."""
+
+    initial: Tally = field(default_factory=Tally)
+    injected: Tally = field(default_factory=Tally)
+    accreted: Tally = field(default_factory=Tally)
+    lost: Tally = field(default_factory=Tally)
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k).as_dict() for k in ("initial", "injected", "accreted", "lost")}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Accounting":
+        return cls(**{k: Tally.from_dict(v) for k, v in d.items()})
+
+
+class ShellBoundary:
+    """Removal at R_in (accreted), R_out and near the secondary (lost), with accounting.
+
+    Parameters
+    ----------
+    r_in, r_out : float
+        Inner (accretion) and outer (outflow) radii about the primary.
+    binary : engine.binary.Binary
+        For the secondary's position and the Roche potential of removed particles.
+    accounting : Accounting
+    """
+
+    def __init__(self, r_in, r_out, binary, accounting):
+        if not 0.0 < r_in < r_out:
+            raise ValueError(f"domain: need 0 < r_in < r_out (got r_in={r_in}, r_out={r_out})")
+        self.r_in, self.r_out = float(r_in), float(r_out)
+        self.binary = binary
+        self.accounting = accounting
+        self._fate = np.zeros(0, dtype=np.int8)
+
+    def apply(self, sim) -> int:
+        """Remove the particles that crossed a boundary; returns how many."""
+        p = sim.p
+        n = p.n
+        if self._fate.shape[0] < p.capacity:
+            self._fate = np.zeros(p.capacity, dtype=np.int8)
+        fate = self._fate
+        removed = classify(p.pos, n, self.r_in, self.r_out, self.binary.separation, fate)
+        if removed == 0:
+            return 0
+        b = self.binary
+        for code, tally in ((1, self.accounting.accreted), (2, self.accounting.lost)):
+            sel = np.flatnonzero(fate[:n] == code)
+            if sel.size:
+                phi = np.array([roche_potential(*p.pos[i], b.m1, b.m2, b.separation, b.omega) for i in sel])
+                tally.add(p.mass[sel], p.vel[sel], p.eint[sel], phi)
+        for name in p.fields:
+            arr = getattr(p, name)
+            (_compact_3 if arr.ndim == 2 else _compact_1)(arr, fate, n)
+        p.n = n - removed
+        sim.scheme.invalidate_grid()
+        return removed
