@@ -1,0 +1,63 @@
+"""A run that reaches an unphysical state stops clearly; progress is reported as promised."""
+import io
+import json
+import subprocess
+import sys
+
+import h5py
+
+from engine.progress import Progress
+
+from conftest import ROOT, SCENES
+
+
+def test_failing_run_names_particle_step_and_quantity_and_keeps_its_checkpoint(tmp_path):
+    """Werf on random positions: close pairs blow up in the first step (a known hard case)."""
+    out = tmp_path / "werf"
+    res = subprocess.run([sys.executable, "-m", "engine.cli", "run", str(SCENES / "blob.yaml"), "--out", str(out),
+                          "--set", "physics.kernel=erf", "--set", "initial_conditions.n=1500",
+                          "--set", "initial_conditions.seed=4"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 1
+    record = json.loads((out / "record.json").read_text())
+    assert record["status"] == "failed"
+    err = record["error"]
+    assert "particle id" in err and "at step" in err and ("not positive" in err or "not finite" in err)
+    assert record["health_error"]["particle_id"] is not None and record["health_error"]["step"] >= 1
+    assert "Traceback" not in res.stderr
+    # The last good checkpoint (t = 0, written with the first snapshot) is kept.
+    with h5py.File(out / "checkpoint.h5", "r") as f:
+        assert f["clock"].attrs["t"] == 0.0
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+class _FakeSim:
+    def __init__(self, t):
+        self.t, self.last_dt, self.dt_limiter, self.particle_steps = t, 1e-3, "courant", 5000
+
+        class P:
+            n = 100
+
+        self.p = P()
+
+
+def test_progress_bar_on_a_terminal_shows_time_dt_n_rate_eta():
+    stream = _Terminal()
+    progress = Progress(0.0, 1.0, 10.0, "case", stream=stream)
+    progress.last -= 1.0  # force a refresh
+    progress.update(_FakeSim(0.25))
+    progress.close()
+    text = stream.getvalue()
+    for fragment in ("case", "0.25/1", "dt=0.001 (courant)", "N=100", "particle-steps/s", "ETA"):
+        assert fragment in text, fragment
+
+
+def test_progress_logs_plain_lines_off_a_terminal(caplog):
+    caplog.set_level("INFO", logger="lmcb.run")
+    progress = Progress(0.0, 1.0, 0.0, "case", stream=io.StringIO())
+    progress.update(_FakeSim(0.5))
+    assert any("0.5/1" in r.getMessage() and "particle-steps/s" in r.getMessage() for r in caplog.records)
