@@ -102,10 +102,9 @@ def _engine_inner(n: int, steps: int, threads: int) -> None:
     dens, force = [], []
     for _ in range(steps):
         t = time.perf_counter()
-        sc.loops.density_summation(p.pos, p.mass, p.h, nl.nbr, nl.nnb, n, sc.box, 0.0, p.rho)
+        sc.density(p)
         t1 = time.perf_counter()
-        sc.loops.forces(p.pos, p.vpred, p.mass, p.h, p.rho, p.pres, p.cs, p.prho2, nl.nbr, nl.nnb, n, sc.box, 0.0,
-                        1.0, 2.0, 0.01, p.acc, p.deint, p.drho, p.divv, p.curlv, p.vsig, p.hdt, sc.counters)
+        sc.forces(p)
         t2 = time.perf_counter()
         dens.append(t1 - t)
         force.append(t2 - t1)

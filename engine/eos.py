@@ -12,3 +12,10 @@ def ideal_gas(rho, eint, n, gamma, mu, pres, cs):
         p = g1 * rho[i] * eint[i]
         pres[i] = p
         cs[i] = math.sqrt(gamma * g1 * eint[i]) if eint[i] > 0.0 else 0.0
+
+
+@njit(parallel=True, cache=True)
+def pressure_factor(pres, rho, n, prho2):
+    """p / rho^2 per particle, the factor the pair loops use (once per particle, not per pair)."""
+    for i in prange(n):
+        prho2[i] = pres[i] / (rho[i] * rho[i])

@@ -22,15 +22,19 @@ from numba import njit, prange
 
 @njit(parallel=True, cache=True)
 def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, divv, n, dt,
-                       continuity, periodic, box_lo, box):
-    """First kick, drift and prediction, in one pass over the particles."""
+                       continuity, periodic, box_lo, box, xsph, xsph_eps, xsph_dv):
+    """First kick, drift and prediction, in one pass over the particles.
+
+    With XSPH the drift uses dr/dt = v + eps_x dv_xsph (A.18), dv_xsph from the last evaluation.
+    """
     half = 0.5 * dt
     for i in prange(n):
         for d in range(3):
             vh = vel[i, d] + half * acc[i, d]
             vel[i, d] = vh
             vpred[i, d] = vh + half * acc[i, d]
-            x = pos[i, d] + dt * vh
+            drift = vh + xsph_eps * xsph_dv[i, d] if xsph else vh
+            x = pos[i, d] + dt * drift
             if periodic and box[d] > 0.0:
                 x = box_lo[d] + (x - box_lo[d]) % box[d]
             pos[i, d] = x

@@ -32,10 +32,19 @@ FIELDS = {
     "vsig": (np.float64, 1, "largest signal speed over the neighbours [v0]"),
     "hdt": (np.float64, 1, "length of the time-step limits: h, or a closer neighbour's distance for Werf [r0]"),
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
+    "alpha": (np.float64, 1, "Morris-Monaghan AV coefficient alpha_i (av_mm only)"),
+    "dalpha": (np.float64, 1, "d alpha_i / dt (av_mm only) [1/t0]"),
+    "balsara": (np.float64, 1, "Balsara switch f_i (av_balsara only)"),
+    "exrho2": (np.float64, 1, "(p* - p)/rho^2 of the damped EoS (eos_damping only) [p0/rho0^2]"),
+    "cstar": (np.float64, 1, "damped signal speed c (1 - C x) (eos_damping only) [v0]"),
+    "xsph_dv": (np.float64, 3, "XSPH velocity correction (xsph only) [v0]"),
+    "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
-OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl"}
+OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "alpha": "av_mm",
+                   "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
+                   "xsph_dv": "xsph", "rhoscratch": "shepard"}
 
 
 class Particles:
@@ -74,7 +83,7 @@ class Particles:
         self._scratch_i = np.empty(capacity, dtype=np.int64)
         self.capacity = capacity
 
-    def add(self, pos, vel, mass, h, rho, eint) -> np.ndarray:
+    def add(self, pos, vel, mass, h, rho, eint, alpha=None) -> np.ndarray:
         """Append particles (arrays of equal length); returns their new ids."""
         pos = np.atleast_2d(np.asarray(pos, dtype=float))
         k = pos.shape[0]
@@ -92,6 +101,8 @@ class Particles:
         self.rho[s] = rho
         if "rhopred" in self.fields:
             self.rhopred[s] = self.rho[s]
+        if "alpha" in self.fields:
+            self.alpha[s] = 1.0 if alpha is None else alpha
         self.eint[s] = eint
         self.epred[s] = self.eint[s]
         ids = np.arange(self.next_id, self.next_id + k, dtype=np.int64)

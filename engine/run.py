@@ -72,7 +72,11 @@ def physics_from_scene(scene: dict) -> Physics:
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
                    gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
                    xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
-                   periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary)
+                   periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
+                   refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
+                   mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
+                   eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
+                   asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"])
 
 
 def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:
@@ -181,6 +185,8 @@ class Run:
                   "Masses": p.mass[:n], "Density": p.rho[:n], "InternalEnergy": p.eint[:n],
                   "SmoothingLength": p.h[:n], "Pressure": sim.pressure(), "NeighbourCount": p.nnb[:n],
                   "VelocityDivergence": p.divv[:n]}
+        if "alpha" in p.fields:
+            fields["Alpha"] = p.alpha[:n]
         b = self.scene["boundaries"]
         box = float(b["box_hi"][0] - b["box_lo"][0]) if b["periodic"] else 0.0
         write_snapshot(snapshot_path(self.out, index), fields, time=sim.t, step=sim.step_count,

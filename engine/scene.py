@@ -29,11 +29,49 @@ PHYSICS_SCHEMA = {
         "adaptive": {"enum": ["constant", "asph"], "default": "constant",
                      "description": "Smoothing-length mode: constant h per particle, or ASPH (C.5; compact "
                                     "kernels only)."},
-        "density": {"enum": ["summation", "continuity", "auto"], "default": "auto",
-                    "description": "Density by summation (A.8) or continuity (A.9); auto = continuity "
-                                   "for Werf, summation otherwise."},
-        "dissipation": {"enum": ["av", "none"], "default": "av",
-                        "description": "Dissipative pressure: Monaghan AV in pressure form (B.2-B.4) or none."},
+        "density": {"enum": ["summation", "continuity", "shepard", "auto"], "default": "auto",
+                    "description": "Density by summation (A.8), continuity (A.9) or Shepard-normalised "
+                                   "summation (A.37; self excluded for Werf); auto = continuity for Werf, "
+                                   "summation otherwise."},
+        "dissipation": {"enum": ["av", "av_balsara", "av_mm", "eos_damping", "none"], "default": "av",
+                        "description": "Dissipation (SPEC §4): Monaghan AV in pressure form (B.2-B.4), with "
+                                       "Balsara's switch (B.5-B.6), with Morris-Monaghan alpha (B.7-B.9), the "
+                                       "damped EoS (B.41-B.42), or none."},
+        "refine": {"type": "boolean", "default": False,
+                   "description": "The paper's refinements: Shepard normalisation (A.37) and the normalised "
+                                  "difference pressure gradient (A.39)."},
+        "xsph": {"type": "boolean", "default": False, "description": "XSPH position correction (A.18-A.19)."},
+        "xsph_eps": {"type": "number", "minimum": 0.0, "maximum": 1.0, "default": 1.0,
+                     "description": "epsilon_x of XSPH (paper: 1)."},
+        "av_mm": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Morris-Monaghan switch (B.7-B.9).",
+            "properties": {
+                "alpha0": {"type": "number", "minimum": 0.0, "default": 0.1, "description": "Floor alpha0."},
+                "alpha_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                              "description": "Cap alpha_max."},
+                "c": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.2,
+                      "description": "Decay constant C of tau = h / (C c)."},
+            },
+        },
+        "eos_damping": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Damped EoS (B.41-B.42).",
+            "properties": {
+                "k": {"type": "number", "minimum": 0.0, "default": 2.0e3, "description": "K (paper §3.1: 2e3)."},
+                "r": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e3,
+                      "description": "R >> 1 of arccot(R x) (SPEC [decision]: 1e3)."},
+            },
+        },
+        "asph": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "ASPH smoothing lengths (C.5).",
+            "properties": {
+                "n_p": {"type": "number", "exclusiveMinimum": 0.0, "default": 40.0,
+                        "description": "Target neighbour number N_p."},
+                "h_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1, "description": "Cap of h."},
+            },
+        },
         "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,
                   "description": "Adiabatic index of the ideal-gas EoS (B.1); must exceed 1."},
         "mu": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
@@ -241,12 +279,12 @@ def _check_combinations(scene: dict) -> None:
     if ph["adaptive"] != "constant" and not kernel.adaptive_allowed:
         raise SceneError(f"physics.adaptive: {ph['adaptive']!r} is not allowed with kernel {ph['kernel']!r} "
                          "(Werf is used with constant h only, SPEC §5); allowed: 'constant'")
-    if ph["adaptive"] == "asph":
-        raise SceneError("physics.adaptive: 'asph' is not implemented in this version of the engine "
-                         "(the physics-options issue adds it); allowed now: 'constant'")
     if ph["density"] == "summation" and not kernel.finite_self_term:
         raise SceneError(f"physics.density: summation is not available with kernel {ph['kernel']!r} "
-                         "(no finite self term, SPEC §2); allowed: continuity, auto")
+                         "(no finite self term, SPEC §2); allowed: continuity, shepard, auto")
+    if ph["av_mm"]["alpha0"] > ph["av_mm"]["alpha_max"]:
+        raise SceneError(f"physics.av_mm.alpha0: {ph['av_mm']['alpha0']!r} exceeds physics.av_mm.alpha_max "
+                         f"({ph['av_mm']['alpha_max']!r})")
     b = scene["boundaries"]
     dim = scene["dimension"]
     ic_type = scene["initial_conditions"]["type"]

@@ -12,15 +12,19 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from engine import step_loops
-from engine.eos import ideal_gas
+from engine.eos import ideal_gas, pressure_factor
+from engine.physics.eos_damping import damped_pressure
+from engine.physics.smoothing import asph_smoothing_length
+from engine.physics.switches import balsara_switch, mm_alpha_rate
 from engine.kernels import get_kernel
 from engine.neighbours import NeighbourList
 from engine.physics.external import roche_acceleration
 from engine.variants import load_variant
 
-DENSITY_MODES = ("summation", "continuity")
-DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV}
-ADAPTIVE_MODES = ("constant",)
+DENSITY_MODES = ("summation", "continuity", "shepard")
+DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step_loops.AV_BALSARA,
+                "av_mm": step_loops.AV_MM, "eos_damping": step_loops.EOS_DAMPING}
+ADAPTIVE_MODES = ("constant", "asph")
 
 
 @dataclass(frozen=True)
@@ -56,6 +60,16 @@ class Physics:
         Compile instrumentation counters into the pair loops (tests only).
     binary : (m1, m2, separation) or None
         External field of the binary in its co-rotating frame (SPEC §1), or none.
+    refine : bool
+        The paper's refinements, A.37 + A.39 (SPEC §5).
+    xsph, xsph_eps : bool, float
+        XSPH position correction A.18-A.19 with epsilon_x.
+    mm_alpha0, mm_alpha_max, mm_c : float
+        Morris-Monaghan alpha0, alpha_max and decay constant C (B.7-B.9: 0.1, 1, 0.2).
+    eos_k, eos_r : float
+        K and R of the damped EoS (B.41: K = 2e3 paper §3.1; R = 1e3 SPEC [decision]).
+    asph_n_p, asph_h_max : float
+        ASPH neighbour target N_p and cap h_max (C.5: 40, 0.1).
     """
 
     dim: int = 3
@@ -77,6 +91,16 @@ class Physics:
     curl: bool = False
     count_effects: bool = False
     binary: tuple | None = None
+    refine: bool = False
+    xsph: bool = False
+    xsph_eps: float = 1.0
+    mm_alpha0: float = 0.1
+    mm_alpha_max: float = 1.0
+    mm_c: float = 0.2
+    eos_k: float = 2.0e3
+    eos_r: float = 1.0e3
+    asph_n_p: float = 40.0
+    asph_h_max: float = 0.1
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -88,7 +112,11 @@ class Physics:
         if self.density == "summation" and not kernel.finite_self_term:
             raise ValueError(
                 f"density: summation is not available for kernel {self.kernel!r} (no finite self "
-                "term, SPEC §2); allowed: continuity")
+                "term, SPEC §2); allowed: continuity, shepard")
+        if self.adaptive == "asph" and not kernel.adaptive_allowed:
+            raise ValueError(f"adaptive: asph is not allowed with kernel {self.kernel!r} (constant h only)")
+        if self.dissipation == "av_balsara":
+            object.__setattr__(self, "curl", True)  # the switch needs curl v
         _require(self.dissipation in DISSIPATIONS, "dissipation", self.dissipation, ", ".join(DISSIPATIONS))
         _require(self.gamma > 1.0, "gamma", self.gamma, "> 1")
         _require(self.mu > 0.0, "mu", self.mu, "> 0")
@@ -119,7 +147,10 @@ class Physics:
             "PERIODIC": bool(self.periodic),
             "CONSTANT_H": self.adaptive == "constant",
             "CONTINUITY": self.continuity,
+            "SHEPARD": self.shepard,
             "DISSIPATION": DISSIPATIONS[self.dissipation],
+            "REFINE": bool(self.refine),
+            "XSPH": bool(self.xsph),
             "CURL": bool(self.curl),
             "COUNT_EFFECTS": bool(self.count_effects),
         }
@@ -136,7 +167,18 @@ class Physics:
             on.add("curl")
         if self.binary is not None:
             on.add("roche")
+        if self.dissipation in ("av_mm", "av_balsara", "eos_damping"):
+            on.add(self.dissipation)
+        if self.xsph:
+            on.add("xsph")
+        if self.shepard:
+            on.add("shepard")
         return frozenset(on)
+
+    @property
+    def shepard(self) -> bool:
+        """Shepard-normalised summation density: the refinements' A.37, or Werf's option."""
+        return self.density == "shepard" or (self.refine and self.density == "summation")
 
     @property
     def binary_obj(self):
@@ -174,6 +216,7 @@ class Scheme:
         self.grid_valid = False
         # Instrumentation exists only in builds that count effects (tests).
         self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
+        self._empty = np.zeros(0)
 
     def derivatives(self, p) -> None:
         """Sort, find neighbours, then density (summation runs), EoS and forces.
@@ -186,6 +229,10 @@ class Scheme:
         if n == 0:
             self.grid_valid = False
             return
+        if ph.adaptive == "asph":
+            # C.5 from the previous density; recomputed every step.
+            asph_smoothing_length(p.rho if not ph.continuity else p.rhopred, p.mass, n, ph.dim,
+                                  ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
         order = self.neighbours.sort_order(p.pos, p.h, n)
         p.permute(order)
         nbr, nnb = self.neighbours.search(p.pos, p.h, n)
@@ -195,17 +242,47 @@ class Scheme:
             raise ValueError(f"particle arrays lack the fields of effect(s) {sorted(missing)}")
         if self.physics.count_effects and self.counters.shape[0] < n:
             self.counters = np.zeros((p.capacity, 4), dtype=np.int64)
-        rho = p.rhopred if ph.continuity else p.rho
-        if not ph.continuity:
-            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho)
-        ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
-        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, p.prho2, nbr, nnb, n, self.box, self.qmin,
-                          ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv, p.curlv, p.vsig,
-                          p.hdt, self.counters)
+        self.density(p)
+        self.forces(p)
+        if ph.dissipation == "av_mm":
+            mm_alpha_rate(p.alpha, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
         if self.binary is not None:
             b = self.binary
             roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
         self.grid_valid = True
+
+    def density(self, p) -> None:
+        """Summation density (A.8, Shepard-normalised when asked) on the current neighbour list."""
+        ph = self.physics
+        if ph.continuity:
+            return
+        nbr, nnb, n = self.neighbours.nbr, self.neighbours.nnb, p.n
+        if ph.shepard:
+            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rhoscratch)
+            p.rho, p.rhoscratch = p.rhoscratch, p.rho
+        else:
+            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rho)
+
+    def forces(self, p) -> None:
+        """EoS, the dissipation's per-particle terms, then the pair force loop."""
+        ph = self.physics
+        nbr, nnb, n = self.neighbours.nbr, self.neighbours.nnb, p.n
+        rho = p.rhopred if ph.continuity else p.rho
+        ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
+        pressure_factor(p.pres, rho, n, p.prho2)
+        signal_cs = p.cs
+        dcoef = self._empty
+        if ph.dissipation == "av_balsara":
+            balsara_switch(p.divv, p.curlv, p.cs, p.h, n, p.balsara)  # from the previous evaluation
+            dcoef = p.balsara
+        elif ph.dissipation == "av_mm":
+            dcoef = p.alpha
+        elif ph.dissipation == "eos_damping":
+            damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
+            signal_cs = p.cstar
+        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, nbr, nnb, n,
+                          self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv,
+                          p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)
 
     def invalidate_grid(self) -> None:
         """The particle arrays changed (removal, injection): the neighbour grid no longer applies."""

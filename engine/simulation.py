@@ -11,6 +11,7 @@ from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
 from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
 from engine.physics.external import add_coriolis, roche_potential_array
+from engine.physics.switches import advance_alpha
 from engine.particles import Particles
 from engine.scheme import Physics, Scheme
 
@@ -99,8 +100,12 @@ class Simulation:
             # Coriolis term of the first kick, explicit (its implicit half is in the final kick).
             add_coriolis(p.vel, p.n, self.binary.omega, p.acc)
         kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
-                           p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box)
+                           p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
+        if ph.dissipation == "av_mm":
+            advance_alpha(p.alpha, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
         sc.derivatives(p)
+        if ph.dissipation == "av_mm":
+            advance_alpha(p.alpha, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
         if self.binary is not None:
             final_kick_rotating(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity,
                                 self.binary.omega)

@@ -24,9 +24,12 @@ from numba import njit, prange
 from engine.jitopts import FASTMATH
 from engine.physics.dissipation import av_eta
 
-# Values of the DISSIPATION constant.
+# Values of the DISSIPATION constant (SPEC §4).
 NONE = 0
 AV = 1
+AV_BALSARA = 2
+AV_MM = 3
+EOS_DAMPING = 4
 
 # <variant-header>
 from engine.kernels import cubic_f as kernel_f, cubic_df as kernel_df  # noqa: E402,F401
@@ -36,10 +39,15 @@ SELF_TERM = True
 PERIODIC = False
 CONSTANT_H = False
 CONTINUITY = False
+SHEPARD = False
 DISSIPATION = AV
+REFINE = False
+XSPH = False
 CURL = True
 COUNT_EFFECTS = False
 # </variant-header>
+
+NEEDS_W = REFINE or XSPH
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -55,6 +63,24 @@ def _inverse_box(box):
     """1/L per axis, 0 for an axis without period (so the wrap leaves it alone)."""
     return (1.0 / box[0] if box[0] > 0.0 else 0.0, 1.0 / box[1] if box[1] > 0.0 else 0.0,
             1.0 / box[2] if box[2] > 0.0 else 0.0)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j):
+    """Dissipative factor eta_ij of the scene's AV form (0 for `none` and `eos_damping`).
+
+    av: B.3-B.4; av_balsara: mu scaled by (f_i + f_j)/2 (B.5, SPEC §4); av_mm: the pair's
+    alpha_ij = (alpha_i + alpha_j)/2 and beta_ij = 2 alpha_ij (B.7-B.9). ``dcoef`` holds f_i
+    (Balsara) or alpha_i (Morris-Monaghan).
+    """
+    if DISSIPATION == AV:
+        return av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, 1.0)
+    if DISSIPATION == AV_BALSARA:
+        return av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, 0.5 * (dcoef[i] + dcoef[j]))
+    if DISSIPATION == AV_MM:
+        a = 0.5 * (dcoef[i] + dcoef[j])
+        return av_eta(vr, r2, hij, cij, a, 2.0 * a, xi_frac, 1.0)
+    return 0.0
 
 
 # Integer signal-speed accumulation: resolution and cap in units of the particle's scale.
@@ -76,7 +102,7 @@ def _signal_units(v, inv_scale):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, qmin, alpha, beta, xi_frac):
+def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef):
     """Plain max over the neighbours: the fallback when the integer scale saturates."""
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
@@ -92,25 +118,33 @@ def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, qmin, alpha, beta, xi_frac)
         vr = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy + (vel[i, 2] - vel[j, 2]) * dz)
         hij = h[i] if CONSTANT_H else 0.5 * (h[i] + h[j])
         cij = 0.5 * (ci + cs[j])
-        eta = 0.0
-        if DISSIPATION == AV:
-            eta = av_eta(vr, r2, hij, cij, alpha, beta, xi_frac)
+        eta = _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j)
         vmax = max(vmax, _pair_signal(cij, eta, vr, rinv))
     return vmax
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
+def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
     """Density by summation, rho_i = sum_j m_j W(r_ij, h_ij) (A.8), self term included
-    when the kernel has a finite one (SPEC §2)."""
+    when the kernel has a finite one (SPEC §2).
+
+    With SHEPARD (refinements, or Werf's summation option) the sum is normalised by
+    sum_j (m_j / rho_j) W_ij (A.37) with the previous densities ``rho_old`` (a separate
+    array: every i reads its neighbours' old values while others are being written). It is
+    exact for a uniform density and, for Werf, free of the missing self term (SPEC §2).
+    """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
         acc = 0.0
+        norm = 0.0
         if SELF_TERM:
-            acc = mass[i] * kernel_f(0.0) / hi**DIM
+            w0 = kernel_f(0.0) / hi**DIM
+            acc = mass[i] * w0
+            if SHEPARD:
+                norm = mass[i] / rho_old[i] * w0
         for k in range(nnb[i]):
             j = nbr[i, k]
             dx = _wrap(xi - pos[j, 0], bx, ibx)
@@ -122,20 +156,26 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho):
             else:
                 hinv = 2.0 / (hi + h[j])
             q = max(r * hinv, qmin)
-            acc += mass[j] * kernel_f(q) * hinv**DIM
-        rho[i] = KERNEL_NORM * acc
+            w = kernel_f(q) * hinv**DIM
+            acc += mass[j] * w
+            if SHEPARD:
+                norm += mass[j] / rho_old[j] * w
+        if SHEPARD:
+            rho[i] = acc / norm if norm > 0.0 else rho_old[i]
+        else:
+            rho[i] = KERNEL_NORM * acc
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
-           acc, deint, drho, divv, curlv, vsig, hdt, counters):
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
+           acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
-    Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure
-    p*_i = p_i (1 + eta_ij) of B.2:
+    Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure of §4,
+    pr = p/rho^2 and ex = (p* - p)/rho^2 (``prho2``, ``exrho2``; ex exists for eos_damping):
 
-        dv_i/dt   = - sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2)(1 + eta_ij) grad_i W_ij
-        deps_i/dt = sum_j m_j [p_i/rho_i^2 + eta_ij (p_i/rho_i^2 + p_j/rho_j^2)/2] v_ij . grad_i W_ij
+        dv_i/dt   = - sum_j m_j [(pr_i + pr_j)(1 + eta_ij) + ex_i + ex_j] grad_i W_ij
+        deps_i/dt = sum_j m_j [pr_i + (eta_ij (pr_i + pr_j) + ex_i + ex_j)/2] v_ij . grad_i W_ij
         drho_i/dt = sum_j m_j v_ij . grad_i W_ij                                   (A.9)
         div v_i   = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij
         curl v_i  = -(1/rho_i) sum_j m_j v_ij x grad_i W_ij
@@ -147,13 +187,22 @@ def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alph
     blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
     The dissipative part is split evenly and heats both particles of an approaching pair.
 
+    With REFINE (A.37, A.39; SPEC §5) the reversible force is the Shepard-normalised
+    difference gradient, dv_i/dt = -(1/rho_i) sum_j (m_j/rho_j)(p_j - p_i) grad_i W_ij / S_i,
+    S_i = sum_j (m_j/rho_j) W_ij, div v is Shepard-normalised, and deps_i/dt = -(p_i/rho_i) div v_i;
+    the dissipative part keeps the symmetric form (a difference form would cancel it). This
+    does not conserve momentum exactly (SPEC §5: the drift is reported).
+
+    With XSPH (A.18-A.19) ``xsph_dv`` = sum_j m_j (v_j - v_i) / rho_ij W_ij, rho_ij = (rho_i + rho_j)/2.
+
     The signal speed of the Courant limit is the largest over the neighbours of
     c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the
-    pressure p (1 + eta) (c (1 + eta/2) bounds c sqrt(1 + eta)) plus the approach speed.
-    LLVM does not vectorise a floating-point max-reduction, which made this loop 2.7x slower
-    (measured), but it vectorises an integer one: the candidates are accumulated as integer
-    multiples of 2^-20 c_i, rounded up so the result never underestimates (``_signal_units``);
-    a candidate too large for that scale falls back to an exact second pass.
+    pressure p (1 + eta) (c (1 + eta/2) bounds c sqrt(1 + eta)) plus the approach speed
+    (for eos_damping ``cs`` holds c (1 - C x), SPEC §4). LLVM does not vectorise a
+    floating-point max-reduction, which made this loop 2.7x slower (measured), but it
+    vectorises an integer one: the candidates are accumulated as integer multiples of
+    2^-20 c_i, rounded up so the result never underestimates (``_signal_units``); a candidate
+    too large for that scale falls back to an exact second pass.
 
     ``hdt`` is the length the time-step limits use: h_i, or, for a kernel that diverges at
     r = 0 (Werf), the nearest neighbour's distance when it is closer (floored at q_min h_i):
@@ -162,15 +211,16 @@ def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alph
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
-    # p/rho^2 once per particle rather than once per pair.
-    for i in prange(n):
-        prho2[i] = pres[i] / (rho[i] * rho[i])
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
         ci = cs[i]
         pri = prho2[i]
+        rhoi = rho[i]
+        exi = 0.0
+        if DISSIPATION == EOS_DAMPING:
+            exi = exrho2[i]
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -179,6 +229,17 @@ def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alph
         cx = 0.0
         cy = 0.0
         cz = 0.0
+        # Refinements: Shepard sum, difference gradient, normalised divergence, dissipative force.
+        shep = 0.0
+        if REFINE and SELF_TERM:
+            shep = mass[i] / rhoi * kernel_f(0.0) / hi**DIM
+        gx = 0.0
+        gy = 0.0
+        gz = 0.0
+        dvol = 0.0
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
         rmin = hi
         scale = ci if ci > 0.0 else 1.0
         inv_scale = 1.0 / scale
@@ -205,19 +266,45 @@ def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alph
             vr = wx * dx + wy * dy + wz * dz
             mj = mass[j]
             cij = 0.5 * (ci + cs[j])
-            eta = 0.0
-            if DISSIPATION == AV:
-                eta = av_eta(vr, r2, hij, cij, alpha, beta, xi_frac)
-                if COUNT_EFFECTS:
-                    counters[i, 0] += 1
+            eta = _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j)
+            if COUNT_EFFECTS and DISSIPATION != NONE and DISSIPATION != EOS_DAMPING:
+                counters[i, 0] += 1
             prj = prho2[j]
-            f = mj * (pri + prj) * (1.0 + eta) * dwdr_r
+            diss = eta * (pri + prj)
+            if DISSIPATION == EOS_DAMPING:
+                diss += exi + exrho2[j]
+            if REFINE:
+                f = mj * diss * dwdr_r
+            else:
+                f = mj * (pri + prj + diss) * dwdr_r
             ax -= f * dx
             ay -= f * dy
             az -= f * dz
             s = mj * vr * dwdr_r
-            de += (pri + 0.5 * eta * (pri + prj)) * s
+            if REFINE:
+                de += 0.5 * diss * s
+            else:
+                de += (pri + 0.5 * diss) * s
             dv += s
+            if NEEDS_W:
+                w = KERNEL_NORM * kernel_f(q) * hinv**DIM
+            if REFINE:
+                vj = mj / rho[j]
+                shep += vj * w
+                dp = vj * (prj * rho[j] * rho[j] - pri * rhoi * rhoi) * dwdr_r
+                gx += dp * dx
+                gy += dp * dy
+                gz += dp * dz
+                dvol += vj * vr * dwdr_r
+                if COUNT_EFFECTS:
+                    counters[i, 1] += 1
+            if XSPH:
+                wxs = mj * w / (0.5 * (rhoi + rho[j]))
+                sx -= wxs * wx
+                sy -= wxs * wy
+                sz -= wxs * wz
+                if COUNT_EFFECTS:
+                    counters[i, 2] += 1
             if CURL:
                 # v_ij x r_ij, times m_j (dW/dr)/r
                 cx += mj * (wy * dz - wz * dy) * dwdr_r
@@ -226,21 +313,33 @@ def forces(pos, vel, mass, h, rho, pres, cs, prho2, nbr, nnb, n, box, qmin, alph
             if not SELF_TERM:
                 rmin = min(rmin, r)
             vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv), inv_scale))
-        rhoi = rho[i]
+        if REFINE:
+            # grad p_i = G_i / S_i (A.39); div v_i = -D_i / S_i (A.37 applied to div v).
+            inv_s = 1.0 / max(shep, 1e-300)
+            ax -= gx * inv_s / rhoi
+            ay -= gy * inv_s / rhoi
+            az -= gz * inv_s / rhoi
+            div = -dvol * inv_s
+            de -= pri * rhoi * div
+        else:
+            div = -dv / rhoi
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
         deint[i] = de
         if CONTINUITY:
-            drho[i] = dv
-        div = -dv / rhoi
+            drho[i] = -rhoi * div
         divv[i] = div
         if CURL:
             curlv[i, 0] = -cx / rhoi
             curlv[i, 1] = -cy / rhoi
             curlv[i, 2] = -cz / rhoi
+        if XSPH:
+            xsph_dv[i, 0] = sx
+            xsph_dv[i, 1] = sy
+            xsph_dv[i, 2] = sz
         if vunits > np.int64(SIGNAL_CAP * SIGNAL_RESOLUTION):
-            vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, qmin, alpha, beta, xi_frac)
+            vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef)
         else:
             vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
         hdt[i] = max(rmin, qmin * hi)

@@ -31,7 +31,7 @@ _DELETE = object()
 BAD = [
     # (description, key path, value, expected fragment of the message)
     ("unknown top-level key", "viscosity", {"model": "ns"}, "unknown key(s) 'viscosity'; allowed:"),
-    ("unknown nested key (typo)", "physics.gama", 1.4, "physics: unknown key(s) 'gama'; allowed: adaptive, av"),
+    ("unknown nested key (typo)", "physics.gama", 1.4, "physics: unknown key(s) 'gama'; allowed: adaptive, asph, av, av_mm"),
     ("wrong type", "physics.gamma", "five thirds", "physics.gamma: 'five thirds' is not of type 'number'"),
     ("gamma <= 1", "physics.gamma", 1.0, "physics.gamma: 1.0 is less than or equal to the minimum of 1.0"),
     ("h <= 0", "initial_conditions.h_factor", 0.0,
@@ -46,7 +46,7 @@ BAD = [
     ("missing end time", "time", {"c_cfl": 0.3}, "time: 't_end' is a required property"),
     ("negative Courant factor", "time.c_cfl", -0.1, "time.c_cfl: -0.1 is less than or equal to the minimum of 0.0"),
     ("unknown dissipation", "physics.dissipation", "magic", "physics.dissipation: invalid value 'magic'; allowed: "
-     "'av', 'none'"),
+     "'av', 'av_balsara', 'av_mm', 'eos_damping', 'none'"),
     ("unknown initial conditions", "initial_conditions", {"type": "kelvin"}, "initial_conditions.type: invalid value "
      "'kelvin'; allowed: 'blob', 'empty', 'sedov', 'shock_tube'"),
     ("initial conditions of another dimension", "dimension", 3,
@@ -54,7 +54,8 @@ BAD = [
     ("periodic box too short", "boundaries.box_hi", [], "boundaries.box_hi: [] should be non-empty"),
     ("negative density in a state", "initial_conditions.left", {"rho": -1.0, "p": 1.0},
      "initial_conditions.left.rho: -1.0 is less than or equal to the minimum of 0.0"),
-    ("ASPH not available yet", "physics.adaptive", "asph", "physics.adaptive: 'asph' is not implemented"),
+    ("Morris-Monaghan floor above its cap", "physics.av_mm", {"alpha0": 2.0, "alpha_max": 1.0},
+     "physics.av_mm.alpha0: 2.0 exceeds physics.av_mm.alpha_max"),
 ]
 
 

@@ -9,7 +9,7 @@ from engine.jitopts import FASTMATH
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def av_eta(vr, r2, hij, cij, alpha, beta, xi_frac):
+def av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, scale):
     """Monaghan's artificial viscosity in the paper's pressure form (B.2-B.4).
 
     eta_ij = alpha |mu_ij| + beta mu_ij^2 with
@@ -27,9 +27,11 @@ def av_eta(vr, r2, hij, cij, alpha, beta, xi_frac):
         Pair smoothing length and mean sound speed c_ij = (c_i + c_j)/2.
     alpha, beta, xi_frac : float
         alpha_*, beta_* and xi^2 / h_ij^2 (paper: 1, 2, 0.01).
+    scale : float
+        Factor on mu_ij: 1, or Balsara's (f_i + f_j)/2 (B.5).
     """
     if vr >= 0.0:
         return 0.0
     # The floor keeps a cold pair (c -> 0, so p -> 0) finite: p eta then tends to rho v^2 terms.
-    mu = hij * vr / (max(cij, 1e-30) * (r2 + xi_frac * hij * hij))
+    mu = scale * hij * vr / (max(cij, 1e-30) * (r2 + xi_frac * hij * hij))
     return -alpha * mu + beta * mu * mu

@@ -1,0 +1,27 @@
+"""Adaptive smoothing lengths, ASPH (C.5, SPEC §5).
+
+h_i is set every step from the previous number density n_i = rho_i / m_i so that a
+sphere (disc, segment) of radius l h_i holds N_p particles, l = support / h of the kernel:
+
+    3D: h = (3 N_p / (4 pi n))^(1/3) / l,   2D: h = (N_p / (pi n))^(1/2) / l,   1D: h = N_p / (2 n l),
+
+capped at h_max (0.1 in the paper): where the gas is too thin, h stops growing and the
+particle has fewer than N_p neighbours.
+"""
+import math
+
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def asph_smoothing_length(rho, mass, n, dim, support, n_p, h_max, h):
+    """h_i of C.5 from rho_i / m_i, capped at h_max."""
+    for i in prange(n):
+        nd = rho[i] / mass[i]
+        if dim == 3:
+            radius = (3.0 * n_p / (4.0 * math.pi * nd)) ** (1.0 / 3.0)
+        elif dim == 2:
+            radius = math.sqrt(n_p / (math.pi * nd))
+        else:
+            radius = n_p / (2.0 * nd)
+        h[i] = min(radius / support, h_max)

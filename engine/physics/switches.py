@@ -1,0 +1,32 @@
+"""Per-particle AV switches: Balsara's shear limiter and Morris & Monaghan's alpha (paper App. B).
+
+Both use the velocity divergence and curl of the previous force evaluation (lagged by one
+step, as in codes that evaluate the switch before the force loop).
+"""
+import math
+
+from numba import njit, prange
+
+
+@njit(parallel=True, cache=True)
+def balsara_switch(divv, curlv, cs, h, n, f):
+    """f_i = |div v| / (|div v| + |curl v| + 1e-4 c_i / h_i)  (B.6): 1 in compression, 0 in shear."""
+    for i in prange(n):
+        d = abs(divv[i])
+        c = math.sqrt(curlv[i, 0] ** 2 + curlv[i, 1] ** 2 + curlv[i, 2] ** 2)
+        f[i] = d / (d + c + 1e-4 * cs[i] / h[i])
+
+
+@njit(parallel=True, cache=True)
+def mm_alpha_rate(alpha, divv, cs, h, n, alpha0, c_decay, dalpha):
+    """d alpha_i/dt = -(alpha_i - alpha0)/tau_i + max(-div v_i, 0), tau_i = h_i / (C c_i)  (B.7-B.9)."""
+    for i in prange(n):
+        tau_inv = c_decay * cs[i] / h[i]
+        dalpha[i] = -(alpha[i] - alpha0) * tau_inv + max(-divv[i], 0.0)
+
+
+@njit(parallel=True, cache=True)
+def advance_alpha(alpha, dalpha, n, dt, alpha_max):
+    """One half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
+    for i in prange(n):
+        alpha[i] = min(max(alpha[i] + dt * dalpha[i], 0.0), alpha_max)
