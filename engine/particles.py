@@ -33,6 +33,7 @@ FIELDS = {
     "hdt": (np.float64, 1, "length of the time-step limits: h, or a closer neighbour's distance for Werf [r0]"),
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
     "alpha": (np.float64, 1, "Morris-Monaghan AV coefficient alpha_i (av_mm only)"),
+    "alphapred": (np.float64, 1, "predicted alpha_i used by the force evaluation (av_mm only)"),
     "dalpha": (np.float64, 1, "d alpha_i / dt (av_mm only) [1/t0]"),
     "balsara": (np.float64, 1, "Balsara switch f_i (av_balsara only)"),
     "exrho2": (np.float64, 1, "(p* - p)/rho^2 of the damped EoS (eos_damping only) [p0/rho0^2]"),
@@ -43,7 +44,7 @@ FIELDS = {
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
 OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "alpha": "av_mm",
-                   "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
+                   "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
                    "xsph_dv": "xsph", "rhoscratch": "shepard"}
 
 
@@ -103,6 +104,7 @@ class Particles:
             self.rhopred[s] = self.rho[s]
         if "alpha" in self.fields:
             self.alpha[s] = 1.0 if alpha is None else alpha
+            self.alphapred[s] = self.alpha[s]
         self.eint[s] = eint
         self.epred[s] = self.eint[s]
         ids = np.arange(self.next_id, self.next_id + k, dtype=np.int64)

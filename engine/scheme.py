@@ -245,7 +245,7 @@ class Scheme:
         self.density(p)
         self.forces(p)
         if ph.dissipation == "av_mm":
-            mm_alpha_rate(p.alpha, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
+            mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
         if self.binary is not None:
             b = self.binary
             roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
@@ -276,7 +276,7 @@ class Scheme:
             balsara_switch(p.divv, p.curlv, p.cs, p.h, n, p.balsara)  # from the previous evaluation
             dcoef = p.balsara
         elif ph.dissipation == "av_mm":
-            dcoef = p.alpha
+            dcoef = p.alphapred
         elif ph.dissipation == "eos_damping":
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
             signal_cs = p.cstar

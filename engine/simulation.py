@@ -11,7 +11,7 @@ from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
 from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
 from engine.physics.external import add_coriolis, roche_potential_array
-from engine.physics.switches import advance_alpha
+from engine.physics.switches import advance_alpha, kick_predict_alpha
 from engine.particles import Particles
 from engine.scheme import Physics, Scheme
 
@@ -53,6 +53,8 @@ class Simulation:
         self.last_dt = np.nan
         self.dt_limiter = ""
         self.effects = list(effects)
+        self.rejected_steps = 0
+        self._saved = None
         self.dt_empty = dt_empty
         self.binary = physics.binary_obj
         p = self.p
@@ -90,11 +92,39 @@ class Simulation:
         return float(dt)
 
     def step(self, dt: float | None = None) -> float:
-        """Advance by one leapfrog step (``engine.integrate``); returns the dt used."""
-        p = self.p
-        ph = self.physics
+        """Advance by one leapfrog step (``engine.integrate``); returns the dt used.
+
+        With a stiff dissipation (``eos_damping``, whose pressure can grow by orders of
+        magnitude within one step at a shock) the step is rejected and retried with the new
+        limit when that limit falls below half the step just taken: the lagged signal speed
+        cannot see the damping switch on, and an accepted over-long step drives eps negative.
+        """
         if dt is None:
             dt = self.next_dt()
+        if self.physics.dissipation != "eos_damping":
+            self._advance(dt)
+        else:
+            backup = self._backup()
+            for _ in range(30):
+                self._advance(dt)
+                limit = self._limit_after()
+                if dt <= 2.0 * limit:
+                    break
+                self._restore(backup)
+                self.rejected_steps += 1
+                dt = limit
+        self.t += dt
+        self.step_count += 1
+        self.particle_steps += self.p.n
+        self.last_dt = dt
+        self.check_health()
+        for effect in self.effects:
+            effect.apply(self)
+        return dt
+
+    def _advance(self, dt: float) -> None:
+        p = self.p
+        ph = self.physics
         sc = self.scheme
         if self.binary is not None:
             # Coriolis term of the first kick, explicit (its implicit half is in the final kick).
@@ -102,7 +132,7 @@ class Simulation:
         kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
         if ph.dissipation == "av_mm":
-            advance_alpha(p.alpha, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
+            kick_predict_alpha(p.alpha, p.alphapred, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
         sc.derivatives(p)
         if ph.dissipation == "av_mm":
             advance_alpha(p.alpha, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
@@ -111,14 +141,33 @@ class Simulation:
                                 self.binary.omega)
         else:
             final_kick(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity)
-        self.t += dt
-        self.step_count += 1
-        self.particle_steps += p.n
-        self.last_dt = dt
-        self.check_health()
-        for effect in self.effects:
-            effect.apply(self)
-        return dt
+
+    def _limit_after(self) -> float:
+        """The time-step limit of the state just computed (no dt_max cap)."""
+        saved = self.dt_max
+        self.dt_max = np.inf
+        try:
+            return self.next_dt()
+        except HealthError:
+            return 0.0
+        finally:
+            self.dt_max = saved
+
+    def _backup(self) -> dict:
+        p = self.p
+        if self._saved is None or self._saved["capacity"] != p.capacity:
+            self._saved = {"capacity": p.capacity, **{name: np.empty_like(getattr(p, name)) for name in p.fields}}
+        for name in p.fields:
+            self._saved[name][: p.n] = getattr(p, name)[: p.n]
+        self._saved["n"] = p.n
+        return self._saved
+
+    def _restore(self, saved: dict) -> None:
+        p = self.p
+        for name in p.fields:
+            getattr(p, name)[: saved["n"]] = saved[name][: saved["n"]]
+        p.n = saved["n"]
+        self.scheme.invalidate_grid()
 
     def advance_to(self, t_target: float, callback=None) -> None:
         """Step until ``t_target`` exactly (the last step is shortened to land on it)."""

@@ -7,6 +7,11 @@ sphere (disc, segment) of radius l h_i holds N_p particles, l = support / h of t
 
 capped at h_max (0.1 in the paper): where the gas is too thin, h stops growing and the
 particle has fewer than N_p neighbours.
+
+n_i includes the particle's own contribution, as the summation density does: for the
+glass-like order of SPH flows that is the right count (a jittered lattice gets 40 ± 15 %);
+for Poisson-random points the self term biases n up by W(0)/n ~ 27 % (cubic, 40
+neighbours) and the count settles near 32 instead.
 """
 import math
 

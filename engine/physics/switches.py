@@ -26,7 +26,20 @@ def mm_alpha_rate(alpha, divv, cs, h, n, alpha0, c_decay, dalpha):
 
 
 @njit(parallel=True, cache=True)
-def advance_alpha(alpha, dalpha, n, dt, alpha_max):
-    """One half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
+def kick_predict_alpha(alpha, alphapred, dalpha, n, half, alpha_max):
+    """First half kick of alpha and its full-step prediction (as for eps), within [0, alpha_max].
+
+    The rate depends on alpha itself, so the force evaluation must see the predicted value,
+    as it sees the predicted eps: a half-step value there makes the decay first order.
+    """
     for i in prange(n):
-        alpha[i] = min(max(alpha[i] + dt * dalpha[i], 0.0), alpha_max)
+        a = min(max(alpha[i] + half * dalpha[i], 0.0), alpha_max)
+        alpha[i] = a
+        alphapred[i] = min(max(a + half * dalpha[i], 0.0), alpha_max)
+
+
+@njit(parallel=True, cache=True)
+def advance_alpha(alpha, dalpha, n, half, alpha_max):
+    """Second half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
+    for i in prange(n):
+        alpha[i] = min(max(alpha[i] + half * dalpha[i], 0.0), alpha_max)

@@ -1,0 +1,234 @@
+"""The paper's physics options against known answers (SPEC §4-5): ASPH, Balsara, Morris-Monaghan,
+damped EoS, refinements, XSPH, Shepard density."""
+import math
+
+import numpy as np
+import pytest
+
+from analysis.verification import sod_errors
+from engine.particles import Particles
+from engine.physics.eos_damping import damped_pressure, damping_factor
+from engine.physics.switches import balsara_switch
+from engine.run import run_scene
+from engine.scheme import Physics, Scheme
+from engine.simulation import Simulation
+from engine.snapshots import list_snapshots, read_snapshot
+
+from conftest import SCENES
+
+
+def _lattice(n_side, box=1.0, centred=True):
+    g = (np.arange(n_side) + 0.5) / n_side * box - (0.5 * box if centred else 0.0)
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+
+
+def _particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None):
+    n = pos.shape[0]
+    p = Particles(n, effects=physics.effects())
+    p.add(pos, np.zeros((n, 3)) if vel is None else vel, (rho / n) if mass is None else mass, h, rho, eint)
+    p.vpred[:n] = p.vel[:n]
+    p.epred[:n] = p.eint[:n]
+    return p
+
+
+# -- ASPH (C.5) ---------------------------------------------------------------------------------
+def test_asph_neighbour_count_on_a_uniform_lattice():
+    """Uniform (jittered) periodic lattice: once h has adapted, the neighbour count within 2h is
+    N_p = 40 within ±15 % (median and mean; a perfect lattice would give its shell count, 32)."""
+    ph = Physics(adaptive="asph", periodic=True, box_lo=(0, 0, 0), box_hi=(1, 1, 1), dissipation="none")
+    rng = np.random.default_rng(2)
+    pos = (_lattice(16, centred=False) + rng.uniform(-0.2, 0.2, (16**3, 3)) / 16) % 1.0
+    p = _particles(ph, pos, h=0.03, rho=1.0, mass=1.0 / pos.shape[0])
+    sim = Simulation(ph, p)
+    for _ in range(4):  # h from the previous density, which itself depends on h
+        sim.scheme.derivatives(p)
+    nnb = p.nnb[: p.n]
+    assert abs(np.median(nnb) - 40) <= 0.15 * 40 and abs(nnb.mean() - 40) <= 0.15 * 40, (np.median(nnb), nnb.mean())
+    assert np.mean(np.abs(nnb - 40) <= 0.25 * 40) > 0.9
+
+
+def test_asph_on_a_plummer_sphere_and_the_h_cap():
+    """A Plummer density gradient (a jittered lattice stretched radially to the Plummer mass profile,
+    so it keeps the local order of SPH flows): N_p = 40 ± 15 % where the gas is dense; where it is too
+    thin, h stops at h_max and the count falls below N_p."""
+    rng = np.random.default_rng(8)
+    g = _lattice(30, box=2.0)
+    g += rng.uniform(-0.2, 0.2, g.shape) * (2.0 / 30)  # jitter: away from the lattice's shell counts
+    r = np.linalg.norm(g, axis=1)
+    g, r = g[(r < 0.95) & (r > 0)], r[(r < 0.95) & (r > 0)]
+    # Uniform ball -> mass fraction u = r^3 -> Plummer radius R = r / sqrt(1 - r^2) (a = 1).
+    pos = g * (1.0 / np.sqrt(1.0 - r**2))[:, None]
+    n = pos.shape[0]
+    ph = Physics(adaptive="asph", dissipation="none", asph_h_max=0.3)
+    p = _particles(ph, pos, h=0.1, mass=1.0 / n)
+    sim = Simulation(ph, p)
+    for _ in range(5):
+        sim.scheme.derivatives(p)
+    radius = np.linalg.norm(p.pos[: p.n], axis=1)
+    h = p.h[: p.n]
+    capped = h >= 0.3 - 1e-12
+    inner = (radius < 0.5) & ~capped
+    assert inner.sum() > 500
+    assert abs(np.median(p.nnb[: p.n][inner]) - 40) <= 0.15 * 40, np.median(p.nnb[: p.n][inner])
+    assert capped.any() and radius[capped].min() > 0.5  # the cap binds only in the thin outskirts
+    assert np.median(p.nnb[: p.n][capped]) < 40
+
+
+# -- Balsara (B.5-B.6) ----------------------------------------------------------------------------
+def _div_curl(velocity_field):
+    ph = Physics(dissipation="none", curl=True, periodic=False)
+    pos = _lattice(14, box=1.0)
+    p = _particles(ph, pos, vel=velocity_field(pos), h=1.3 / 14, mass=1.0 / pos.shape[0])
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    inner = np.linalg.norm(p.pos[: p.n], axis=1) < 0.25  # away from the free surface
+    f = np.empty(p.n)
+    balsara_switch(p.divv, p.curlv, p.cs, p.h, p.n, f)
+    return p, f, inner
+
+
+def test_balsara_switch_vanishes_in_rigid_rotation_and_is_one_in_compression():
+    _, f_rot, inner = _div_curl(lambda x: np.cross([0.0, 0.0, 1.0], x))
+    assert np.max(f_rot[inner]) < 0.01
+    p, f_comp, inner = _div_curl(lambda x: -0.5 * x)
+    # A linear field on a lattice: the SPH divergence is off by the kernel's discrete moment, ~0.4 %.
+    assert np.allclose(p.divv[: p.n][inner], -1.5, rtol=0.01)
+    assert np.min(f_comp[inner]) > 0.999
+
+
+# -- Morris-Monaghan (B.7-B.9) --------------------------------------------------------------------
+def test_mm_alpha_decays_to_alpha0_with_time_constant_tau():
+    ph = Physics(dissipation="av_mm", periodic=True, box_lo=(0, 0, 0), box_hi=(1, 1, 1), mm_alpha0=0.1,
+                 mm_c=0.2)
+    pos = _lattice(10, centred=False)
+    p = _particles(ph, pos, h=0.13, eint=1.0, mass=1.0 / pos.shape[0])
+    p.alpha[: p.n] = 1.0
+    sim = Simulation(ph, p)
+    tau = p.h[0] / (0.2 * p.cs[0])
+    sim.advance_to(2.0 * tau)
+    expected = 0.1 + 0.9 * math.exp(-2.0)
+    # Leapfrog on a linear decay: error O((dt/tau)^2) with dt/tau ~ 0.06 here.
+    assert np.allclose(p.alpha[: p.n], expected, rtol=2e-3)
+
+
+def test_mm_alpha_rises_through_a_shock(tmp_path):
+    run = run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("physics.dissipation", "av_mm"),
+                                                              ("initial_conditions.n_per_length", 200)])
+    assert run["status"] == "completed"
+    f = read_snapshot(list_snapshots(tmp_path)[-1])["fields"]
+    x, alpha = f["Coordinates"][:, 0], f["Alpha"]
+    near_shock = np.abs(x - 0.35) < 0.05   # the shock is at x = 0.35 at t = 0.2
+    quiet = np.abs(x + 0.6) < 0.1          # undisturbed left state
+    assert alpha[near_shock].max() > 0.5
+    assert alpha[quiet].max() < 0.15
+
+
+# -- damped EoS (B.41-B.42) -----------------------------------------------------------------------
+def test_damped_eos_formula_in_compression_and_identity_in_expansion():
+    n, dim, k, r = 4, 3, 2.0e3, 1.0e3
+    rho = np.full(n, 2.0)
+    mass = np.full(n, 0.016)  # spacing (m/rho)^(1/3) = 0.2
+    pres = np.full(n, 3.0)
+    cs = np.full(n, 1.5)
+    divv = np.array([-0.3, -1e-4, 0.0, 0.7])
+    ex, cstar = np.empty(n), np.empty(n)
+    damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, ex, cstar)
+    for i in range(n):
+        if divv[i] >= 0:
+            assert ex[i] == 0.0 and cstar[i] == cs[i]
+            continue
+        x = 0.2 * divv[i] / (3 * 1.5)
+        c = k / math.pi * (math.pi / 2 - math.atan(r * x))  # arccot in (0, pi)
+        pstar = pres[i] * (1 - c * x) ** 2
+        assert ex[i] * rho[i] ** 2 == pytest.approx(pstar - pres[i], rel=1e-12)
+        assert cstar[i] == pytest.approx(cs[i] * (1 - c * x), rel=1e-12)
+    # Strong compression: C -> K.
+    assert damping_factor(-1.0, k, r) == pytest.approx(1 + k * (1 - 1 / (math.pi * r)), rel=1e-6)
+
+
+def test_sod_with_eos_damping_alone_finishes_and_its_error_is_reported(tmp_path):
+    """With K = 20 (the paper's K = 2e3 is tuned for the disc's tiny compressions): at a shock,
+    x ~ 0.1 makes p* ~ (1 + K x)^2 p, and with K >= 100 the time step collapses to ~1e-9
+    (measured: 8e5 steps to t = 0.05), see docs/physics.md."""
+    errors = {}
+    for diss in ("av", "eos_damping"):
+        out = tmp_path / diss
+        run = run_scene(SCENES / "sod.yaml", out, overrides=[("physics.dissipation", diss),
+                                                             ("physics.eos_damping.k", 20.0)])
+        assert run["status"] == "completed", run["error"]
+        errors[diss] = sod_errors(list_snapshots(out)[-1])
+    print("Sod L1(rho): av %.4g, eos_damping %.4g" % (errors["av"]["L1_rho"], errors["eos_damping"]["L1_rho"]))
+    assert errors["eos_damping"]["finite"] and errors["eos_damping"]["min_eint"] > 0
+    # Monotone enough to be a shock tube: within a factor 3 of the AV solution's L1 error.
+    assert errors["eos_damping"]["L1_rho"] < 3 * errors["av"]["L1_rho"]
+
+
+# -- refinements (A.37, A.39) ---------------------------------------------------------------------
+def _blob_lattice(refine, density="summation", rho_field=None):
+    pos = _lattice(12, box=1.0)
+    pos = pos[np.linalg.norm(pos, axis=1) < 0.45]  # a free surface all round
+    n = pos.shape[0]
+    ph = Physics(dissipation="none", refine=refine, density=density)
+    rho = np.ones(n) if rho_field is None else rho_field(pos)
+    volume = 1.0 / 12**3
+    p = _particles(ph, pos, h=1.3 / 12, rho=rho, mass=rho * volume)
+    return ph, p
+
+
+def test_shepard_density_reproduces_constant_and_linear_fields():
+    # Constant density, including at the free surface: exact to round-off.
+    ph, p = _blob_lattice(refine=True)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    assert np.allclose(p.rho[: p.n], 1.0, rtol=1e-13)
+    # Without Shepard the surface particles lose up to half their density.
+    ph0, p0 = _blob_lattice(refine=False)
+    Scheme(ph0, capacity=p0.capacity).derivatives(p0)
+    assert p0.rho[: p0.n].min() < 0.7
+    # Linear density rho = 1 + 0.5 x: exact where the neighbourhood is symmetric (the interior).
+    ph, p = _blob_lattice(refine=True, rho_field=lambda x: 1.0 + 0.5 * x[:, 0])
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    r = np.linalg.norm(p.pos[: p.n], axis=1)
+    inner = r < 0.45 - 2 * 1.3 / 12 * 1.01
+    assert np.allclose(p.rho[: p.n][inner], 1.0 + 0.5 * p.pos[: p.n][inner, 0], rtol=1e-12)
+
+
+def test_refined_gradient_of_a_uniform_pressure_vanishes_at_the_free_surface():
+    """A.39's difference form gives no force in uniform pressure, even at a free surface, where the
+    standard symmetric form pushes the surface outwards."""
+    ph, p = _blob_lattice(refine=True)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    assert np.abs(p.acc[: p.n]).max() < 1e-12
+    ph0, p0 = _blob_lattice(refine=False)
+    Scheme(ph0, capacity=p0.capacity).derivatives(p0)
+    assert np.abs(p0.acc[: p0.n]).max() > 1.0
+
+
+def test_refine_momentum_drift_is_reported(tmp_path):
+    run = run_scene(SCENES / "blob.yaml", tmp_path, overrides=[("physics.refine", True), ("time.t_end", 0.2)])
+    assert run["status"] == "completed"
+    drift = run["health"]["momentum_error"]
+    print("refine: momentum drift %.3g (relative to sum m|v|)" % drift)
+    assert drift is not None and np.isfinite(drift) and drift > 1e-15  # not conserved to round-off (SPEC §5)
+
+
+# -- XSPH (A.18-A.19) -----------------------------------------------------------------------------
+def test_xsph_correction_is_the_smoothed_velocity_difference():
+    """A.19 against a direct evaluation; zero for a uniform flow; sum_i m_i dv_i = 0 (antisymmetric pairs)."""
+    from engine.kernels import get_kernel
+
+    pos = _lattice(10, box=1.0)
+    ph = Physics(dissipation="none", xsph=True)
+    p = _particles(ph, pos, vel=np.tile([0.3, -0.1, 0.2], (pos.shape[0], 1)), h=0.13, mass=1e-3)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    assert np.abs(p.xsph_dv[: p.n]).max() < 1e-14
+    rng = np.random.default_rng(3)
+    p = _particles(ph, pos, vel=rng.normal(size=pos.shape), h=0.13, mass=1e-3)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    x, v, rho = p.pos[: p.n], p.vpred[: p.n], p.rho[: p.n]
+    w = get_kernel("cubic")
+    for i in (0, 137, 555, p.n - 1):
+        d = np.linalg.norm(x - x[i], axis=1)
+        sel = (d < 0.26) & (d > 0)
+        ref = (1e-3 * w.w(d[sel], 0.13, 3)[:, None] * (v[sel] - v[i]) / (0.5 * (rho[i] + rho[sel]))[:, None]).sum(0)
+        assert np.allclose(p.xsph_dv[i], ref, rtol=1e-12, atol=1e-15)
+    assert np.allclose((p.mass[: p.n, None] * p.xsph_dv[: p.n]).sum(axis=0), 0.0, atol=1e-14)
