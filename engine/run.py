@@ -39,6 +39,7 @@ from engine.simulation import Simulation
 from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
 from engine.domain import Accounting, ShellBoundary
 from engine.injection import L1Injector
+from engine.merging import PairMerging
 from engine.units import CODE_UNITS, UnitSystem
 
 log = logging.getLogger("lmcb.run")
@@ -82,6 +83,10 @@ def physics_from_scene(scene: dict) -> Physics:
 def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:
     """The per-step effects that add or remove particles, in the order they apply."""
     effects = []
+    if scene["physics"]["merge_fraction"] > 0.0:
+        effects.append(PairMerging(scene["physics"]["merge_fraction"]))
+    if "binary" not in scene:
+        return effects
     units = units_of_scene(scene)
     binary = physics.binary_obj
     inj = scene.get("injection")

@@ -89,6 +89,9 @@ PHYSICS_SCHEMA = {
         "q_min": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 0.5, "default": 1e-3,
                   "description": "Floor of r/h in W and grad W for kernels with no finite self term (Werf)."},
         "curl": {"type": "boolean", "default": False, "description": "Compute curl v (diagnostic)."},
+        "merge_fraction": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 1.0, "default": 0.0,
+                           "description": "Merge pairs closer than this fraction of h, conserving mass, "
+                                          "momentum and energy (the paper's Werf merging option); 0 = off."},
     },
 }
 

@@ -1,0 +1,28 @@
+"""Case ids (SPEC §10): every physics option of a scene is spelled out in its id.
+
+    {kernel}-{adaptive}-{dissipation}[-refine][-xsph]-g{gamma}-{viscosity}
+
+adaptive is ``const`` or ``asph``; gamma is written 1.667, 1.1, 1.01; viscosity is
+``inviscid`` (or ``ns{M}`` once the Navier-Stokes viscosity exists).
+"""
+from __future__ import annotations
+
+ADAPTIVE_TAG = {"constant": "const", "asph": "asph"}
+
+
+def gamma_tag(gamma: float) -> str:
+    """γ as the case ids write it: 5/3 -> 1.667, 1.1 -> 1.1, 1.01 -> 1.01."""
+    return f"{round(gamma, 3):g}"
+
+
+def case_id(scene: dict) -> str:
+    """The case id of a resolved scene's physics."""
+    ph = scene["physics"]
+    parts = [ph["kernel"], ADAPTIVE_TAG[ph["adaptive"]], ph["dissipation"]]
+    if ph.get("refine"):
+        parts.append("refine")
+    if ph.get("xsph"):
+        parts.append("xsph")
+    parts.append("g" + gamma_tag(ph["gamma"]))
+    parts.append("inviscid")
+    return "-".join(parts)

@@ -1,0 +1,27 @@
+"""Every physics option shows up in the case id and in the resolved YAML (SPEC §10)."""
+import pytest
+import yaml
+
+from engine.cases import case_id
+from engine.scene import dump, load_scene
+
+from conftest import SCENES
+
+
+@pytest.mark.parametrize("overrides, expected", [
+    ([], "cubic-const-av-g1.1-inviscid"),
+    ([("physics.kernel", "wendland_c2"), ("physics.adaptive", "asph"), ("physics.dissipation", "av_mm"),
+      ("physics.gamma", 1.01)], "wendland_c2-asph-av_mm-g1.01-inviscid"),
+    ([("physics.kernel", "erf"), ("physics.density", "continuity"), ("physics.dissipation", "eos_damping"),
+      ("physics.refine", True), ("physics.xsph", True), ("physics.gamma", 1.01)],
+     "erf-const-eos_damping-refine-xsph-g1.01-inviscid"),
+    ([("physics.dissipation", "av_balsara"), ("physics.adaptive", "asph"), ("physics.gamma", 5 / 3)],
+     "cubic-asph-av_balsara-g1.667-inviscid"),
+])
+def test_case_id_spells_out_every_option(overrides, expected):
+    scene = load_scene(SCENES / "lmcb.yaml", overrides)
+    assert case_id(scene) == expected
+    resolved = yaml.safe_load(dump(scene))
+    for key, value in overrides:
+        section, name = key.split(".")
+        assert resolved[section][name] == value
