@@ -59,6 +59,10 @@ class Simulation:
         self.binary = physics.binary_obj
         p = self.p
         n = p.n
+        if physics.adaptive == "constant" and n and np.ptp(p.h[:n]) > 1e-12 * p.h[:n].max():
+            # The constant-h variant pairs with h_i alone; unequal h would break the pair symmetry.
+            raise ValueError("adaptive: 'constant' needs one smoothing length for every particle "
+                             f"(got h from {p.h[:n].min():.4g} to {p.h[:n].max():.4g}); use 'asph' or equal h")
         if initialise:
             p.vpred[:n] = p.vel[:n]
             p.epred[:n] = p.eint[:n]
