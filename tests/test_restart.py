@@ -59,8 +59,7 @@ def test_sigterm_interrupts_and_resume_completes(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=300)
     record = json.loads((out / "record.json").read_text())
-    if record["status"] == "completed":
-        pytest.skip("the run finished before SIGTERM arrived")  # machine faster than the probe
+    # SIGTERM is sent at t = 0.01 of 0.03, seconds before the run could end.
     assert proc.returncode == 1
     assert record["status"] == "interrupted" and "SIGTERM" in record["error"]
     assert checkpoint.exists(out)
