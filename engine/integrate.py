@@ -84,7 +84,7 @@ def final_kick_rotating(vel, acc, eint, deint, rho, divv, n, dt, continuity, ome
 
 
 @njit(parallel=True, cache=True)
-def timestep_limits(h, vsig, acc, divv, eint, deint, n, c_cfl, c_force, dtc, dtf):
+def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_visc, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
 
     ``h`` is the particles' time-step length (``hdt``: h, or a closer Werf neighbour's distance).
@@ -103,6 +103,8 @@ def timestep_limits(h, vsig, acc, divv, eint, deint, n, c_cfl, c_force, dtc, dtf
             dtc[i] = min(dtc[i], c_cfl / abs(divv[i]))
         if deint[i] < 0.0:
             dtc[i] = min(dtc[i], -c_cfl * eint[i] / deint[i])
+        if nu.shape[0] > 0 and nu[i] > 0.0:
+            dtc[i] = min(dtc[i], c_visc * h[i] * h[i] / nu[i])  # viscous limit (SPEC §3)
         a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
         dtf[i] = c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf
     ic = np.argmin(dtc[:n])

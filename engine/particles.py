@@ -40,12 +40,18 @@ FIELDS = {
     "cstar": (np.float64, 1, "damped signal speed c (1 - C x) (eos_damping only) [v0]"),
     "xsph_dv": (np.float64, 3, "XSPH velocity correction (xsph only) [v0]"),
     "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
+    "tau": (np.float64, 6, "viscous stress tau / rho^2 as xx, yy, zz, xy, xz, yz (viscosity only) [p0/rho0^2]"),
+    "nu": (np.float64, 1, "kinematic viscosity nu (viscosity only) [r0 v0]"),
+    "vheat": (np.float64, 1, "viscous heating rate per unit mass (viscosity only) [eps0/t0]"),
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
 OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "alpha": "av_mm",
                    "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
-                   "xsph_dv": "xsph", "rhoscratch": "shepard"}
+                   "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
+                   "vheat": "viscosity"}
+#: Fields every force evaluation recomputes after the sort, before any use: never permuted.
+DERIVED_FIELDS = frozenset({"tau", "nu", "vheat"})
 
 
 class Particles:
@@ -127,6 +133,8 @@ class Particles:
             return
         scratch1, scratch3, scratch_i = self._scratch1, self._scratch3, self._scratch_i
         for name in self.fields:
+            if name in DERIVED_FIELDS:
+                continue
             dtype, comps, _ = FIELDS[name]
             arr = getattr(self, name)
             if comps == 3:

@@ -18,7 +18,7 @@ from engine.physics.smoothing import asph_smoothing_length
 from engine.physics.switches import balsara_switch, mm_alpha_rate
 from engine.kernels import get_kernel
 from engine.neighbours import NeighbourList
-from engine.physics.external import roche_acceleration
+from engine.physics.external import point_mass_acceleration, roche_acceleration
 from engine.variants import load_variant
 
 DENSITY_MODES = ("summation", "continuity", "shepard")
@@ -70,6 +70,12 @@ class Physics:
         K and R of the damped EoS (B.41: K = 2e3 paper §3.1; R = 1e3 SPEC [decision]).
     asph_n_p, asph_h_max : float
         ASPH neighbour target N_p and cap h_max (C.5: 40, 0.1).
+    viscosity, nu_shear, nu_bulk, c_visc : str, float
+        ``none`` or ``constant``: Navier-Stokes stress with constant kinematic shear and bulk
+        viscosities (A.14-A.17; the verification mode of SPEC §6), and the factor of the viscous
+        time-step limit C_v h^2 / nu.
+    point_mass : float or None
+        Mass of a central point mass at the origin, inertial frame (the Keplerian ring).
     """
 
     dim: int = 3
@@ -101,6 +107,11 @@ class Physics:
     eos_r: float = 1.0e3
     asph_n_p: float = 40.0
     asph_h_max: float = 0.1
+    viscosity: str = "none"
+    nu_shear: float = 0.0
+    nu_bulk: float = 0.0
+    c_visc: float = 0.25
+    point_mass: float | None = None
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -117,6 +128,12 @@ class Physics:
             raise ValueError(f"adaptive: asph is not allowed with kernel {self.kernel!r} (constant h only)")
         if self.dissipation == "av_balsara":
             object.__setattr__(self, "curl", True)  # the switch needs curl v
+        _require(self.viscosity in ("none", "constant"), "viscosity", self.viscosity, "none, constant")
+        if self.viscosity == "constant":
+            _require(self.nu_shear >= 0 and self.nu_bulk >= 0 and self.nu_shear + self.nu_bulk > 0,
+                     "viscosity.nu_shear/nu_bulk", (self.nu_shear, self.nu_bulk), ">= 0, not both 0")
+        if self.binary is not None and self.point_mass is not None:
+            raise ValueError("external field: a binary and a point mass cannot both be set")
         _require(self.dissipation in DISSIPATIONS, "dissipation", self.dissipation, ", ".join(DISSIPATIONS))
         _require(self.gamma > 1.0, "gamma", self.gamma, "> 1")
         _require(self.mu > 0.0, "mu", self.mu, "> 0")
@@ -151,6 +168,7 @@ class Physics:
             "DISSIPATION": DISSIPATIONS[self.dissipation],
             "REFINE": bool(self.refine),
             "XSPH": bool(self.xsph),
+            "VISCOSITY": self.viscosity != "none",
             "CURL": bool(self.curl),
             "COUNT_EFFECTS": bool(self.count_effects),
         }
@@ -173,6 +191,8 @@ class Physics:
             on.add("xsph")
         if self.shepard:
             on.add("shepard")
+        if self.viscosity != "none":
+            on.add("viscosity")
         return frozenset(on)
 
     @property
@@ -249,6 +269,8 @@ class Scheme:
         if self.binary is not None:
             b = self.binary
             roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
+        if ph.point_mass is not None:
+            point_mass_acceleration(p.pos, n, ph.point_mass, p.acc)
         self.grid_valid = True
 
     def density(self, p) -> None:
@@ -280,9 +302,12 @@ class Scheme:
         elif ph.dissipation == "eos_damping":
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
             signal_cs = p.cstar
-        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, nbr, nnb, n,
-                          self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho, p.divv,
-                          p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)
+        if ph.viscosity != "none":
+            self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
+                                         ph.nu_shear, ph.nu_bulk, p.tau, p.nu, p.vheat)
+        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
+                          nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho,
+                          p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)
 
     def invalidate_grid(self) -> None:
         """The particle arrays changed (removal, injection): the neighbour grid no longer applies."""

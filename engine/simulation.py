@@ -87,7 +87,8 @@ class Simulation:
             self._dtc = np.empty(p.capacity)
             self._dtf = np.empty(p.capacity)
         ph = self.physics
-        dtc, dtf, _ = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.n, ph.c_cfl, ph.c_force, self._dtc, self._dtf)
+        dtc, dtf, _ = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
+                                      ph.c_visc, self._dtc, self._dtf)
         dt = min(dtc, dtf, self.dt_max)
         self.dt_limiter = "courant" if dt == dtc else ("force" if dt == dtf else "dt_max")
         if not np.isfinite(dt) or dt <= 0.0:

@@ -43,6 +43,7 @@ SHEPARD = False
 DISSIPATION = AV
 REFINE = False
 XSPH = False
+VISCOSITY = False
 CURL = True
 COUNT_EFFECTS = False
 # </variant-header>
@@ -167,8 +168,8 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, qmin, alpha, beta, xi_frac,
-           acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nnb, n, box, qmin, alpha, beta,
+           xi_frac, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
     Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure of §4,
@@ -194,6 +195,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, q
     does not conserve momentum exactly (SPEC §5: the drift is reported).
 
     With XSPH (A.18-A.19) ``xsph_dv`` = sum_j m_j (v_j - v_i) / rho_ij W_ij, rho_ij = (rho_i + rho_j)/2.
+
+    With VISCOSITY the Navier-Stokes stress of ``velocity_gradient`` adds
+    sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij (A.10) and its heating ``vheat``.
 
     The signal speed of the Courant limit is the largest over the neighbours of
     c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the
@@ -305,6 +309,19 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, q
                 sz -= wxs * wz
                 if COUNT_EFFECTS:
                     counters[i, 2] += 1
+            if VISCOSITY:
+                t0 = tau[i, 0] + tau[j, 0]
+                t1 = tau[i, 1] + tau[j, 1]
+                t2 = tau[i, 2] + tau[j, 2]
+                t3 = tau[i, 3] + tau[j, 3]
+                t4 = tau[i, 4] + tau[j, 4]
+                t5 = tau[i, 5] + tau[j, 5]
+                g = mj * dwdr_r
+                ax += g * (t0 * dx + t3 * dy + t4 * dz)
+                ay += g * (t3 * dx + t1 * dy + t5 * dz)
+                az += g * (t4 * dx + t5 * dy + t2 * dz)
+                if COUNT_EFFECTS:
+                    counters[i, 3] += 1
             if CURL:
                 # v_ij x r_ij, times m_j (dW/dr)/r
                 cx += mj * (wy * dz - wz * dy) * dwdr_r
@@ -323,6 +340,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, q
             de -= pri * rhoi * div
         else:
             div = -dv / rhoi
+        if VISCOSITY:
+            de += vheat[i]
         acc[i, 0] = ax
         acc[i, 1] = ay
         acc[i, 2] = az
@@ -343,3 +362,85 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, n, box, q
         else:
             vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
         hdt[i] = max(rmin, qmin * hi)
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_shear, nu_bulk, tau, nu, vheat):
+    """Navier-Stokes stress of every particle (A.14-A.17) with constant kinematic viscosities.
+
+    V_i = (1/rho_i) sum_j m_j (v_j - v_i) (x) grad_i W_ij, the velocity gradient whose trace is
+    the div v of SPEC §4 (**[decision]**: A.16 weighs by m_j / rho_j; rho_i makes the pair sums
+    of momentum and heating match exactly), sigma = V + V^T - (2/3) tr V I, and
+
+        tau_i / rho_i^2 = (nu_s sigma_i + nu_b tr V_i I) / rho_i,
+        heating_i = nu_s sigma:sigma / 2 + nu_b (tr V_i)^2 >= 0,
+
+    with eta = rho nu_s and zeta = rho nu_b. The momentum term of ``forces`` then removes
+    exactly the kinetic energy this heating adds.
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
+        hi = h[i]
+        g00 = 0.0
+        g01 = 0.0
+        g02 = 0.0
+        g10 = 0.0
+        g11 = 0.0
+        g12 = 0.0
+        g20 = 0.0
+        g21 = 0.0
+        g22 = 0.0
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if CONSTANT_H:
+                hinv = 1.0 / hi
+            else:
+                hinv = 2.0 / (hi + h[j])
+            q = max(r * hinv, qmin)
+            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            ux = vel[j, 0] - vxi
+            uy = vel[j, 1] - vyi
+            uz = vel[j, 2] - vzi
+            # V_ab = sum (v_j - v_i)_a d_b W, d_b W = g r_ij,b
+            g00 += ux * dx * g
+            g01 += ux * dy * g
+            g02 += ux * dz * g
+            g10 += uy * dx * g
+            g11 += uy * dy * g
+            g12 += uy * dz * g
+            g20 += uz * dx * g
+            g21 += uz * dy * g
+            g22 += uz * dz * g
+        ri = 1.0 / rho[i]
+        g00 *= ri
+        g01 *= ri
+        g02 *= ri
+        g10 *= ri
+        g11 *= ri
+        g12 *= ri
+        g20 *= ri
+        g21 *= ri
+        g22 *= ri
+        trace = g00 + g11 + g22
+        s00 = 2.0 * g00 - 2.0 / 3.0 * trace
+        s11 = 2.0 * g11 - 2.0 / 3.0 * trace
+        s22 = 2.0 * g22 - 2.0 / 3.0 * trace
+        s01 = g01 + g10
+        s02 = g02 + g20
+        s12 = g12 + g21
+        tau[i, 0] = (nu_shear * s00 + nu_bulk * trace) * ri
+        tau[i, 1] = (nu_shear * s11 + nu_bulk * trace) * ri
+        tau[i, 2] = (nu_shear * s22 + nu_bulk * trace) * ri
+        tau[i, 3] = nu_shear * s01 * ri
+        tau[i, 4] = nu_shear * s02 * ri
+        tau[i, 5] = nu_shear * s12 * ri
+        ss = s00 * s00 + s11 * s11 + s22 * s22 + 2.0 * (s01 * s01 + s02 * s02 + s12 * s12)
+        vheat[i] = 0.5 * nu_shear * ss + nu_bulk * trace * trace
+        nu[i] = max(nu_shear, nu_bulk)

@@ -57,3 +57,15 @@ def roche_potential_array(pos, n, m1, m2, separation, omega, out):
     """Phi at every particle."""
     for i in prange(n):
         out[i] = roche_potential(pos[i, 0], pos[i, 1], pos[i, 2], m1, m2, separation, omega)
+
+
+@njit(parallel=True, cache=True)
+def point_mass_acceleration(pos, n, m, acc):
+    """Add the gravity of a point mass m at the origin, in an inertial frame (the Keplerian ring)."""
+    for i in prange(n):
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        r2 = x * x + y * y + z * z
+        f = -m / (r2 * math.sqrt(r2))
+        acc[i, 0] += f * x
+        acc[i, 1] += f * y
+        acc[i, 2] += f * z
