@@ -24,5 +24,6 @@ def case_id(scene: dict) -> str:
     if ph.get("xsph"):
         parts.append("xsph")
     parts.append("g" + gamma_tag(ph["gamma"]))
-    parts.append("inviscid")
+    visc = ph.get("viscosity", {}).get("model", "none")
+    parts.append("inviscid" if visc == "none" else f"nu{ph['viscosity']['nu_shear']:g}")
     return "-".join(parts)

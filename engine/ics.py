@@ -27,6 +27,26 @@ def _schema(properties: dict, description: str) -> dict:
 
 
 IC_SCHEMAS = {
+    "keplerian_ring": _schema({
+        "tau0": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.008,
+                 "description": "Start at the Lynden-Bell & Pringle profile of this tau = 12 nu t / R0^2."},
+        "nu": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-3,
+               "description": "Kinematic viscosity used for the initial radial velocities (= physics.viscosity.nu_shear)."},
+        "central_mass": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Point mass."},
+        "ring_mass": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-3, "description": "Ring mass."},
+        "r0": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Ring radius R0."},
+        "r_min": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.4, "description": "Inner edge of the sampled disc."},
+        "r_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.7, "description": "Outer edge."},
+        "spacing": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.02,
+                    "description": "Particle spacing (rings of particles; masses follow Sigma)."},
+        "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2, "description": "h / spacing."},
+        "eint": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-8,
+                 "description": "Specific thermal energy (nearly pressure-free)."},
+        "mass_floor": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 1.0, "default": 1.0e-3,
+                       "description": "Drop particles lighter than this fraction of the heaviest: very light "
+                                      "tracers among heavy neighbours are pushed around and cooled violently."},
+    }, "A 2D ring around a point mass with the Lynden-Bell & Pringle surface density at tau0, Keplerian "
+       "rotation plus the viscous radial drift: spreads under constant nu (SPEC §9)."),
     "empty": _schema({}, "No particles: the domain fills through injection (the binary scene)."),
     "shock_tube": _schema({
         "n_per_length": {"type": "integer", "minimum": 8, "default": 400,
@@ -152,15 +172,44 @@ def blob(ic: dict, dim: int, gamma: float) -> dict:
             "rho": np.full(n, rho), "eint": np.full(n, ic["eint"])}
 
 
+def keplerian_ring(ic: dict, dim: int, gamma: float) -> dict:
+    """Concentric rings of particles, equally spaced, masses m = Sigma(R, tau0) x area per particle."""
+    from analysis.exact.lbp import radial_velocity, surface_density
+
+    if dim != 2:
+        raise ValueError(f"initial_conditions.type keplerian_ring is 2D only (dimension: {dim})")
+    d = ic["spacing"]
+    radii = np.arange(ic["r_min"] + 0.5 * d, ic["r_max"], d)
+    pos, vel, mass = [], [], []
+    for r in radii:
+        k = max(int(round(2 * math.pi * r / d)), 3)
+        phi = (np.arange(k) + 0.5 * (len(pos) % 2)) * 2 * math.pi / k
+        sigma = ic["ring_mass"] * surface_density(r, ic["tau0"], 1.0, ic["r0"])
+        m = sigma * 2 * math.pi * r * d / k
+        v_phi = math.sqrt(ic["central_mass"] / r)
+        v_r = float(radial_velocity(r, ic["tau0"], ic["nu"], ic["r0"]))
+        c, s = np.cos(phi), np.sin(phi)
+        pos.append(np.column_stack([r * c, r * s, np.zeros(k)]))
+        vel.append(np.column_stack([v_r * c - v_phi * s, v_r * s + v_phi * c, np.zeros(k)]))
+        mass.append(np.full(k, m))
+    pos, vel, mass = np.concatenate(pos), np.concatenate(vel), np.concatenate(mass)
+    keep = mass > ic["mass_floor"] * mass.max()
+    n = int(keep.sum())
+    rho = mass[keep] / d**2  # the 2D density is the surface density
+    return {"pos": pos[keep], "vel": vel[keep], "mass": mass[keep], "h": np.full(n, ic["h_factor"] * d),
+            "rho": rho, "eint": np.full(n, ic["eint"])}
+
+
 def empty(ic: dict, dim: int, gamma: float) -> dict:
     """No particles at all (the binary's domain starts empty and fills from L1)."""
     return {"pos": np.zeros((0, 3)), "vel": np.zeros((0, 3)), "mass": np.zeros(0), "h": np.zeros(0),
             "rho": np.zeros(0), "eint": np.zeros(0)}
 
 
-GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob, "empty": empty}
+GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob, "empty": empty,
+              "keplerian_ring": keplerian_ring}
 #: Dimensions each generator supports (checked when a scene is validated).
-IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": (2, 3)}
+IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": (2, 3), "keplerian_ring": (2,)}
 assert set(GENERATORS) == set(IC_SCHEMAS) == set(IC_DIMENSIONS)
 
 

@@ -77,7 +77,10 @@ def physics_from_scene(scene: dict) -> Physics:
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
                    eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
-                   asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"])
+                   asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
+                   viscosity=ph["viscosity"]["model"], nu_shear=ph["viscosity"]["nu_shear"],
+                   nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
+                   point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None)
 
 
 def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:

@@ -89,6 +89,18 @@ PHYSICS_SCHEMA = {
         "q_min": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 0.5, "default": 1e-3,
                   "description": "Floor of r/h in W and grad W for kernels with no finite self term (Werf)."},
         "curl": {"type": "boolean", "default": False, "description": "Compute curl v (diagnostic)."},
+        "viscosity": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Navier-Stokes viscosity (A.14-A.17): none, or constant kinematic viscosities "
+                           "(the verification mode of SPEC §6).",
+            "properties": {
+                "model": {"enum": ["none", "constant"], "default": "none", "description": "Viscosity model."},
+                "nu_shear": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Shear nu."},
+                "nu_bulk": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Bulk nu."},
+                "c_visc": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
+                           "description": "Factor of the viscous time-step limit C_v h^2 / nu."},
+            },
+        },
         "merge_fraction": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 1.0, "default": 0.0,
                            "description": "Merge pairs closer than this fraction of h, conserving mass, "
                                           "momentum and energy (the paper's Werf merging option); 0 = off."},
@@ -157,6 +169,12 @@ SCHEMA = {
                 "separation_cm": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e11,
                                   "description": "Separation d12 = r0 in cm."},
             },
+        },
+        "point_mass": {
+            "type": "object", "additionalProperties": False,
+            "description": "A point mass at the origin, inertial frame (the Keplerian ring); absent = none.",
+            "properties": {"mass": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                                    "description": "Its mass [code units]."}},
         },
         "domain": {
             "type": "object", "additionalProperties": False,
@@ -298,6 +316,11 @@ def _check_combinations(scene: dict) -> None:
         if key in scene and "binary" not in scene:
             raise SceneError(f"{key}: needs the `binary` section (the shell and the L1 stream are defined "
                              "around the binary's stars)")
+    if "binary" in scene and "point_mass" in scene:
+        raise SceneError("point_mass: a scene has one external field; remove `binary` or `point_mass`")
+    visc = scene["physics"]["viscosity"]
+    if visc["model"] == "constant" and visc["nu_shear"] + visc["nu_bulk"] <= 0:
+        raise SceneError("physics.viscosity: model 'constant' needs nu_shear or nu_bulk > 0")
     if "binary" in scene and b["periodic"]:
         raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
     if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:
