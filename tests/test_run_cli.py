@@ -43,7 +43,7 @@ def test_run_sod_writes_snapshots_rates_and_record(tmp_path):
 @pytest.mark.parametrize("override, message", [
     ("physics.kernel=quartic", "physics.kernel: invalid value 'quartic'; allowed: 'cubic'"),
     ("physics.gamma=1.0", "physics.gamma"),
-    ("physics.viscosity=1", "unknown key(s) 'viscosity'"),
+    ("physics.conduction=1", "unknown key(s) 'conduction'"),
     ("time.t_end=-1", "time.t_end"),
     ("physics.density=summation", None),  # valid for cubic: must run
 ])

@@ -6,6 +6,7 @@ import sys
 import pytest
 import yaml
 
+from engine.ics import IC_SCHEMAS
 from engine.scene import SCHEMA, SceneError, load_scene, validate
 
 from conftest import ROOT, SCENES
@@ -48,7 +49,7 @@ BAD = [
     ("unknown dissipation", "physics.dissipation", "magic", "physics.dissipation: invalid value 'magic'; allowed: "
      "'av', 'av_balsara', 'av_mm', 'eos_damping', 'none'"),
     ("unknown initial conditions", "initial_conditions", {"type": "kelvin"}, "initial_conditions.type: invalid value "
-     "'kelvin'; allowed: 'blob', 'empty', 'sedov', 'shock_tube'"),
+     "'kelvin'; allowed: " + ", ".join(repr(k) for k in sorted(IC_SCHEMAS))),
     ("initial conditions of another dimension", "dimension", 3,
      "dimension: initial_conditions.type 'shock_tube' needs dimension 1 (got 3)"),
     ("periodic box too short", "boundaries.box_hi", [], "boundaries.box_hi: [] should be non-empty"),
@@ -107,7 +108,8 @@ def test_every_schema_key_has_a_description_and_type():
                 assert "description" in sub or sub.get("enum") or "$ref" in sub, here
             assert "type" in sub or "enum" in sub, here
             # Required keys, and the sections of optional effects (absent = the effect is off).
-            exempt = ("name", "dimension", "initial_conditions", "time", "time.t_end", "binary", "domain", "injection")
+            exempt = ("name", "dimension", "initial_conditions", "time", "time.t_end", "binary", "domain", "injection",
+                      "point_mass")
             if here not in exempt and key != "type":
                 assert "default" in sub or sub.get("required"), f"{here} has no default"
             walk(sub, here)
