@@ -25,5 +25,10 @@ def case_id(scene: dict) -> str:
         parts.append("xsph")
     parts.append("g" + gamma_tag(ph["gamma"]))
     visc = ph.get("viscosity", {}).get("model", "none")
-    parts.append("inviscid" if visc == "none" else f"nu{ph['viscosity']['nu_shear']:g}")
+    if visc == "none":
+        parts.append("inviscid")
+    elif visc == "turbulent":
+        parts.append(f"ns{ph['viscosity']['m_shear']:.0e}")  # 2e-05, as SPEC §10 writes it
+    else:
+        parts.append(f"nu{ph['viscosity']['nu_shear']:g}")
     return "-".join(parts)

@@ -48,12 +48,12 @@ def _compact_1(arr, fate, n):
 
 @njit(cache=True)
 def _compact_3(arr, fate, n):
+    """Stable in-place compaction of the rows of a 2D array (any number of columns)."""
     k = 0
     for i in range(n):
         if fate[i] == 0:
-            arr[k, 0] = arr[i, 0]
-            arr[k, 1] = arr[i, 1]
-            arr[k, 2] = arr[i, 2]
+            for c in range(arr.shape[1]):
+                arr[k, c] = arr[i, c]
             k += 1
 
 

@@ -41,7 +41,11 @@ FIELDS = {
     "xsph_dv": (np.float64, 3, "XSPH velocity correction (xsph only) [v0]"),
     "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
     "tau": (np.float64, 6, "viscous stress tau / rho^2 as xx, yy, zz, xy, xz, yz (viscosity only) [p0/rho0^2]"),
-    "nu": (np.float64, 1, "kinematic viscosity nu (viscosity only) [r0 v0]"),
+    "nu": (np.float64, 1, "largest kinematic viscosity, for the time step (viscosity only) [r0 v0]"),
+    "nu_s": (np.float64, 1, "shear kinematic viscosity nu_i (viscosity only) [r0 v0]"),
+    "nu_b": (np.float64, 1, "bulk kinematic viscosity (viscosity only) [r0 v0]"),
+    "mixlen": (np.float64, 1, "mixing length l_i of D.11 (turbulent viscosity only) [r0]"),
+    "aux": (np.float64, 6, "|grad rho|, |grad p|, curl v of the mixing length (turbulent viscosity only)"),
     "vheat": (np.float64, 1, "viscous heating rate per unit mass (viscosity only) [eps0/t0]"),
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
@@ -49,9 +53,10 @@ FIELDS = {
 OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "alpha": "av_mm",
                    "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
                    "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
-                   "vheat": "viscosity"}
+                   "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
+                   "aux": "turbulent"}
 #: Fields every force evaluation recomputes after the sort, before any use: never permuted.
-DERIVED_FIELDS = frozenset({"tau", "nu", "vheat"})
+DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux"})
 
 
 class Particles:

@@ -73,6 +73,7 @@ def physics_from_scene(scene: dict) -> Physics:
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
                    gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
                    xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
+                   dt_min=t["dt_min"],
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
@@ -80,6 +81,9 @@ def physics_from_scene(scene: dict) -> Physics:
                    asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
                    viscosity=ph["viscosity"]["model"], nu_shear=ph["viscosity"]["nu_shear"],
                    nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
+                   ns_m_shear=ph["viscosity"]["m_shear"], ns_m_bulk=ph["viscosity"]["m_bulk"],
+                   ns_bracket_per_m=(units_of_scene(scene).viscosity_bracket(ph["mu"]) if "binary" in scene else 0.0),
+                   mixing_length_max=ph["viscosity"]["l_max"],
                    point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None)
 
 

@@ -94,7 +94,15 @@ PHYSICS_SCHEMA = {
             "description": "Navier-Stokes viscosity (A.14-A.17): none, or constant kinematic viscosities "
                            "(the verification mode of SPEC §6).",
             "properties": {
-                "model": {"enum": ["none", "constant"], "default": "none", "description": "Viscosity model."},
+                "model": {"enum": ["none", "constant", "turbulent"], "default": "none",
+                          "description": "none; constant nu (verification); turbulent: D.13 with the mixing "
+                                         "length D.11 (needs `binary` for the units)."},
+                "m_shear": {"type": "number", "minimum": 0.0, "default": 0.0,
+                            "description": "D.13's M of the shear part (paper: 1e-5, 2e-5)."},
+                "m_bulk": {"type": "number", "minimum": 0.0, "default": 0.0,
+                           "description": "D.13's M of the bulk part (paper: equal to m_shear)."},
+                "l_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                          "description": "Cap L of the mixing length [r0]."},
                 "nu_shear": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Shear nu."},
                 "nu_bulk": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Bulk nu."},
                 "c_visc": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
@@ -140,6 +148,8 @@ SCHEMA = {
                             "description": "Force time-step factor."},
                 "max_steps": {"type": "integer", "minimum": 1, "default": 10_000_000,
                               "description": "Refuse to run past this many steps (a clear error, not a hang)."},
+                "dt_min": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-10,
+                           "description": "Stop with a clear error when the time step falls below this."},
             },
         },
         "output": {
@@ -321,6 +331,12 @@ def _check_combinations(scene: dict) -> None:
     visc = scene["physics"]["viscosity"]
     if visc["model"] == "constant" and visc["nu_shear"] + visc["nu_bulk"] <= 0:
         raise SceneError("physics.viscosity: model 'constant' needs nu_shear or nu_bulk > 0")
+    if visc["model"] == "turbulent":
+        if "binary" not in scene:
+            raise SceneError("physics.viscosity: model 'turbulent' needs the `binary` section (its units set "
+                             "the D.13 coefficient)")
+        if visc["m_shear"] + visc["m_bulk"] <= 0:
+            raise SceneError("physics.viscosity: model 'turbulent' needs m_shear or m_bulk > 0")
     if "binary" in scene and b["periodic"]:
         raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
     if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:

@@ -71,9 +71,12 @@ class Physics:
     asph_n_p, asph_h_max : float
         ASPH neighbour target N_p and cap h_max (C.5: 40, 0.1).
     viscosity, nu_shear, nu_bulk, c_visc : str, float
-        ``none`` or ``constant``: Navier-Stokes stress with constant kinematic shear and bulk
-        viscosities (A.14-A.17; the verification mode of SPEC §6), and the factor of the viscous
-        time-step limit C_v h^2 / nu.
+        ``none``, ``constant`` (constant kinematic shear and bulk viscosities, the verification
+        mode of SPEC §6) or ``turbulent`` (D.13 with the mixing length D.11); the factor of the
+        viscous time-step limit C_v h^2 / nu.
+    ns_m_shear, ns_m_bulk, ns_bracket_per_m, mixing_length_max : float
+        D.13's M factors of the shear and bulk parts, the dimensionless bracket
+        N_A rho0 s r0 / mu per unit M (from the scene's units), and the cap L of the mixing length.
     point_mass : float or None
         Mass of a central point mass at the origin, inertial frame (the Keplerian ring).
     """
@@ -91,6 +94,7 @@ class Physics:
     q_min: float = 1e-3
     c_cfl: float = 0.3
     c_force: float = 0.25
+    dt_min: float = 1e-10
     periodic: bool = False
     box_lo: tuple = (0.0, 0.0, 0.0)
     box_hi: tuple = (1.0, 1.0, 1.0)
@@ -111,6 +115,10 @@ class Physics:
     nu_shear: float = 0.0
     nu_bulk: float = 0.0
     c_visc: float = 0.25
+    ns_m_shear: float = 0.0
+    ns_m_bulk: float = 0.0
+    ns_bracket_per_m: float = 0.0
+    mixing_length_max: float = 1.0
     point_mass: float | None = None
 
     def __post_init__(self):
@@ -128,7 +136,11 @@ class Physics:
             raise ValueError(f"adaptive: asph is not allowed with kernel {self.kernel!r} (constant h only)")
         if self.dissipation == "av_balsara":
             object.__setattr__(self, "curl", True)  # the switch needs curl v
-        _require(self.viscosity in ("none", "constant"), "viscosity", self.viscosity, "none, constant")
+        _require(self.viscosity in ("none", "constant", "turbulent"), "viscosity", self.viscosity,
+                 "none, constant, turbulent")
+        if self.viscosity == "turbulent":
+            _require(self.ns_bracket_per_m > 0 and self.ns_m_shear + self.ns_m_bulk > 0,
+                     "viscosity.m_shear/m_bulk", (self.ns_m_shear, self.ns_m_bulk), "> 0 (and units known)")
         if self.viscosity == "constant":
             _require(self.nu_shear >= 0 and self.nu_bulk >= 0 and self.nu_shear + self.nu_bulk > 0,
                      "viscosity.nu_shear/nu_bulk", (self.nu_shear, self.nu_bulk), ">= 0, not both 0")
@@ -193,6 +205,8 @@ class Physics:
             on.add("shepard")
         if self.viscosity != "none":
             on.add("viscosity")
+        if self.viscosity == "turbulent":
+            on.add("turbulent")
         return frozenset(on)
 
     @property
@@ -302,9 +316,19 @@ class Scheme:
         elif ph.dissipation == "eos_damping":
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
             signal_cs = p.cstar
+        if ph.viscosity == "constant":
+            p.nu_s[:n] = ph.nu_shear
+            p.nu_b[:n] = ph.nu_bulk
+        elif ph.viscosity == "turbulent":
+            self.loops.mixing_length_gradients(p.pos, p.vpred, p.mass, p.h, rho, p.pres, nbr, nnb, n, self.box,
+                                               self.qmin, p.aux)
+            self.loops.turbulent_viscosity(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, nbr, nnb, n, self.box,
+                                           self.qmin, ph.ns_m_shear * ph.ns_bracket_per_m,
+                                           ph.ns_m_bulk * ph.ns_bracket_per_m, ph.mixing_length_max, p.aux,
+                                           p.mixlen, p.nu_s, p.nu_b)
         if ph.viscosity != "none":
             self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
-                                         ph.nu_shear, ph.nu_bulk, p.tau, p.nu, p.vheat)
+                                         p.nu_s, p.nu_b, p.tau, p.nu, p.vheat)
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
                           nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho,
                           p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)

@@ -87,13 +87,17 @@ class Simulation:
             self._dtc = np.empty(p.capacity)
             self._dtf = np.empty(p.capacity)
         ph = self.physics
-        dtc, dtf, _ = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
+        dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
                                       ph.c_visc, self._dtc, self._dtf)
         dt = min(dtc, dtf, self.dt_max)
         self.dt_limiter = "courant" if dt == dtc else ("force" if dt == dtf else "dt_max")
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise HealthError(f"time step is {dt!r} at step {self.step_count} (t = {self.t:.6g})",
-                              step=self.step_count, quantity="dt")
+        if not np.isfinite(dt) or dt < ph.dt_min:
+            i = int(limiter)
+            raise HealthError(
+                f"time step {dt:.3g} below time.dt_min = {ph.dt_min:.3g} at step {self.step_count} "
+                f"(t = {self.t:.6g}), limited by the {self.dt_limiter} condition of particle id {int(p.ids[i])} "
+                f"(v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, h = {p.h[i]:.3g})",
+                particle_id=int(p.ids[i]), step=self.step_count, quantity="dt")
         return float(dt)
 
     def step(self, dt: float | None = None) -> float:
@@ -117,7 +121,14 @@ class Simulation:
                     break
                 self._restore(backup)
                 self.rejected_steps += 1
+                if limit < self.physics.dt_min:
+                    raise HealthError(f"time step collapsed below time.dt_min = {self.physics.dt_min:.3g} at step "
+                                      f"{self.step_count} (t = {self.t:.6g}) while retrying a rejected step of the "
+                                      "stiff damped EoS", step=self.step_count, quantity="dt")
                 dt = limit
+            else:
+                raise HealthError(f"step {self.step_count} (t = {self.t:.6g}) rejected 30 times: the damped EoS "
+                                  "keeps stiffening", step=self.step_count, quantity="dt")
         self.t += dt
         self.step_count += 1
         self.particle_steps += self.p.n
@@ -154,7 +165,7 @@ class Simulation:
         try:
             return self.next_dt()
         except HealthError:
-            return 0.0
+            return 0.0  # below dt_min: the caller refuses it
         finally:
             self.dt_max = saved
 

@@ -365,8 +365,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_shear, nu_bulk, tau, nu, vheat):
-    """Navier-Stokes stress of every particle (A.14-A.17) with constant kinematic viscosities.
+def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b, tau, nu, vheat):
+    """Navier-Stokes stress of every particle (A.14-A.17), kinematic viscosities ``nu_s``, ``nu_b``.
 
     V_i = (1/rho_i) sum_j m_j (v_j - v_i) (x) grad_i W_ij, the velocity gradient whose trace is
     the div v of SPEC §4 (**[decision]**: A.16 weighs by m_j / rho_j; rho_i makes the pair sums
@@ -435,6 +435,8 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_shear, 
         s01 = g01 + g10
         s02 = g02 + g20
         s12 = g12 + g21
+        nu_shear = nu_s[i]
+        nu_bulk = nu_b[i]
         tau[i, 0] = (nu_shear * s00 + nu_bulk * trace) * ri
         tau[i, 1] = (nu_shear * s11 + nu_bulk * trace) * ri
         tau[i, 2] = (nu_shear * s22 + nu_bulk * trace) * ri
@@ -444,3 +446,112 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_shear, 
         ss = s00 * s00 + s11 * s11 + s22 * s22 + 2.0 * (s01 * s01 + s02 * s02 + s12 * s12)
         vheat[i] = 0.5 * nu_shear * ss + nu_bulk * trace * trace
         nu[i] = max(nu_shear, nu_bulk)
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, n, box, qmin, aux):
+    """First pass of D.11: |grad rho|, |grad p| and curl v of every particle into ``aux``.
+
+    Gradients as (1/rho_i) sum_j m_j (f_j - f_i) grad_i W_ij, the same estimator as V_i.
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hi = h[i]
+        rx = 0.0
+        ry = 0.0
+        rz = 0.0
+        px = 0.0
+        py = 0.0
+        pz = 0.0
+        wx = 0.0
+        wy = 0.0
+        wz = 0.0
+        dvs = 0.0
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
+            q = max(r * hinv, qmin)
+            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            dr = rho[j] - rho[i]
+            dp = pres[j] - pres[i]
+            rx += dr * dx * g
+            ry += dr * dy * g
+            rz += dr * dz * g
+            px += dp * dx * g
+            py += dp * dy * g
+            pz += dp * dz * g
+            ux = vel[j, 0] - vel[i, 0]
+            uy = vel[j, 1] - vel[i, 1]
+            uz = vel[j, 2] - vel[i, 2]
+            # (curl v)_x = d_y v_z - d_z v_y, with d_b f = sum (f_j - f_i) g r_ij,b
+            wx += (uz * dy - uy * dz) * g
+            wy += (ux * dz - uz * dx) * g
+            wz += (uy * dx - ux * dy) * g
+            dvs += (ux * dx + uy * dy + uz * dz) * g
+        ri = 1.0 / rho[i]
+        aux[i, 0] = math.sqrt(rx * rx + ry * ry + rz * rz) * ri
+        aux[i, 1] = math.sqrt(px * px + py * py + pz * pz) * ri
+        aux[i, 2] = wx * ri
+        aux[i, 3] = wy * ri
+        aux[i, 4] = wz * ri
+        aux[i, 5] = dvs * ri  # div v, the trace of the same gradient
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, bracket_s, bracket_b,
+                        l_max, aux, mixlen, nu_s, nu_b):
+    """Second pass of D.11 and D.13: the mixing length and nu = [M N_A rho0 s r0 / mu] rho l^2 c_s.
+
+    l_i = min(p/|grad p|, rho/|grad rho|, |v|/|div v|, |v|/|curl v|, |curl v|/|curl curl v|) over
+    the terms with a non-zero denominator, clipped to [h_i, l_max] (SPEC §6); ``bracket_s`` and
+    ``bracket_b`` are the dimensionless brackets with the shear (M1) and bulk (M2) factors.
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hi = h[i]
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
+            q = max(r * hinv, qmin)
+            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            ox = aux[j, 2] - aux[i, 2]
+            oy = aux[j, 3] - aux[i, 3]
+            oz = aux[j, 4] - aux[i, 4]
+            cx += (oz * dy - oy * dz) * g
+            cy += (ox * dz - oz * dx) * g
+            cz += (oy * dx - ox * dy) * g
+        ri = 1.0 / rho[i]
+        curlcurl = math.sqrt(cx * cx + cy * cy + cz * cz) * ri
+        w = math.sqrt(aux[i, 2] ** 2 + aux[i, 3] ** 2 + aux[i, 4] ** 2)
+        v = math.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2 + vel[i, 2] ** 2)
+        ell = math.inf
+        if aux[i, 1] > 0.0:
+            ell = min(ell, pres[i] / aux[i, 1])
+        if aux[i, 0] > 0.0:
+            ell = min(ell, rho[i] / aux[i, 0])
+        if aux[i, 5] != 0.0:
+            ell = min(ell, v / abs(aux[i, 5]))
+        if w > 0.0:
+            ell = min(ell, v / w)
+        if curlcurl > 0.0:
+            ell = min(ell, w / curlcurl)
+        ell = min(max(ell, hi), l_max)
+        mixlen[i] = ell
+        base = rho[i] * ell * ell * cs[i]
+        nu_s[i] = bracket_s * base
+        nu_b[i] = bracket_b * base

@@ -110,6 +110,16 @@ class UnitSystem:
         """
         return particles_per_time * particle_mass * self.mass_g / self.time_s
 
+    def viscosity_bracket(self, mu: float = 1.0, cross_section_cm2: float | None = None) -> float:
+        """D.13's dimensionless bracket N_A rho0 s r0 / mu per unit M (SPEC §6).
+
+        nu = M (N_A / mu) rho l^2 s c_s in cgs becomes, in code units,
+        nu = [M N_A rho0 s r0 / mu] rho l^2 c_s, with s = pi a0^2 ~ 8.8e-17 cm^2 the geometric
+        cross-section of atomic hydrogen (SPEC [decision]).
+        """
+        s = math.pi * BOHR_RADIUS_CM**2 if cross_section_cm2 is None else cross_section_cm2
+        return AVOGADRO * self.density_g_cm3 * s * self.length_cm / mu
+
     def as_dict(self) -> dict[str, float]:
         """Unit values for snapshot headers (``length_cm``, ``mass_g``, ``time_s``)."""
         return {"length_cm": self.length_cm, "mass_g": self.mass_g, "time_s": self.time_s}

@@ -17,6 +17,9 @@ from conftest import SCENES
      "erf-const-eos_damping-refine-xsph-g1.01-inviscid"),
     ([("physics.dissipation", "av_balsara"), ("physics.adaptive", "asph"), ("physics.gamma", 5 / 3)],
      "cubic-asph-av_balsara-g1.667-inviscid"),
+    ([("physics.kernel", "erf"), ("physics.dissipation", "eos_damping"), ("physics.refine", True),
+      ("physics.gamma", 5 / 3), ("physics.viscosity", {"model": "turbulent", "m_shear": 1e-5, "m_bulk": 1e-5})],
+     "erf-const-eos_damping-refine-g1.667-ns1e-05"),
 ])
 def test_case_id_spells_out_every_option(overrides, expected):
     scene = load_scene(SCENES / "lmcb.yaml", overrides)
@@ -24,4 +27,7 @@ def test_case_id_spells_out_every_option(overrides, expected):
     resolved = yaml.safe_load(dump(scene))
     for key, value in overrides:
         section, name = key.split(".")
-        assert resolved[section][name] == value
+        if isinstance(value, dict):
+            assert {k: resolved[section][name][k] for k in value} == value
+        else:
+            assert resolved[section][name] == value

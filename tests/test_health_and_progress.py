@@ -61,3 +61,15 @@ def test_progress_logs_plain_lines_off_a_terminal(caplog):
     progress = Progress(0.0, 1.0, 0.0, "case", stream=io.StringIO())
     progress.update(_FakeSim(0.5))
     assert any("0.5/1" in r.getMessage() and "particle-steps/s" in r.getMessage() for r in caplog.records)
+
+
+def test_collapsing_time_step_stops_with_a_clear_error(tmp_path):
+    """The damped EoS at its paper strength (K = 2e3) on a Sod shock: the step collapses (docs/physics.md);
+    the run must stop with a message, not crawl on."""
+    from engine.run import run_scene
+
+    record = run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("physics.dissipation", "eos_damping"),
+                                                                 ("time.dt_min", 1e-6)])
+    assert record["status"] == "failed"
+    assert "time.dt_min" in record["error"] and "step" in record["error"]
+    assert record["health_error"]["quantity"] == "dt"

@@ -76,3 +76,38 @@ def test_viscous_off_variant_never_runs_the_stress():
         p.add(sim.p.pos[: sim.p.n], sim.p.vel[: sim.p.n], 1.0 / sim.p.n, sim.p.h[0], 1.0, 1.0)
         scheme.derivatives(p)
         assert (scheme.counters[: p.n, 3].sum() > 0) == expect
+
+
+def test_mixing_length_and_d13_coefficient_on_analytic_fields():
+    """D.11 on fields with known length scales, and D.13's value (SPEC §6).
+
+    A density and pressure falling as exp(-x / lam) with a uniform velocity: rho/|grad rho| =
+    p/|grad p| = lam (the velocity terms have zero denominators and drop out); clipped to
+    [h, L]. Then nu = M [N_A rho0 s r0 / mu] rho l^2 c_s.
+    """
+    from engine.scheme import Physics, Scheme
+    from engine.units import PAPER_UNITS
+
+    lam = 0.3
+    g = (np.arange(30) + 0.5) / 30 - 0.5
+    X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    bracket = PAPER_UNITS.viscosity_bracket(1.0)
+    ph = Physics(dissipation="none", viscosity="turbulent", ns_m_shear=2e-5, ns_m_bulk=1e-5,
+                 ns_bracket_per_m=bracket, gamma=1.1)
+    rho = np.exp(-pos[:, 0] / lam)
+    p = Particles(pos.shape[0], effects=ph.effects())
+    p.add(pos, np.tile([0.2, 0.0, 0.0], (pos.shape[0], 1)), rho / 30**3, 1.2 / 30, rho, 1.0)
+    p.vpred[: p.n] = p.vel[: p.n]
+    p.epred[: p.n] = p.eint[: p.n]
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    inner = np.max(np.abs(p.pos[: p.n]), axis=1) < 0.5 - 2.5 * 1.2 / 30
+    ell = p.mixlen[: p.n][inner]
+    # The SPH gradient of an exponential on this lattice (h = 0.04 = 0.13 lam) is good to ~1 %.
+    assert np.allclose(ell, lam, rtol=0.03)
+    expected = 2e-5 * bracket * p.rho[: p.n][inner] * ell**2 * p.cs[: p.n][inner]
+    assert np.allclose(p.nu_s[: p.n][inner], expected, rtol=1e-12)
+    assert np.allclose(p.nu_b[: p.n][inner], 0.5 * expected, rtol=1e-12)
+    assert bracket == pytest.approx(6.022e23 * 3.978 * math.pi * (5.29e-9) ** 2 * 1e11, rel=2e-3)
+    # Clipping: a larger lambda than L = 1 is cut to L.
+    assert np.all(p.mixlen[: p.n] <= 1.0) and np.all(p.mixlen[: p.n] >= p.h[: p.n] - 1e-15)

@@ -13,7 +13,7 @@ dimension: 3
 physics:
   kernel: cubic
   adaptive: constant
-  density: summation
+  density: auto        # summation for compact kernels, continuity for Werf (SPEC §3)
   dissipation: av
   gamma: 1.1
   mu: 1.0
