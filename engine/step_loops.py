@@ -364,6 +364,23 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
         hdt[i] = max(rmin, qmin * hi)
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
+    """r_ij = r_i - r_j (minimum image) and m_j (dW/dr)(r_ij, h_ij) / r_ij: grad_i W_ij = g r_ij.
+
+    Shared by the loops off the hot path (viscosity, mixing length); the density and force loops
+    spell it out so that their vectorisation stays under direct control.
+    """
+    dx = _wrap(xi - pos[j, 0], box[0], inv_box[0])
+    dy = _wrap(yi - pos[j, 1], box[1], inv_box[1])
+    dz = _wrap(zi - pos[j, 2], box[2], inv_box[2])
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
+    q = max(r * hinv, qmin)
+    g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+    return dx, dy, dz, g
+
+
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
 def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b, tau, nu, vheat):
     """Navier-Stokes stress of every particle (A.14-A.17), kinematic viscosities ``nu_s``, ``nu_b``.
@@ -378,8 +395,7 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b
     with eta = rho nu_s and zeta = rho nu_b. The momentum term of ``forces`` then removes
     exactly the kinetic energy this heating adds.
     """
-    bx, by, bz = box[0], box[1], box[2]
-    ibx, iby, ibz = _inverse_box(box)
+    inv_box = _inverse_box(box)
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
@@ -395,16 +411,7 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b
         g22 = 0.0
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if CONSTANT_H:
-                hinv = 1.0 / hi
-            else:
-                hinv = 2.0 / (hi + h[j])
-            q = max(r * hinv, qmin)
-            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            dx, dy, dz, g = _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin)
             ux = vel[j, 0] - vxi
             uy = vel[j, 1] - vyi
             uz = vel[j, 2] - vzi
@@ -454,8 +461,7 @@ def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, n, box, qmin
 
     Gradients as (1/rho_i) sum_j m_j (f_j - f_i) grad_i W_ij, the same estimator as V_i.
     """
-    bx, by, bz = box[0], box[1], box[2]
-    ibx, iby, ibz = _inverse_box(box)
+    inv_box = _inverse_box(box)
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
@@ -471,13 +477,7 @@ def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, n, box, qmin
         dvs = 0.0
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
-            q = max(r * hinv, qmin)
-            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            dx, dy, dz, g = _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin)
             dr = rho[j] - rho[i]
             dp = pres[j] - pres[i]
             rx += dr * dx * g
@@ -512,8 +512,7 @@ def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin
     the terms with a non-zero denominator, clipped to [h_i, l_max] (SPEC §6); ``bracket_s`` and
     ``bracket_b`` are the dimensionless brackets with the shear (M1) and bulk (M2) factors.
     """
-    bx, by, bz = box[0], box[1], box[2]
-    ibx, iby, ibz = _inverse_box(box)
+    inv_box = _inverse_box(box)
     for i in prange(n):
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
@@ -522,13 +521,7 @@ def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin
         cz = 0.0
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
-            q = max(r * hinv, qmin)
-            g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            dx, dy, dz, g = _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin)
             ox = aux[j, 2] - aux[i, 2]
             oy = aux[j, 3] - aux[i, 3]
             oz = aux[j, 4] - aux[i, 4]
