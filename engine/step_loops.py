@@ -436,9 +436,10 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b
         g21 *= ri
         g22 *= ri
         trace = g00 + g11 + g22
-        s00 = 2.0 * g00 - 2.0 / 3.0 * trace
-        s11 = 2.0 * g11 - 2.0 / 3.0 * trace
-        s22 = 2.0 * g22 - 2.0 / 3.0 * trace
+        # Traceless in the scene's DIM dimensions (A.15's 2/3 is the 3D case); unused axes stay zero.
+        s00 = 2.0 * g00 - 2.0 / DIM * trace
+        s11 = 2.0 * g11 - 2.0 / DIM * trace if DIM > 1 else 0.0
+        s22 = 2.0 * g22 - 2.0 / DIM * trace if DIM > 2 else 0.0
         s01 = g01 + g10
         s02 = g02 + g20
         s12 = g12 + g21
