@@ -1,6 +1,5 @@
 """Checkpoint and restart (SPEC §8, §10): an interrupted run resumes to the same state, bit for bit."""
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -1,5 +1,4 @@
 """Units of SPEC §1: the normalisation's numbers and the conversions the scenes rely on."""
-import math
 
 import pytest
 
