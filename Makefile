@@ -27,7 +27,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -m slow
+	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: no test is marked slow yet
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_step.py
