@@ -1,12 +1,29 @@
-# The study's workflow (SPEC §10). Thin: rules live in workflow/rules/*.smk.
-# Until the LMCB grid lands (issues 3-6) it regenerates the engine's verification products:
-# Table A.1, the kernel profiles of Figs. A.40/A.41, and the Sod / Sedov verification runs.
+# The study's workflow (SPEC §7-8, §10). Thin: the rules live in workflow/rules/*.smk, the
+# configuration in workflow/config.yaml (checked against workflow/schemas/config.schema.yaml).
 #
-#   snakemake reproduce_all --cores 2      everything
-#   snakemake tableA1 | figA40 | figA41 | verification
+#   snakemake reproduce_all --cores 2                      everything, default profile (quick)
+#   snakemake reproduce_all --cores 2 --config profile=smoke
+#   snakemake fig08 | rates_table | tableA1 | reports | verification
+#   snakemake --forcerun run_case results/quick/<case_id>/record.json    one case alone
+#   lmcb rerun <case_id>                                   one case and what depends on it
 
+from snakemake.utils import min_version, validate
+
+min_version("8.0")
+
+configfile: "workflow/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
 include: "workflow/rules/kernels.smk"
 include: "workflow/rules/verification.smk"
+include: "workflow/rules/cases.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/tables.smk"
+include: "workflow/rules/reports.smk"
 
 
 rule reproduce_all:
@@ -15,3 +32,8 @@ rule reproduce_all:
         rules.figA40.input,
         rules.figA41.input,
         rules.verification.input,
+        rules.all_cases.input,
+        rules.all_figures.input,
+        rules.rates_table.input,
+        rules.reports.input,
+        f"{OUT}/profiles.nc",

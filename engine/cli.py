@@ -3,12 +3,19 @@
     lmcb run SCENE.yaml --out DIR [--set key.path=value ...] [--resume]
     lmcb verify --out DIR          run the verification scenes and write their figures
     lmcb kernels --out DIR         Table A.1 and the kernel profiles of Figs. A.40/A.41
+    lmcb cases [--profile P] [--selection paper|full]     the grid's case ids, one a line
+    lmcb case CASE_ID [--profile P]                       the resolved scene YAML of one case
+    lmcb rerun CASE_ID [--profile P]                      rerun one case and what depends on it
 """
 from __future__ import annotations
 
 import argparse
 import logging
 import sys
+
+EXIT_FAILED = 1       # the run stopped at a health limit (record.json: status failed)
+EXIT_CONFIG = 2       # refused before it started: bad scene, case id, profile or checkpoint
+EXIT_INTERRUPTED = 3  # SIGINT/SIGTERM: a checkpoint was written, --resume continues
 
 
 def _cmd_run(args) -> int:
@@ -17,13 +24,54 @@ def _cmd_run(args) -> int:
     from engine.scene import SceneError
 
     try:
-        record = run_scene(args.scene, args.out, overrides=args.set or (), resume=args.resume)
+        resume = "if-same" if args.resume_if_same else args.resume
+        record = run_scene(args.scene, args.out, overrides=args.set or (), resume=resume)
     except (SceneError, CheckpointError) as exc:
         print(f"lmcb run: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_CONFIG
     print(f"{record['case_id']}: {record['status']} in {record['wall_s']:.1f} s, {record['steps']} steps"
           + (f" — {record['error']}" if record["error"] else ""))
-    return 0 if record["status"] == "completed" else 1
+    if record["status"] == "completed":
+        return 0
+    if record["status"] == "interrupted":
+        return EXIT_INTERRUPTED
+    # A physics failure (a health limit crossed) is a result of the experiment: the pipeline
+    # records it (--failure-ok) instead of stopping every other case.
+    return 0 if args.failure_ok else EXIT_FAILED
+
+
+def _grid(args):
+    from engine.grid import Grid
+
+    return Grid.load(args.grid)
+
+
+def _cmd_cases(args) -> int:
+    grid = _grid(args)
+    grid.profile(args.profile)
+    print("\n".join(grid.cases(args.selection)))
+    return 0
+
+
+def _cmd_case(args) -> int:
+    sys.stdout.write(_grid(args).scene_yaml(args.case_id, args.profile))
+    return 0
+
+
+def _cmd_rerun(args) -> int:
+    """Rerun one case and rebuild what depends on it (its dataset, database row, figures, tables,
+    reports); with --only, the case's run alone."""
+    import subprocess
+
+    grid = _grid(args)
+    grid.parse(args.case_id)
+    grid.profile(args.profile)
+    record = f"results/{args.profile}/{args.case_id}/record.json"
+    targets = [record] if args.only else ["reproduce_all"]
+    cmd = ["snakemake", "--cores", str(args.cores), "--config", f"profile={args.profile}",
+           "--forcerun", record, "--", *targets]
+    print("+", " ".join(cmd), flush=True)
+    return subprocess.call(cmd)
 
 
 def _cmd_verify(args) -> int:
@@ -52,7 +100,29 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene key (repeatable)")
     run.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.h5")
+    run.add_argument("--resume-if-same", action="store_true",
+                     help="resume when DIR holds a usable checkpoint of this same scene, else start fresh")
+    run.add_argument("--failure-ok", action="store_true",
+                     help="exit 0 when the run failed a health check (the record says so); the pipeline uses it")
     run.set_defaults(func=_cmd_run)
+
+    for name, helptext in (("cases", "list the grid's case ids"), ("case", "print one case's resolved scene"),
+                           ("rerun", "rerun one case through the pipeline (snakemake --forcerun)")):
+        cmd = sub.add_parser(name, help=helptext)
+        if name != "cases":
+            cmd.add_argument("case_id", help="case id (SPEC §10)")
+        cmd.add_argument("--profile", default="quick", help="resolution profile (default: quick)")
+        cmd.add_argument("--grid", default=None, help="grid file (default: experiments/grid.yaml)")
+        if name == "cases":
+            cmd.add_argument("--selection", default="paper", help="paper (SPEC §7) or full (the factorial)")
+        if name == "rerun":
+            cmd.add_argument("--cores", type=int, default=2)
+            cmd.add_argument("--only", action="store_true", help="rerun the case alone, not what depends on it")
+        cmd.set_defaults(func={"cases": _cmd_cases, "case": _cmd_case, "rerun": _cmd_rerun}[name])
+
+    from analysis.cli import add_commands
+
+    add_commands(sub)
 
     verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")
@@ -66,10 +136,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from engine.grid import GridError
+
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
-    return args.func(args)
+    try:
+        return args.func(args)
+    except GridError as exc:
+        print(f"lmcb {args.command}: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
 
 
 if __name__ == "__main__":

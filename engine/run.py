@@ -39,10 +39,15 @@ from engine.simulation import Simulation
 from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
 from engine.domain import Accounting, ShellBoundary
 from engine.injection import L1Injector
+from engine.kernels import KERNELS
+from engine.physics.smoothing import asph_h_of_number_density
 from engine.merging import PairMerging
 from engine.units import CODE_UNITS, UnitSystem
 
 log = logging.getLogger("lmcb.run")
+
+
+LAST_STATUS = ".last_status.json"
 
 
 class Interrupted(RuntimeError):
@@ -98,9 +103,13 @@ def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) ->
     binary = physics.binary_obj
     inj = scene.get("injection")
     if inj is not None and inj["enabled"]:
+        h_inj = inj["h"]
+        if physics.adaptive == "asph":  # SPEC §1: ASPH runs inject with h from the native-site density
+            h_inj = asph_h_of_number_density(inj["delta"] ** -scene["dimension"], scene["dimension"],
+                                             KERNELS[physics.kernel].support, physics.asph_n_p, physics.asph_h_max)
         effects.append(L1Injector(
             binary, inj["delta"], units.velocity_from_km_s(inj["v_km_s"]), units.density_from_cgs(inj["rho_g_cm3"]),
-            units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), inj["h"],
+            units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), h_inj,
             inj["opening_rad"], inj["height"], scene["dimension"], accounting))
     if "domain" in scene:
         effects.append(ShellBoundary(scene["domain"]["r_in"], scene["domain"]["r_out"], binary, accounting))
@@ -159,8 +168,10 @@ class Run:
         A resolved scene (``engine.scene.load_scene``).
     out : path
         Output directory.
-    resume : bool
+    resume : bool or "if-same"
         Continue from the newest valid checkpoint in ``out`` (a fresh start when there is none).
+        ``"if-same"`` also starts fresh when the checkpoints are of another scene or unusable
+        (the pipeline: an edited case reruns from the start) instead of refusing.
     stop_after_steps : int, optional
         Stop as if interrupted after this many steps of this invocation (tests of restart).
     """
@@ -189,6 +200,14 @@ class Run:
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
         _atomic_write_text(self.out / "record.json", json.dumps(self.record, indent=2, default=_jsonable) + "\n")
+        # A copy of the outcome that survives the pipeline deleting record.json before a rerun.
+        _atomic_write_text(self.out / LAST_STATUS, json.dumps({"status": self.record["status"]}) + "\n")
+
+    def _previous_status(self) -> str | None:
+        try:
+            return json.loads((self.out / LAST_STATUS).read_text())["status"]
+        except (OSError, ValueError, KeyError):
+            return None
 
     def write_snapshot(self, sim: Simulation, index: int) -> None:
         p = sim.p
@@ -218,7 +237,7 @@ class Run:
         """A fresh start must not mix with files of an earlier run in the same directory."""
         for path in list_snapshots(self.out):
             path.unlink()
-        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json"):
+        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_STATUS):
             (self.out / name).unlink(missing_ok=True)
 
     # -- set-up -----------------------------------------------------------------------------
@@ -278,9 +297,21 @@ class Run:
         except ValueError as exc:
             raise scene_mod.SceneError(str(exc)) from None
         if self.resume and checkpoint.exists(self.out):
-            checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml)
-        else:
-            self._initial = particles_from_scene(self.scene, physics)
+            try:
+                checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml)
+                previous = self._previous_status()
+                if self.resume != "if-same" or previous not in ("completed", "failed"):
+                    return
+                # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
+                log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)
+                self.resume = False
+            except checkpoint.CheckpointError as exc:
+                if self.resume != "if-same":
+                    raise
+                # The pipeline's mode: a checkpoint of an edited case belongs to another experiment.
+                log.warning("%s: not resuming (%s); starting from the initial conditions", self.case_id, exc)
+                self.resume = False
+        self._initial = particles_from_scene(self.scene, physics)
 
     def execute(self) -> dict:
         self.validate()

@@ -18,15 +18,20 @@ import math
 from numba import njit, prange
 
 
+@njit(cache=True)
+def asph_h_of_number_density(nd, dim, support, n_p, h_max):
+    """C.5: the h whose support sphere (disc, segment) holds n_p particles at number density nd."""
+    if dim == 3:
+        radius = (3.0 * n_p / (4.0 * math.pi * nd)) ** (1.0 / 3.0)
+    elif dim == 2:
+        radius = math.sqrt(n_p / (math.pi * nd))
+    else:
+        radius = n_p / (2.0 * nd)
+    return min(radius / support, h_max)
+
+
 @njit(parallel=True, cache=True)
 def asph_smoothing_length(rho, mass, n, dim, support, n_p, h_max, h):
     """h_i of C.5 from rho_i / m_i, capped at h_max."""
     for i in prange(n):
-        nd = rho[i] / mass[i]
-        if dim == 3:
-            radius = (3.0 * n_p / (4.0 * math.pi * nd)) ** (1.0 / 3.0)
-        elif dim == 2:
-            radius = math.sqrt(n_p / (math.pi * nd))
-        else:
-            radius = n_p / (2.0 * nd)
-        h[i] = min(radius / support, h_max)
+        h[i] = asph_h_of_number_density(rho[i] / mass[i], dim, support, n_p, h_max)

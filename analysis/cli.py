@@ -1,0 +1,90 @@
+"""The analysis commands of ``lmcb`` (the pipeline's reduce, figure, table and report steps).
+
+    lmcb reduce RUN_DIR [--profile P] [--out FILE]      profile dataset of one run (netCDF)
+    lmcb combine FILE... --out FILE                     one dataset across cases (case axes as coordinates)
+    lmcb figure FIG_ID --datasets FILE... --out PNG     one of the paper's figures
+    lmcb rates-table FILE... --out DIR                  mean rates (CSV + Markdown)
+"""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+log = logging.getLogger("lmcb.analysis")
+
+
+def _cmd_reduce(args) -> int:
+    from analysis.reduce import case_axes_coords, reduce_run, write_dataset
+    from engine.grid import Grid, GridError
+
+    run_dir = Path(args.run_dir)
+    axes = None
+    try:
+        axes = case_axes_coords(Grid.load(args.grid).parse(run_dir.name))
+    except GridError:
+        log.info("%s is not a grid case id: the dataset carries no case axes", run_dir.name)
+    ds = reduce_run(run_dir, profile=args.profile, axes=axes)
+    out = Path(args.out) if args.out else run_dir / "profiles.nc"
+    write_dataset(ds, out)
+    print(f"{out}: {ds.sizes['time']} snapshots, status {ds.attrs['status']}"
+          + (f", skipped {ds.attrs['skipped_snapshots']}" if ds.attrs["skipped_snapshots"] else ""))
+    return 0
+
+
+def _cmd_combine(args) -> int:
+    from analysis.reduce import combine, write_dataset
+
+    ds = combine(args.datasets)
+    write_dataset(ds.reset_index("case"), args.out)  # netCDF stores the case axes as plain coordinates
+    print(f"{args.out}: {ds.sizes['case']} cases")
+    return 0
+
+
+def _cmd_figure(args) -> int:
+    import xarray as xr
+
+    from analysis.figures import draw_figure, load_figure_specs
+
+    specs = load_figure_specs(args.figures)
+    datasets = {}
+    for path in args.datasets or ():
+        ds = xr.open_dataset(path)
+        datasets[ds.attrs["case_id"]] = ds
+    draw_figure(args.fig_id, datasets, args.out, specs)
+    print(f"{args.out}")
+    return 0
+
+
+def _cmd_rates_table(args) -> int:
+    from analysis.tables import write_rates_table
+
+    df = write_rates_table(args.datasets, args.out)
+    print(f"{args.out}/rates.csv, rates.md: {len(df)} runs")
+    return 0
+
+
+def add_commands(sub) -> None:
+    """Register the analysis subcommands on the ``lmcb`` parser."""
+    reduce = sub.add_parser("reduce", help="reduce a run's snapshots to its profile dataset (netCDF)")
+    reduce.add_argument("run_dir")
+    reduce.add_argument("--profile", default=None, help="resolution profile the run used (recorded)")
+    reduce.add_argument("--out", default=None, help="output file (default RUN_DIR/profiles.nc)")
+    reduce.add_argument("--grid", default=None, help="grid file (default experiments/grid.yaml)")
+    reduce.set_defaults(func=_cmd_reduce)
+
+    comb = sub.add_parser("combine", help="combine profile datasets across cases")
+    comb.add_argument("datasets", nargs="+")
+    comb.add_argument("--out", required=True)
+    comb.set_defaults(func=_cmd_combine)
+
+    fig = sub.add_parser("figure", help="draw one of the paper's figures from profile datasets")
+    fig.add_argument("fig_id", help="fig01 ... fig39")
+    fig.add_argument("--datasets", nargs="*", help="profile datasets of the figure's cases")
+    fig.add_argument("--out", required=True, help="PNG file")
+    fig.add_argument("--figures", default=None, help="figure definitions (default experiments/figures.yaml)")
+    fig.set_defaults(func=_cmd_figure)
+
+    rates = sub.add_parser("rates-table", help="mean rates of each run (CSV + Markdown)")
+    rates.add_argument("datasets", nargs="+")
+    rates.add_argument("--out", required=True, help="output directory")
+    rates.set_defaults(func=_cmd_rates_table)

@@ -1,0 +1,322 @@
+"""Reduce one run's snapshots to its profile dataset (SPEC §8), and combine datasets across cases.
+
+``reduce_run(run_dir)`` reads every *finished* snapshot of a run (``engine.snapshots`` writes
+them atomically; a file that does not open as a complete snapshot — a job killed while copying,
+a truncated disk — is skipped with a warning and listed in the ``skipped_snapshots``
+attribute, never used) and returns an ``xarray.Dataset`` with
+
+- ``time``: disc diagnostics per snapshot (SPEC §8 [decision] definitions, ``analysis.disc``):
+  ``n_total``, ``disc_n``, ``disc_mass``, ``disc_radius`` (95th percentile of r_xy),
+  ``disc_thickness`` (90th percentile of |z|/r_xy), ``torus_peak`` (r_xy of the maximum of the
+  binned mean density), ``kepler_deviation`` (median |v/v_K − 1| for r_xy < 0.15),
+  ``s_fit`` (least-squares S of ε = S r_xy^−3/2, disc particles with |z| < 0.1 r_xy),
+  ``nn_median`` (median neighbour count of disc particles);
+- ``(time, r_bin)`` and ``(time, z_bin)``: radial and vertical distributions of ρ, ε and the
+  inertial speed v of disc particles (mean and the 10/50/90 percentiles per bin, and counts);
+- ``(time, h_bin)``, ``(time, nn_bin)``: histograms of h and of the neighbour count;
+- ``particle``: the scatter of the last snapshot (positions, inertial velocities, ρ, ε, h,
+  N_n, mass, disc flag) that the xy and (r_xy, z) maps draw;
+- ``(view, v_los)``: optically thin emission-line profiles of the last snapshot (SPEC §8);
+- ``rate_time``: the cumulative counts of ``rates.csv`` and the rates (their differences).
+
+Values are dimensionless; each variable's ``units`` attribute is the CF/udunits string of its
+code unit in cgs (e.g. ``"3.98 g cm-3"``), so a reader converts without guessing.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from analysis.disc import disc_mask
+from engine.binary import Binary
+from engine.snapshots import SnapshotError, list_snapshots, read_snapshot
+
+log = logging.getLogger("lmcb.reduce")
+
+R_EDGES = np.linspace(0.0, 0.6, 61)
+Z_EDGES = np.linspace(-0.15, 0.15, 61)
+H_EDGES = np.geomspace(1e-4, 0.2, 41)
+NN_EDGES = np.geomspace(1.0, 1e4, 41)
+V_LOS_EDGES = np.linspace(-4.0, 4.0, 161)
+VIEWS = {"-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0),
+         "x+y": (1.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0), 0.0)}
+KEPLER_R_MAX = 0.15          # C9: the inner disc where v should be Keplerian
+MIDPLANE_Z_OVER_R = 0.1      # C8: the disc particles near z = 0 that the S fit uses
+PERCENTILES = (10, 50, 90)
+CASE_AXES = ("kernel", "adaptive", "dissipation", "refine", "xsph", "gamma", "viscosity")
+
+
+class ReductionError(RuntimeError):
+    """A run directory that cannot be reduced (no record, no usable snapshot)."""
+
+
+def binary_of_config(config: dict) -> Binary:
+    """The binary of a resolved scene, in code units (M0 = M1 + M2 = 1, r0 = d12)."""
+    b = config["binary"]
+    total = b["m1_msun"] + b["m2_msun"]
+    return Binary(m1=b["m1_msun"] / total, m2=b["m2_msun"] / total, separation=1.0)
+
+
+def _units(record: dict) -> dict:
+    u = record["units"]
+    length, mass, time = u["length_cm"], u["mass_g"], u["time_s"]
+    v = length / time
+    return {"r0": f"{length:.6g} cm", "t0": f"{time:.6g} s", "rho0": f"{mass / length**3:.6g} g cm-3",
+            "v0": f"{v:.6g} cm s-1", "eps0": f"{v * v:.6g} erg g-1", "m0": f"{mass:.6g} g",
+            "rate0": f"{1.0 / time:.6g} s-1", "1": "1"}
+
+
+def _binned_stats(x, values: dict, edges) -> dict:
+    """Mean, percentiles and count of each value array in the bins of x."""
+    nb = len(edges) - 1
+    idx = np.digitize(x, edges) - 1
+    ok = (idx >= 0) & (idx < nb)
+    idx = idx[ok]
+    out = {"count": np.bincount(idx, minlength=nb).astype(float)}
+    order = np.argsort(idx, kind="stable")
+    starts = np.searchsorted(idx[order], np.arange(nb + 1))
+    for name, v in values.items():
+        v = v[ok][order]
+        mean = np.full(nb, np.nan)
+        pct = np.full((len(PERCENTILES), nb), np.nan)
+        for b in range(nb):
+            seg = v[starts[b]:starts[b + 1]]
+            if seg.size:
+                mean[b] = seg.mean()
+                pct[:, b] = np.percentile(seg, PERCENTILES)
+        out[f"{name}_mean"] = mean
+        for k, p in enumerate(PERCENTILES):
+            out[f"{name}_p{p}"] = pct[k]
+    return out
+
+
+def inertial_velocity(pos, vel, omega):
+    """Velocity relative to the primary in the inertial frame: v_rot + Omega z-hat x r."""
+    v = vel.copy()
+    v[:, 0] -= omega * pos[:, 1]
+    v[:, 1] += omega * pos[:, 0]
+    return v
+
+
+def disc_diagnostics(pos, vel, rho, eint, nnb, mass, binary: Binary) -> dict:
+    """The per-snapshot scalars of SPEC §8 and §11 (NaN where the disc is empty)."""
+    mask = disc_mask(pos, binary) if len(pos) else np.zeros(0, bool)
+    nan = float("nan")
+    out = {"n_total": float(len(pos)), "disc_n": float(mask.sum()), "disc_mass": float(mass[mask].sum()),
+           "disc_radius": nan, "disc_thickness": nan, "torus_peak": nan, "kepler_deviation": nan,
+           "s_fit": nan, "nn_median": nan}
+    if mask.sum() < 2:
+        return out
+    p, v = pos[mask], inertial_velocity(pos[mask], vel[mask], binary.omega)
+    r_xy = np.hypot(p[:, 0], p[:, 1])
+    out["disc_radius"] = float(np.percentile(r_xy, 95))
+    out["disc_thickness"] = float(np.percentile(np.abs(p[:, 2]) / np.maximum(r_xy, 1e-12), 90))
+    stats = _binned_stats(r_xy, {"rho": rho[mask]}, R_EDGES)
+    mean = np.where(stats["count"] >= 3, stats["rho_mean"], np.nan)
+    if np.isfinite(mean).any():
+        k = int(np.nanargmax(mean))
+        out["torus_peak"] = float(0.5 * (R_EDGES[k] + R_EDGES[k + 1]))
+    inner = r_xy < KEPLER_R_MAX
+    if inner.any():
+        v_k = np.sqrt(binary.m1 / np.maximum(r_xy[inner], 1e-12))
+        out["kepler_deviation"] = float(np.median(np.abs(np.linalg.norm(v[inner], axis=1) / v_k - 1.0)))
+    mid = np.abs(p[:, 2]) < MIDPLANE_Z_OVER_R * r_xy
+    if mid.sum() >= 2:
+        basis = r_xy[mid] ** -1.5
+        out["s_fit"] = float(np.dot(basis, eint[mask][mid]) / np.dot(basis, basis))  # least squares eps = S r^-3/2
+    out["nn_median"] = float(np.median(nnb[mask]))
+    return out
+
+
+def emission_lines(pos, vel, rho, eint, mass, gamma, mu, omega) -> np.ndarray:
+    """SPEC §8: optically thin line profiles (m ρ weight, thermal Gaussian width) in 4 views,
+    each normalised to the peak of the −z view; shape (view, v_los bin)."""
+    centres = 0.5 * (V_LOS_EDGES[1:] + V_LOS_EDGES[:-1])
+    v = inertial_velocity(pos, vel, omega)
+    sigma = np.sqrt(np.maximum((gamma - 1.0) * eint / mu, 0.0))
+    sigma = np.maximum(sigma, 0.5 * (V_LOS_EDGES[1] - V_LOS_EDGES[0]))  # unresolved widths fill one bin
+    weight = mass * rho
+    lines = np.zeros((len(VIEWS), centres.size))
+    for k, direction in enumerate(VIEWS.values()):
+        v_los = v @ np.asarray(direction)
+        for start in range(0, len(v_los), 4096):  # chunks keep the (particles x bins) block small
+            s = slice(start, start + 4096)
+            g = np.exp(-0.5 * ((centres[None, :] - v_los[s, None]) / sigma[s, None]) ** 2)
+            lines[k] += (weight[s, None] / (math.sqrt(2 * math.pi) * sigma[s, None]) * g).sum(axis=0)
+    peak = lines[0].max()
+    return lines / peak if peak > 0 else lines
+
+
+def read_rates(run_dir: Path) -> pd.DataFrame | None:
+    path = run_dir / "rates.csv"
+    if not path.is_file():
+        return None
+    df = pd.read_csv(path)
+    dt = df["time"].diff()
+    for col in ("injected", "accreted", "lost"):
+        df[f"{col}_rate"] = df[col].diff() / dt
+    return df
+
+
+def usable_snapshots(run_dir: Path) -> tuple[list[dict], list[str]]:
+    """The snapshots that read back complete, and the names of those skipped."""
+    good, skipped = [], []
+    for path in list_snapshots(run_dir):
+        try:
+            good.append(read_snapshot(path))
+        except (SnapshotError, OSError) as exc:
+            log.warning("%s: skipped (%s)", path, exc)
+            skipped.append(path.name)
+    return good, skipped
+
+
+def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) -> xr.Dataset:
+    """The profile dataset of one run directory (see the module docstring)."""
+    run_dir = Path(run_dir)
+    record_path = run_dir / "record.json"
+    if not record_path.is_file():
+        raise ReductionError(f"{run_dir}: no record.json — the run has not finished (run it first)")
+    try:
+        record = json.loads(record_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ReductionError(f"{record_path}: not valid JSON ({exc})") from None
+    config = record["config"]
+    if "binary" not in config:
+        raise ReductionError(f"{run_dir}: the profile reduction is for binary scenes (no `binary` in the config)")
+    snaps, skipped = usable_snapshots(run_dir)
+    if not snaps:
+        raise ReductionError(f"{run_dir}: no complete snapshot to reduce"
+                             + (f" (skipped: {', '.join(skipped)})" if skipped else ""))
+    binary = binary_of_config(config)
+    gamma, mu = config["physics"]["gamma"], config["physics"]["mu"]
+    units = _units(record)
+
+    times, diags, radial, vertical, hh, nh = [], [], [], [], [], []
+    for snap in snaps:
+        f = snap["fields"]
+        pos, vel = f["Coordinates"], f["Velocities"]
+        rho, eint, h, nnb, mass = f["Density"], f["InternalEnergy"], f["SmoothingLength"], f["NeighbourCount"], f["Masses"]
+        times.append(float(snap["header"]["Time"]))
+        diags.append(disc_diagnostics(pos, vel, rho, eint, nnb, mass, binary))
+        mask = disc_mask(pos, binary) if len(pos) else np.zeros(0, bool)
+        speed = np.linalg.norm(inertial_velocity(pos[mask], vel[mask], binary.omega), axis=1)
+        values = {"rho": rho[mask], "eps": eint[mask], "v": speed}
+        radial.append(_binned_stats(np.hypot(pos[mask, 0], pos[mask, 1]), values, R_EDGES))
+        vertical.append(_binned_stats(pos[mask, 2], values, Z_EDGES))
+        hh.append(np.histogram(h, H_EDGES)[0])
+        nh.append(np.histogram(np.maximum(nnb, 1), NN_EDGES)[0])
+
+    centre = lambda e: 0.5 * (e[1:] + e[:-1])  # noqa: E731
+    ds = xr.Dataset(coords={"time": ("time", np.array(times), {"units": units["t0"], "long_name": "time"}),
+                            "r_bin": ("r_bin", centre(R_EDGES), {"units": units["r0"], "long_name": "r_xy bin centre"}),
+                            "z_bin": ("z_bin", centre(Z_EDGES), {"units": units["r0"], "long_name": "z bin centre"}),
+                            "h_bin": ("h_bin", np.sqrt(H_EDGES[1:] * H_EDGES[:-1]),
+                                      {"units": units["r0"], "long_name": "h bin centre (geometric)"}),
+                            "nn_bin": ("nn_bin", np.sqrt(NN_EDGES[1:] * NN_EDGES[:-1]),
+                                       {"units": "1", "long_name": "neighbour-count bin centre (geometric)"})})
+    diag_units = {"n_total": "1", "disc_n": "1", "disc_mass": units["m0"], "disc_radius": units["r0"],
+                  "disc_thickness": "1", "torus_peak": units["r0"], "kepler_deviation": "1",
+                  "s_fit": units["eps0"], "nn_median": "1"}
+    for name, unit in diag_units.items():
+        ds[name] = ("time", np.array([d[name] for d in diags]), {"units": unit})
+    qty_units = {"rho": units["rho0"], "eps": units["eps0"], "v": units["v0"]}
+    for dim, rows in (("r_bin", radial), ("z_bin", vertical)):
+        prefix = "radial" if dim == "r_bin" else "vertical"
+        for key in rows[0]:
+            unit = "1" if key == "count" else qty_units[key.split("_")[0]]
+            ds[f"{prefix}_{key}"] = (("time", dim), np.array([r[key] for r in rows]), {"units": unit})
+    ds["h_hist"] = (("time", "h_bin"), np.array(hh), {"units": "1", "long_name": "particles per h bin"})
+    ds["nn_hist"] = (("time", "nn_bin"), np.array(nh), {"units": "1", "long_name": "particles per N_n bin"})
+
+    last = snaps[-1]["fields"]
+    pos, vel = last["Coordinates"], last["Velocities"]
+    vin = inertial_velocity(pos, vel, binary.omega)
+    scatter = {"x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2], "vx": vin[:, 0], "vy": vin[:, 1], "vz": vin[:, 2],
+               "rho": last["Density"], "eps": last["InternalEnergy"], "h": last["SmoothingLength"],
+               "nn": last["NeighbourCount"], "mass": last["Masses"]}
+    scatter_units = {"x": "r0", "y": "r0", "z": "r0", "vx": "v0", "vy": "v0", "vz": "v0", "rho": "rho0",
+                     "eps": "eps0", "h": "r0", "nn": "1", "mass": "m0"}
+    for name, arr in scatter.items():
+        ds[f"particle_{name}"] = ("particle", np.asarray(arr), {"units": units[scatter_units[name]]})
+    ds["particle_in_disc"] = ("particle", disc_mask(pos, binary).astype(np.int8) if len(pos) else np.zeros(0, np.int8),
+                              {"units": "1", "long_name": "inside the primary's Roche lobe (SPEC §8)"})
+    ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
+
+    ds = ds.assign_coords(view=("view", list(VIEWS)), v_los=("v_los", centre(V_LOS_EDGES), {"units": units["v0"]}))
+    ds["emission_line"] = (("view", "v_los"), emission_lines(pos, vel, last["Density"], last["InternalEnergy"],
+                                                             last["Masses"], gamma, mu, binary.omega),
+                           {"units": "1", "long_name": "line profile normalised to the peak of the -z view"})
+
+    rates = read_rates(run_dir)
+    if rates is not None and len(rates):
+        ds = ds.assign_coords(rate_time=("rate_time", rates["time"].to_numpy(), {"units": units["t0"]}))
+        for col in ("n_domain", "injected", "accreted", "lost"):
+            ds[col] = ("rate_time", rates[col].to_numpy(dtype=float), {"units": "1", "long_name": f"cumulative {col}"})
+        for col in ("injected_rate", "accreted_rate", "lost_rate"):
+            ds[col] = ("rate_time", rates[col].to_numpy(dtype=float),
+                       {"units": units["rate0"], "long_name": f"{col.split('_')[0]} particles per unit time"})
+        particle_mass = float(last["Masses"][0]) if len(last["Masses"]) else float("nan")
+        ds.attrs["particle_mass"] = particle_mass
+        ds.attrs["g_per_s_per_rate"] = particle_mass * record["units"]["mass_g"] / record["units"]["time_s"]
+
+    ds.attrs.update(case_id=record["case_id"], status=record["status"], error=record["error"] or "",
+                    code_version=record["code_version"], t_end=float(record["t_end"]),
+                    t_reached=float(record.get("t_reached") or times[-1]), profile=profile or "",
+                    skipped_snapshots=",".join(skipped), wall_s=float(record["wall_s"]),
+                    particle_steps=int(record["particle_steps"]), steps=int(record["steps"]),
+                    Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
+                    source="analysis.reduce from the run's snapshots, rates.csv and record.json")
+    if axes is not None:
+        ds = ds.assign_coords({k: v for k, v in axes.items()})
+    return ds
+
+
+def write_dataset(ds: xr.Dataset, path) -> None:
+    """Write atomically: a killed job leaves no half-written netCDF under the final name."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    ds.to_netcdf(tmp)
+    tmp.replace(path)
+
+
+def case_axes_coords(axes) -> dict:
+    """Scalar coordinates of a case (``engine.grid.CaseAxes``) for its dataset."""
+    return {"kernel": axes.kernel, "adaptive": axes.adaptive, "dissipation": axes.dissipation,
+            "refine": int(axes.refine), "xsph": int(axes.xsph), "gamma": float(axes.gamma),
+            "viscosity": axes.m_viscosity, "case_id": axes.case_id}
+
+
+def combine(paths) -> xr.Dataset:
+    """One dataset across cases with the case axes as coordinates: ``ds.sel(kernel="erf", gamma=1.01)``.
+
+    The time-resolved diagnostics and profiles are aligned on the union of the snapshot times
+    (NaN where a case has none, e.g. a run that failed early); the per-particle scatter and
+    the emission lines stay in the per-case files.
+    """
+    parts = []
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            keep = [v for v in ds.data_vars if "particle" not in ds[v].dims and "view" not in ds[v].dims
+                    and "rate_time" not in ds[v].dims]
+            part = ds[keep]
+            part = part.drop_vars([c for c in ("view", "v_los", "rate_time") if c in part.coords]).load()
+        axes = {a: part[a].item() for a in (*CASE_AXES, "case_id") if a in part.coords}
+        part = part.drop_vars(list(axes)).expand_dims("case").assign_coords({a: ("case", [v]) for a, v in axes.items()})
+        for attr in ("status", "t_reached", "wall_s", "particle_steps"):
+            part[attr] = ("case", [ds.attrs.get(attr)])
+        parts.append(part)
+    if not parts:
+        raise ReductionError("combine: no dataset given")
+    combined = xr.concat(parts, dim="case", join="outer", combine_attrs="drop_conflicts", coords="different",
+                         compat="equals", data_vars="all")
+    for axis in CASE_AXES:
+        if axis not in combined.coords:
+            raise ReductionError(f"combine: dataset without the case coordinate {axis!r}")
+    return combined.set_index(case=list(CASE_AXES))

@@ -1,0 +1,231 @@
+"""The model grid (SPEC §7, §10): case ids ↔ axes, selections, profiles, resolved scenes.
+
+``experiments/grid.yaml`` holds the data (axes, exclusion rules, the paper's selection with each
+case's t_end, the resolution profiles); this module validates it and turns a case id and a
+profile into the resolved scene ``lmcb run`` accepts:
+
+    grid = Grid.load()
+    grid.cases("paper")                         # the 25 case ids of SPEC §7
+    scene = grid.scene("erf-const-av-g1.1-inviscid", "quick")
+
+Every error is a ``GridError`` naming the axis, case or profile and the allowed values.
+"""
+from __future__ import annotations
+
+import copy
+import itertools
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsonschema
+
+from engine import scene as scene_mod
+from engine.cases import case_id as case_id_of_scene
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_GRID = REPO / "experiments" / "grid.yaml"
+
+CASE_ID_RE = re.compile(
+    r"^(?P<kernel>[a-z0-9_]+)-(?P<adaptive>[a-z]+)-(?P<dissipation>[a-z0-9_]+)"
+    r"(?P<refine>-refine)?(?P<xsph>-xsph)?-g(?P<gamma>[0-9.]+)-(?P<viscosity>inviscid|ns[0-9.]+e[-+][0-9]+)$")
+
+AXES = ("kernel", "adaptive", "dissipation", "refine", "xsph", "gamma", "viscosity")
+GAMMA_VALUES = {"1.667": 5.0 / 3.0}  # every other tag is its own decimal value
+ADAPTIVE_MODE = {"const": "constant", "asph": "asph"}
+
+_PROFILE = {
+    "type": "object", "additionalProperties": False,
+    "required": ["description", "scale", "t_end_factor", "dt_snapshot", "dt_rates"],
+    "properties": {
+        "description": {"type": "string"},
+        "scale": {"type": "number", "exclusiveMinimum": 0},
+        "t_end_factor": {"type": "number", "exclusiveMinimum": 0},
+        "dt_snapshot": {"type": "number", "exclusiveMinimum": 0},
+        "dt_rates": {"type": "number", "exclusiveMinimum": 0},
+        "max_steps": {"type": "integer", "minimum": 1},
+    },
+}
+GRID_SCHEMA = {
+    "type": "object", "additionalProperties": False,
+    "required": ["base_scene", "axes", "constant_h", "exclude", "selections", "profiles"],
+    "properties": {
+        "base_scene": {"type": "string"},
+        "axes": {"type": "object", "additionalProperties": False, "required": list(AXES),
+                 "properties": {a: {"type": "array", "minItems": 1} for a in AXES}},
+        "constant_h": {"type": "object", "additionalProperties": {"type": "number", "exclusiveMinimum": 0}},
+        "exclude": {"type": "array", "items": {
+            "type": "object", "additionalProperties": False, "required": ["when", "reason"],
+            "properties": {"when": {"type": "object", "minProperties": 1}, "reason": {"type": "string"}}}},
+        "selections": {"type": "object", "required": ["paper", "full_t_end"], "properties": {
+            "paper": {"type": "object", "minProperties": 1, "additionalProperties": {
+                "type": "object", "required": ["t_end"], "additionalProperties": False,
+                "properties": {"t_end": {"type": "number", "exclusiveMinimum": 0}}}},
+            "full_t_end": {"type": "number", "exclusiveMinimum": 0}}},
+        "profiles": {"type": "object", "minProperties": 1, "additionalProperties": _PROFILE},
+    },
+}
+
+
+class GridError(ValueError):
+    """A case id, profile or selection the grid does not have, with the allowed values."""
+
+
+@dataclass(frozen=True)
+class CaseAxes:
+    """One point of the grid, as its case id spells it."""
+    kernel: str
+    adaptive: str
+    dissipation: str
+    refine: bool
+    xsph: bool
+    gamma: str
+    viscosity: str
+
+    @property
+    def case_id(self) -> str:
+        parts = [self.kernel, self.adaptive, self.dissipation]
+        parts += ["refine"] * self.refine + ["xsph"] * self.xsph
+        return "-".join(parts + [f"g{self.gamma}", self.viscosity])
+
+    @property
+    def gamma_value(self) -> float:
+        return GAMMA_VALUES.get(self.gamma, float(self.gamma))
+
+    @property
+    def m_viscosity(self) -> float:
+        """D.13's M of a viscous case (0 when inviscid)."""
+        return 0.0 if self.viscosity == "inviscid" else float(self.viscosity[2:])
+
+    def as_dict(self) -> dict:
+        return {a: getattr(self, a) for a in AXES}
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    description: str
+    scale: float
+    t_end_factor: float
+    dt_snapshot: float
+    dt_rates: float
+    max_steps: int | None = None
+
+
+class Grid:
+    """The grid file, validated. Build with ``Grid.load(path)``."""
+
+    def __init__(self, data: dict, base_dir: Path):
+        try:
+            jsonschema.validate(data, GRID_SCHEMA)
+        except jsonschema.ValidationError as exc:
+            where = ".".join(map(str, exc.absolute_path)) or "(top level)"
+            raise GridError(f"grid file: {where}: {exc.message}") from None
+        self.data = data
+        self.axes = {a: [str(v).lower() if isinstance(v, bool) else str(v) for v in data["axes"][a]] for a in AXES}
+        self.base_scene_path = (base_dir / data["base_scene"]).resolve()
+        self.profiles = {name: Profile(name=name, **p) for name, p in data["profiles"].items()}
+        missing = sorted(set(self.axes["kernel"]) - set(data["constant_h"]))
+        if missing:
+            raise GridError(f"grid file: constant_h: no value for kernel(s) {', '.join(missing)}")
+        for cid in data["selections"]["paper"]:
+            self.parse(cid)  # a typo in the paper selection fails when the grid loads
+
+    @classmethod
+    def load(cls, path=None) -> "Grid":
+        path = Path(path) if path is not None else DEFAULT_GRID
+        if not path.is_file():
+            raise GridError(f"grid file {str(path)!r} does not exist")
+        return cls(scene_mod.load_yaml(path.read_text()), path.parent)
+
+    # -- case ids ---------------------------------------------------------------------------
+    def parse(self, case_id: str) -> CaseAxes:
+        """The axes of a case id; refuses unknown values and excluded combinations."""
+        m = CASE_ID_RE.match(case_id)
+        if m is None:
+            raise GridError(f"case id {case_id!r} does not read as "
+                            "{kernel}-{adaptive}-{dissipation}[-refine][-xsph]-g{gamma}-{viscosity} (SPEC §10), "
+                            "e.g. erf-const-eos_damping-refine-g1.01-inviscid")
+        axes = CaseAxes(kernel=m["kernel"], adaptive=m["adaptive"], dissipation=m["dissipation"],
+                        refine=m["refine"] is not None, xsph=m["xsph"] is not None, gamma=m["gamma"],
+                        viscosity=m["viscosity"])
+        for axis in ("kernel", "adaptive", "dissipation", "gamma", "viscosity"):
+            value = getattr(axes, axis)
+            if value not in self.axes[axis]:
+                raise GridError(f"case id {case_id!r}: {axis} {value!r} is not on the grid; "
+                                f"allowed: {', '.join(self.axes[axis])}")
+        self.check(axes)
+        return axes
+
+    def check(self, axes: CaseAxes) -> None:
+        """Refuse a combination an exclusion rule names."""
+        values = axes.as_dict()
+        for rule in self.data["exclude"]:
+            if all(_same(values[k], v) for k, v in rule["when"].items()):
+                cond = ", ".join(f"{k} = {v}" for k, v in rule["when"].items())
+                raise GridError(f"case {axes.case_id!r}: the combination {cond} is excluded: {rule['reason']}")
+
+    def cases(self, selection: str = "paper") -> list[str]:
+        """Case ids of a selection: ``paper`` (SPEC §7) or ``full`` (the factorial minus exclusions)."""
+        if selection == "paper":
+            return list(self.data["selections"]["paper"])
+        if selection == "full":
+            out = []
+            for combo in itertools.product(*(self.axes[a] for a in AXES)):
+                values = dict(zip(AXES, combo))
+                axes = CaseAxes(**{**values, "refine": values["refine"] == "true", "xsph": values["xsph"] == "true"})
+                try:
+                    self.check(axes)
+                except GridError:
+                    continue
+                out.append(axes.case_id)
+            return out
+        raise GridError(f"selection {selection!r} does not exist; allowed: paper, full")
+
+    def profile(self, name: str) -> Profile:
+        if name not in self.profiles:
+            raise GridError(f"profile {name!r} does not exist; allowed: {', '.join(self.profiles)}")
+        return self.profiles[name]
+
+    def t_end(self, case_id: str, profile: str) -> float:
+        paper = self.data["selections"]["paper"]
+        base = paper[case_id]["t_end"] if case_id in paper else self.data["selections"]["full_t_end"]
+        return base * self.profile(profile).t_end_factor
+
+    # -- scenes -----------------------------------------------------------------------------
+    def scene(self, case_id: str, profile: str = "quick") -> dict:
+        """The resolved scene of a case at a profile (what ``lmcb case`` prints)."""
+        axes = self.parse(case_id)
+        prof = self.profile(profile)
+        scene = copy.deepcopy(scene_mod.load_yaml(self.base_scene_path.read_text()))
+        scene["name"] = case_id
+        scene["description"] = (f"Grid case {case_id} at the {profile!r} profile ({prof.description}); "
+                                f"base scene {self.base_scene_path.name}.")
+        ph = scene.setdefault("physics", {})
+        ph.update(kernel=axes.kernel, adaptive=ADAPTIVE_MODE[axes.adaptive], dissipation=axes.dissipation,
+                  refine=axes.refine, xsph=axes.xsph, gamma=axes.gamma_value)
+        if axes.viscosity != "inviscid":
+            m = axes.m_viscosity
+            ph["viscosity"] = {"model": "turbulent", "m_shear": m, "m_bulk": m}  # M1 = M2 = M (paper §4)
+        inj = scene["injection"]
+        inj["delta"] = inj["delta"] * prof.scale
+        inj["h"] = self.data["constant_h"][axes.kernel] * prof.scale
+        inj["height"] = max(inj["height"], inj["delta"])  # the cone must hold one layer of sites
+        scene["time"]["t_end"] = self.t_end(case_id, profile)
+        if prof.max_steps is not None:
+            scene["time"]["max_steps"] = prof.max_steps
+        scene.setdefault("output", {}).update(dt_snapshot=prof.dt_snapshot, dt_rates=prof.dt_rates)
+        try:
+            resolved = scene_mod.validate(scene)
+        except scene_mod.SceneError as exc:
+            raise GridError(f"case {case_id!r} at profile {profile!r}: {exc}") from None
+        if case_id_of_scene(resolved) != case_id:  # the id must say everything the scene does
+            raise GridError(f"case {case_id!r}: resolved scene reads as {case_id_of_scene(resolved)!r}")
+        return resolved
+
+    def scene_yaml(self, case_id: str, profile: str = "quick") -> str:
+        return scene_mod.dump(self.scene(case_id, profile))
+
+
+def _same(value: str, wanted) -> bool:
+    return value == (str(wanted).lower() if isinstance(wanted, bool) else str(wanted))

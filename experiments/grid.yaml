@@ -1,0 +1,84 @@
+# The model grid of the study (SPEC §7, §10): axes, the rules that exclude combinations,
+# the case selections and the resolution profiles. `lmcb cases` lists a selection, `lmcb case
+# CASE_ID --profile P` prints the resolved scene that `lmcb run` accepts; engine/grid.py reads
+# this file and checks it against its schema.
+
+# Every case is this scene with the axes below applied (paths relative to this file).
+base_scene: scenes/lmcb.yaml
+
+# Axis values as case ids spell them (SPEC §10).
+axes:
+  kernel: [cubic, wendland_c2, fulk_quinn, gauss, erf]
+  adaptive: [const, asph]
+  dissipation: [av, av_balsara, av_mm, eos_damping, none]
+  refine: [false, true]
+  xsph: [false, true]
+  gamma: ["1.667", "1.1", "1.01"]
+  viscosity: [inviscid, ns1e-05, ns2e-05]
+
+# Constant h of each kernel at the paper's resolution: equal supports 0.01 for the compact
+# kernels (paper §3.1: 5e-3 for W3, 1e-2 for W1), 5e-3 for Werf (support 4h = 0.02).
+constant_h:
+  cubic: 5.0e-3
+  wendland_c2: 1.0e-2
+  fulk_quinn: 5.0e-3
+  gauss: 3.3333333333333335e-3
+  erf: 5.0e-3
+
+# Combinations refused, each with the reason the message gives.
+exclude:
+  - when: {kernel: erf, adaptive: asph}
+    reason: "Werf is used with constant h only (SPEC §5: ASPH is for compact kernels)"
+
+# The paper's 25 runs (SPEC §7). t_end in code units (orbital period 2 pi); profiles scale it.
+selections:
+  paper:
+    cubic-const-av-g1.1-inviscid: {t_end: 100}
+    cubic-asph-av-g1.1-inviscid: {t_end: 100}
+    wendland_c2-const-av-g1.1-inviscid: {t_end: 100}
+    wendland_c2-asph-av-g1.1-inviscid: {t_end: 100}
+    erf-const-av-g1.1-inviscid: {t_end: 100}
+    erf-const-av-refine-g1.1-inviscid: {t_end: 100}
+    erf-const-av-xsph-g1.1-inviscid: {t_end: 100}
+    erf-const-eos_damping-refine-g1.1-inviscid: {t_end: 100}
+    cubic-const-av-g1.667-inviscid: {t_end: 100}
+    cubic-const-av-g1.01-inviscid: {t_end: 100}
+    cubic-asph-av-g1.01-inviscid: {t_end: 100}
+    wendland_c2-const-av-g1.01-inviscid: {t_end: 100}
+    wendland_c2-asph-av-g1.01-inviscid: {t_end: 100}
+    cubic-asph-av_balsara-g1.01-inviscid: {t_end: 100}
+    cubic-asph-av_mm-g1.01-inviscid: {t_end: 100}
+    wendland_c2-asph-av_balsara-g1.01-inviscid: {t_end: 100}
+    wendland_c2-asph-av_mm-g1.01-inviscid: {t_end: 100}
+    erf-const-av-g1.01-inviscid: {t_end: 100}
+    erf-const-av-refine-g1.01-inviscid: {t_end: 150}
+    erf-const-eos_damping-refine-g1.01-inviscid: {t_end: 100}
+    erf-const-eos_damping-refine-xsph-g1.01-inviscid: {t_end: 100}
+    erf-const-eos_damping-refine-g1.667-ns1e-05: {t_end: 100}
+    erf-const-eos_damping-refine-g1.667-ns2e-05: {t_end: 100}
+    erf-const-eos_damping-refine-g1.1-ns2e-05: {t_end: 100}
+    erf-const-eos_damping-refine-g1.01-ns2e-05: {t_end: 100}
+  # `full` is the factorial over `axes` minus `exclude`; its cases run to this t_end.
+  full_t_end: 100
+
+# Resolution profiles (SPEC §7). `scale` multiplies h and the injection spacing delta (the
+# particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end.
+profiles:
+  paper:
+    description: "the paper's resolution and run length"
+    scale: 1.0
+    t_end_factor: 1.0
+    dt_snapshot: 1.0
+    dt_rates: 0.1
+  quick:
+    description: "coarser (2x h and delta, 1/8 the particle mass) and shorter runs: the paper grid in about an hour on 2 cores"
+    scale: 2.0
+    t_end_factor: 0.2
+    dt_snapshot: 1.0
+    dt_rates: 0.1
+  smoke:
+    description: "seconds per case, for CI: the whole pipeline end to end"
+    scale: 4.0
+    t_end_factor: 0.03
+    dt_snapshot: 0.5
+    dt_rates: 0.1

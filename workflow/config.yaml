@@ -1,0 +1,10 @@
+# Default configuration of the workflow (checked against schemas/config.schema.yaml).
+# Override on the command line: snakemake reproduce_all --config profile=smoke
+profile: quick            # resolution profile of experiments/grid.yaml: smoke | quick | paper
+selection: paper          # case selection: paper (SPEC §7) | full (the factorial)
+grid: experiments/grid.yaml
+figures: experiments/figures.yaml
+reports: experiments/reports.yaml
+results: results
+db_url: ""                # empty: sqlite:///<results>/lmcb.sqlite; or a SQLAlchemy URL (PostgreSQL)
+threads_per_case: 1       # numba threads of one run (cores / threads_per_case runs in parallel)

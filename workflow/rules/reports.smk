@@ -1,0 +1,20 @@
+# The standard comparison reports (experiments/reports.yaml): kernels at each gamma,
+# dissipations, viscous against inviscid. `lmcb compare` writes HTML and a Markdown summary.
+
+
+rule report:
+    input:
+        lambda w: datasets_of(REPORTS[w.report]["cases"]) + [f"{case_dir(c)}/ingested.json" for c in REPORTS[w.report]["cases"]],
+    output:
+        html=f"{OUT}/reports/{{report}}.html",
+        md=f"{OUT}/reports/{{report}}.md",
+    wildcard_constraints:
+        report="|".join(REPORTS),
+    shell:
+        "lmcb compare {wildcards.report} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
+        "--reports {config[reports]} --out {output.html}"
+
+
+rule reports:
+    input:
+        [f"{OUT}/reports/{r}.html" for r in REPORTS],

@@ -1,0 +1,18 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Configuration of the LMCB workflow (workflow/config.yaml).
+type: object
+additionalProperties: false
+required: [profile, selection, grid, figures, reports, results, db_url, threads_per_case]
+properties:
+  profile:
+    type: string
+    description: resolution profile of the grid file (smoke, quick, paper); checked against the grid
+  selection:
+    enum: [paper, full]
+    description: which cases reproduce_all runs
+  grid: {type: string, description: the grid file}
+  figures: {type: string, description: which family and cases draw each paper figure}
+  reports: {type: string, description: the standard comparison reports}
+  results: {type: string, description: output root}
+  db_url: {type: string, description: results database URL (empty = SQLite under results)}
+  threads_per_case: {type: integer, minimum: 1, description: numba threads per run}
