@@ -4,6 +4,7 @@
     lmcb combine FILE... --out FILE                     one dataset across cases (case axes as coordinates)
     lmcb figure FIG_ID --datasets FILE... --out PNG     one of the paper's figures
     lmcb rates-table FILE... --out DIR                  mean rates (CSV + Markdown)
+    lmcb compare A B [C ...] --out HTML                 comparison report (case ids, run ids, report names)
 """
 from __future__ import annotations
 
@@ -63,6 +64,22 @@ def _cmd_rates_table(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from analysis.compare import resolve_items, write_report
+    from engine.scene import load_yaml
+
+    reports = load_yaml(Path(args.reports).read_text()) if Path(args.reports).is_file() else {}
+    items = resolve_items(args.items, args.profile, args.results, args.db_url, reports)
+    if len(args.items) == 1 and args.items[0] in reports:
+        title, description = f"{args.items[0]} ({args.profile})", reports[args.items[0]].get("description", "")
+    else:
+        title, description = f"Comparison ({args.profile}): " + " vs ".join(args.items), ""
+    out = args.out or f"{args.results}/{args.profile}/reports/compare-{'-vs-'.join(args.items)[:120]}.html"
+    path = write_report(items, out, title, description)
+    print(f"{path} and {path.with_suffix('.md')}")
+    return 0
+
+
 def add_commands(sub) -> None:
     """Register the analysis subcommands on the ``lmcb`` parser."""
     reduce = sub.add_parser("reduce", help="reduce a run's snapshots to its profile dataset (netCDF)")
@@ -88,3 +105,12 @@ def add_commands(sub) -> None:
     rates.add_argument("datasets", nargs="+")
     rates.add_argument("--out", required=True, help="output directory")
     rates.set_defaults(func=_cmd_rates_table)
+
+    cmp_ = sub.add_parser("compare", help="comparison report across cases, runs or a standard report")
+    cmp_.add_argument("items", nargs="+", help="case ids, run ids (results database) or report names")
+    cmp_.add_argument("--profile", default="quick")
+    cmp_.add_argument("--results", default="results")
+    cmp_.add_argument("--db-url", default=None, help="results database (default: sqlite under --results)")
+    cmp_.add_argument("--reports", default="experiments/reports.yaml")
+    cmp_.add_argument("--out", default=None, help="HTML file (the Markdown summary goes beside it)")
+    cmp_.set_defaults(func=_cmd_compare)

@@ -49,10 +49,8 @@ def load_figure_specs(path=None) -> dict:
 
 def sixteen_colours():
     """The paper's scale: 14 colours inside [min, max], dark grey below, cyan above."""
-    cmap = ListedColormap(plt.get_cmap("turbo")(np.linspace(0.05, 0.95, 14)))
-    cmap.set_under("dimgrey")
-    cmap.set_over("cyan")
-    return cmap
+    return ListedColormap(plt.get_cmap("turbo")(np.linspace(0.05, 0.95, 14))).with_extremes(under="dimgrey",
+                                                                                              over="cyan")
 
 
 def _quantity(ds, q):

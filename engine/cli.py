@@ -121,8 +121,10 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.set_defaults(func={"cases": _cmd_cases, "case": _cmd_case, "rerun": _cmd_rerun}[name])
 
     from analysis.cli import add_commands
+    from analysis.db_cli import add_parser as add_db_parser
 
     add_commands(sub)
+    add_db_parser(sub)
 
     verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")
@@ -135,6 +137,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _analysis_errors() -> tuple:
+    """Refusals of the analysis commands: shown as a message, not a traceback."""
+    from analysis.compare import CompareError
+    from analysis.figures import FigureError
+    from analysis.reduce import ReductionError
+
+    errors = [CompareError, FigureError, ReductionError]
+    try:
+        from analysis.db import DatabaseError
+        errors.append(DatabaseError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
 def main(argv=None) -> int:
     from engine.grid import GridError
 
@@ -143,7 +160,7 @@ def main(argv=None) -> int:
                         format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
     try:
         return args.func(args)
-    except GridError as exc:
+    except (GridError, *_analysis_errors()) as exc:
         print(f"lmcb {args.command}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
 

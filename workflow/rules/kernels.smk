@@ -1,6 +1,6 @@
 # Kernel products of the paper (App. A.2): Table A.1 and Figs. A.40/A.41, from engine.kernels.
 
-KERNEL_OUT = "results/kernels"
+KERNEL_OUT = f"{RESULTS}/kernels"
 
 
 rule kernel_products:

@@ -1,6 +1,6 @@
 # Verification scenes against exact solutions (Sod: Riemann; Sedov: similarity solution).
 
-VERIFY_OUT = "results/verification"
+VERIFY_OUT = f"{RESULTS}/verification"
 
 
 rule run_verification:
@@ -13,9 +13,11 @@ rule run_verification:
         sedov=f"{VERIFY_OUT}/sedov.png",
     log:
         f"{VERIFY_OUT}/logs/verification.log",
+    params:
+        quick="--quick" if PROFILE == "smoke" else "",  # CI's smoke run: lowest resolutions only
     threads: 2
     shell:
-        "lmcb verify --out {VERIFY_OUT} > {log} 2>&1"
+        "lmcb verify --out {VERIFY_OUT} {params.quick} > {log} 2>&1"
 
 
 rule verification:

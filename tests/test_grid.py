@@ -1,0 +1,132 @@
+"""The model grid (SPEC §7, §10): case ids, selections, exclusions, profiles, resolved scenes."""
+import subprocess
+import sys
+
+import pytest
+
+from engine import scene as scene_mod
+from engine.cases import case_id
+from engine.grid import Grid, GridError
+
+SPEC_PAPER_CASES = """
+cubic-const-av-g1.1-inviscid              cubic-const-av-g1.01-inviscid
+cubic-asph-av-g1.1-inviscid               cubic-asph-av-g1.01-inviscid
+wendland_c2-const-av-g1.1-inviscid        wendland_c2-const-av-g1.01-inviscid
+wendland_c2-asph-av-g1.1-inviscid         wendland_c2-asph-av-g1.01-inviscid
+erf-const-av-g1.1-inviscid                cubic-asph-av_balsara-g1.01-inviscid
+erf-const-av-refine-g1.1-inviscid         cubic-asph-av_mm-g1.01-inviscid
+erf-const-av-xsph-g1.1-inviscid           wendland_c2-asph-av_balsara-g1.01-inviscid
+erf-const-eos_damping-refine-g1.1-inviscid  wendland_c2-asph-av_mm-g1.01-inviscid
+cubic-const-av-g1.667-inviscid            erf-const-av-g1.01-inviscid
+erf-const-eos_damping-refine-g1.667-ns1e-05  erf-const-av-refine-g1.01-inviscid
+erf-const-eos_damping-refine-g1.667-ns2e-05  erf-const-eos_damping-refine-g1.01-inviscid
+erf-const-eos_damping-refine-g1.1-ns2e-05    erf-const-eos_damping-refine-xsph-g1.01-inviscid
+erf-const-eos_damping-refine-g1.01-ns2e-05
+""".split()
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return Grid.load()
+
+
+def test_paper_selection_is_the_specs_25_cases(grid):
+    assert sorted(grid.cases("paper")) == sorted(SPEC_PAPER_CASES)
+    assert len(SPEC_PAPER_CASES) == 25
+
+
+def test_every_paper_case_resolves_to_a_valid_scene_whose_id_is_its_own(grid):
+    for profile in ("smoke", "quick", "paper"):
+        for cid in grid.cases("paper"):
+            scene = grid.scene(cid, profile)
+            assert scene["name"] == cid
+            assert case_id(scene) == cid
+            # the printed YAML is what `lmcb run` accepts: it validates again unchanged
+            assert scene_mod.validate(scene_mod.load_yaml(scene_mod.dump(scene))) == scene
+
+
+def test_paper_profile_uses_the_papers_resolution(grid):
+    w3 = grid.scene("cubic-const-av-g1.1-inviscid", "paper")
+    w1 = grid.scene("wendland_c2-const-av-g1.1-inviscid", "paper")
+    werf = grid.scene("erf-const-av-refine-g1.01-inviscid", "paper")
+    assert w3["injection"]["h"] == 5e-3 and w1["injection"]["h"] == 1e-2 and werf["injection"]["h"] == 5e-3
+    assert w3["injection"]["delta"] == 5e-3
+    assert w3["time"]["t_end"] == 100 and werf["time"]["t_end"] == 150  # SPEC §7: that Werf run to 150
+    assert w3["physics"]["gamma"] == 1.1
+    assert grid.scene("cubic-const-av-g1.667-inviscid", "paper")["physics"]["gamma"] == pytest.approx(5 / 3)
+
+
+def test_profiles_scale_h_delta_and_time_together(grid):
+    paper = grid.scene("cubic-const-av-g1.1-inviscid", "paper")
+    for name in ("quick", "smoke"):
+        prof = grid.profile(name)
+        s = grid.scene("cubic-const-av-g1.1-inviscid", name)
+        assert s["injection"]["h"] == pytest.approx(paper["injection"]["h"] * prof.scale)
+        assert s["injection"]["delta"] == pytest.approx(paper["injection"]["delta"] * prof.scale)
+        assert s["injection"]["h"] / s["injection"]["delta"] == pytest.approx(1.0)  # same h / delta
+        assert s["time"]["t_end"] == pytest.approx(100 * prof.t_end_factor)
+
+
+def test_viscous_cases_get_the_turbulent_model_with_equal_m(grid):
+    s = grid.scene("erf-const-eos_damping-refine-g1.667-ns2e-05", "paper")
+    v = s["physics"]["viscosity"]
+    assert v["model"] == "turbulent" and v["m_shear"] == v["m_bulk"] == 2e-5
+    assert s["physics"]["refine"] and s["physics"]["dissipation"] == "eos_damping"
+
+
+def test_full_factorial_excludes_werf_with_asph(grid):
+    full = grid.cases("full")
+    assert not any(c.startswith("erf-asph") for c in full)
+    assert set(SPEC_PAPER_CASES) <= set(full)
+    # 5 kernels x 2 adaptive - erf/asph = 9, x 5 dissipations x 2 x 2 x 3 gammas x 3 viscosities
+    assert len(full) == 9 * 5 * 2 * 2 * 3 * 3
+
+
+@pytest.mark.parametrize("bad, words", [
+    ("erf-asph-av-g1.1-inviscid", ["excluded", "Werf", "constant h"]),
+    ("cubic-const-av-g1.2-inviscid", ["gamma", "'1.2'", "allowed: 1.667, 1.1, 1.01"]),
+    ("quartic-const-av-g1.1-inviscid", ["kernel", "allowed: cubic"]),
+    ("cubic-const-viscous-g1.1-inviscid", ["dissipation", "allowed: av"]),
+    ("cubic-const-av-g1.1-ns3e-05", ["viscosity", "allowed: inviscid, ns1e-05, ns2e-05"]),
+    ("not-a-case", ["does not read as"]),
+])
+def test_bad_case_ids_are_refused_by_name(grid, bad, words):
+    with pytest.raises(GridError) as err:
+        grid.scene(bad, "quick")
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_unknown_profile_and_selection(grid):
+    with pytest.raises(GridError, match="profile 'fast' does not exist; allowed: paper, quick, smoke"):
+        grid.scene("cubic-const-av-g1.1-inviscid", "fast")
+    with pytest.raises(GridError, match="selection 'some' does not exist; allowed: paper, full"):
+        grid.cases("some")
+
+
+def test_typo_in_the_grid_file_fails_on_load(tmp_path):
+    text = (Grid.load().base_scene_path.parent.parent / "grid.yaml").read_text()
+    bad = tmp_path / "grid.yaml"
+    bad.write_text(text.replace("base_scene: scenes/lmcb.yaml", "base_scene: scenes/lmcb.yaml\nbase_scen: x"))
+    with pytest.raises(GridError, match="base_scen"):
+        Grid.load(bad)
+    bad.write_text(text.replace("cubic-const-av-g1.1-inviscid: {t_end: 100}", "cubic-const-av-g1.3-inviscid: {t_end: 100}"))
+    with pytest.raises(GridError, match="gamma '1.3'"):
+        Grid.load(bad)
+
+
+def _lmcb(*args):
+    return subprocess.run([sys.executable, "-m", "engine.cli", *args], capture_output=True, text=True)
+
+
+def test_cli_cases_and_case():
+    out = _lmcb("cases", "--profile", "smoke")
+    assert out.returncode == 0 and out.stdout.split() == Grid.load().cases("paper")
+    out = _lmcb("case", "erf-const-av-refine-g1.01-inviscid", "--profile", "paper")
+    assert out.returncode == 0
+    scene = scene_mod.load_yaml(out.stdout)
+    assert scene["name"] == "erf-const-av-refine-g1.01-inviscid" and scene["time"]["t_end"] == 150
+    out = _lmcb("case", "erf-asph-av-g1.1-inviscid")
+    assert out.returncode == 2 and "excluded" in out.stderr and "Traceback" not in out.stderr
+    out = _lmcb("cases", "--profile", "nope")
+    assert out.returncode == 2 and "allowed: paper, quick, smoke" in out.stderr
