@@ -3,7 +3,7 @@
 #
 #   snakemake reproduce_all --cores 2                      everything, default profile (quick)
 #   snakemake reproduce_all --cores 2 --config profile=smoke
-#   snakemake fig08 | rates_table | tableA1 | reports | verification
+#   snakemake fig08 | rates_table | tableA1 | reports | claims | verification
 #   snakemake --forcerun run_case results/quick/<case_id>/record.json    one case alone
 #   lmcb rerun <case_id>                                   one case and what depends on it
 
@@ -24,6 +24,7 @@ include: "workflow/rules/cases.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/reports.smk"
+include: "workflow/rules/claims.smk"
 
 
 rule reproduce_all:
@@ -34,6 +35,7 @@ rule reproduce_all:
         rules.verification.input,
         rules.all_cases.input,
         rules.all_figures.input,
-        rules.rates_table.input,
+        rules.rates_table.output,
         rules.reports.input,
+        rules.claims.output,
         f"{OUT}/profiles.nc",

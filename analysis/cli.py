@@ -5,6 +5,8 @@
     lmcb figure FIG_ID --datasets FILE... --out PNG     one of the paper's figures
     lmcb rates-table FILE... --out DIR                  mean rates (CSV + Markdown)
     lmcb compare A B [C ...] --out HTML                 comparison report (case ids, run ids, report names)
+    lmcb claims [--profile P] --out DIR                 the paper's claims C1-C14 judged (CSV, Markdown, HTML)
+    lmcb claims --versus P1 P2 [...]                    verdicts side by side across profiles / code versions
 """
 from __future__ import annotations
 
@@ -80,6 +82,43 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_claims(args) -> int:
+    from analysis import claims
+    from analysis.db import connect
+
+    db = connect(args.db_url or f"sqlite:///{args.results}/lmcb.sqlite")
+    if args.versus:
+        print(claims_versus(db, args.versus).to_markdown(index=False))
+        return 0
+    verdicts = claims.evaluate(claims.CaseData(args.results, args.profile, db))
+    out = args.out or f"{args.results}/{args.profile}/claims"
+    df = claims.write_claims(verdicts, out, args.profile)
+    claims.record(verdicts, db, args.profile)
+    print(df[["claim", "verdict", "value", "threshold"]].to_markdown(index=False))
+    print(f"{out}/claims.csv, claims.md, claims.html; verdicts recorded in {db.where}")
+    return 0
+
+
+def claims_versus(db, labels):
+    """Verdicts per claim for each profile (or ``profile@code_version``) from the database."""
+    import pandas as pd
+
+    frame = db.claims()
+    runs = db.runs()[["run_id", "code_version"]]
+    frame = frame.merge(runs, on="run_id", how="left")
+    columns = {}
+    for label in labels:
+        profile, _, version = label.partition("@")
+        sel = frame[frame["profile"] == profile]
+        if version:
+            sel = sel[sel["code_version"].astype(str).str.startswith(version)]
+        sel = sel.sort_values("recorded").groupby("claim_id").tail(1)
+        columns[label] = sel.set_index("claim_id")["verdict"]
+    table = pd.DataFrame(columns).reindex(sorted(frame["claim_id"].unique(), key=lambda c: int(c[1:])))
+    table["changed"] = table.nunique(axis=1, dropna=False) > 1
+    return table.rename_axis("claim").reset_index()
+
+
 def add_commands(sub) -> None:
     """Register the analysis subcommands on the ``lmcb`` parser."""
     reduce = sub.add_parser("reduce", help="reduce a run's snapshots to its profile dataset (netCDF)")
@@ -114,3 +153,12 @@ def add_commands(sub) -> None:
     cmp_.add_argument("--reports", default="experiments/reports.yaml")
     cmp_.add_argument("--out", default=None, help="HTML file (the Markdown summary goes beside it)")
     cmp_.set_defaults(func=_cmd_compare)
+
+    cl = sub.add_parser("claims", help="judge the paper's claims C1-C14 from a profile's results")
+    cl.add_argument("--profile", default="quick")
+    cl.add_argument("--results", default="results")
+    cl.add_argument("--db-url", default=None)
+    cl.add_argument("--out", default=None, help="output directory (default RESULTS/PROFILE/claims)")
+    cl.add_argument("--versus", nargs="+", metavar="PROFILE[@VERSION]",
+                    help="print the recorded verdicts of these profiles (or profile@code-version) side by side")
+    cl.set_defaults(func=_cmd_claims)

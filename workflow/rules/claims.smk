@@ -1,0 +1,16 @@
+# The paper's claims C1-C14 judged from the profile datasets and the results database (SPEC §11).
+
+
+rule claims:
+    input:
+        datasets_of(CASES),
+        [f"{case_dir(c)}/ingested.json" for c in CASES],
+        [f"{OUT}/figures/{f}.png" for f in FIGURES],  # the claims' HTML shows the figure each rests on
+    output:
+        csv=f"{OUT}/claims/claims.csv",
+        md=f"{OUT}/claims/claims.md",
+        html=f"{OUT}/claims/claims.html",
+    log:
+        f"{OUT}/claims/claims.log",
+    shell:
+        "lmcb claims --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} --out {OUT}/claims > {log} 2>&1"
