@@ -1,0 +1,96 @@
+"""Claims C1-C14 (SPEC §11) on synthetic run directories whose answers are known."""
+import json
+
+import numpy as np
+import pytest
+
+from analysis import claims
+from analysis.reduce import case_axes_coords, reduce_run, write_dataset
+from engine.grid import Grid
+from test_reduce import keplerian_ring, write_run
+
+
+def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
+              radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None):
+    rng = rng or np.random.default_rng(abs(hash(case)) % 2**32)
+    snaps = [(t, *keplerian_ring(n, radius + radius_growth * t, thickness, s, rng)) for t in times]
+    run = root / "smoke" / case
+    write_run(run, snaps, case=case, status=status)
+    rec = json.loads((run / "record.json").read_text())
+    rec.update(wall_s=wall_s, particle_steps=particle_steps, compile_s=0.0)
+    (run / "record.json").write_text(json.dumps(rec))
+    ds = reduce_run(run, "smoke", case_axes_coords(Grid.load().parse(case)))
+    write_dataset(ds, run / "profiles.nc")
+
+
+def verdict(root, cid):
+    return {v.claim_id: v for v in claims.evaluate(claims.CaseData(root, "smoke"))}[cid]
+
+
+def test_c1_holds_when_asph_forms_no_disc_and_is_inconclusive_when_a_case_failed(tmp_path):
+    for k in ("cubic", "wendland_c2"):
+        make_case(tmp_path, f"{k}-const-av-g1.1-inviscid", 800)
+        make_case(tmp_path, f"{k}-asph-av-g1.1-inviscid", 50)  # 50 / 800 < 0.25
+    v = verdict(tmp_path, "C1")
+    assert v.verdict == "holds" and v.value == pytest.approx(50 / 800)
+    make_case(tmp_path, "wendland_c2-asph-av-g1.1-inviscid", 400)  # 0.5: a disc after all
+    assert verdict(tmp_path, "C1").verdict == "fails"
+    make_case(tmp_path, "cubic-const-av-g1.1-inviscid", 800, status="failed")
+    v = verdict(tmp_path, "C1")
+    assert v.verdict == "inconclusive" and "failed" in v.reason
+
+
+def test_c2_thickness_and_c5_radius_from_known_rings(tmp_path):
+    for g in ("g1.1", "g1.01"):
+        for k in ("cubic", "wendland_c2"):
+            make_case(tmp_path, f"{k}-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.1)
+        make_case(tmp_path, f"erf-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.05)
+    v = verdict(tmp_path, "C2")
+    assert v.verdict == "holds" and v.value == pytest.approx(0.5, rel=0.1)  # thickness 0.05 / 0.1
+    assert verdict(tmp_path, "C5").verdict == "holds"  # radius 0.3 (95th percentile within 1 %)
+
+
+def test_c3_spreading_rate_and_c4_torus_drift(tmp_path):
+    times = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
+    for g in ("g1.1", "g1.01"):
+        for k in ("cubic", "wendland_c2"):
+            make_case(tmp_path, f"{k}-const-av-{g}-inviscid", 400, radius_growth=0.02, times=times)
+        make_case(tmp_path, f"erf-const-av-{g}-inviscid", 400, radius_growth=0.005, times=times)
+        make_case(tmp_path, f"erf-const-av-refine-{g}-inviscid", 400, radius=0.3, times=times)
+        make_case(tmp_path, f"erf-const-eos_damping-refine-{g}-inviscid", 400, radius=0.15, times=times)
+    v = verdict(tmp_path, "C3")
+    assert v.verdict == "holds" and v.value == pytest.approx(0.005 - 0.02, abs=0.003)
+    v = verdict(tmp_path, "C4")
+    assert v.verdict == "holds" and v.value == pytest.approx(0.5, rel=0.05)
+    # a torus that moves outwards by 0.04 per unit time: over the last third (t = 4, 5, 6) the peak
+    # ranges over 0.18-0.26, a third of its radius, while the disc stays smaller than the av one
+    times = times + (6.0,)
+    make_case(tmp_path, "erf-const-av-refine-g1.1-inviscid", 400, radius=0.32, times=times)
+    make_case(tmp_path, "erf-const-eos_damping-refine-g1.1-inviscid", 400, radius=0.02, radius_growth=0.04, times=times)
+    v = verdict(tmp_path, "C4")
+    assert v.verdict == "fails" and v.value < 0.9, v.reason
+    assert v.details["torus_peak_range"]["erf-const-eos_damping-refine-g1.1-inviscid"] == pytest.approx(0.36, abs=0.06)
+
+
+def test_c7_cost_ratio_and_c8_c9(tmp_path):
+    make_case(tmp_path, "erf-const-av-g1.1-inviscid", 400, wall_s=45.0)
+    make_case(tmp_path, "cubic-const-av-g1.1-inviscid", 400, wall_s=10.0)
+    v = verdict(tmp_path, "C7")
+    assert v.verdict == "holds" and v.value == pytest.approx(4.5)
+    make_case(tmp_path, "erf-const-av-g1.1-inviscid", 400, wall_s=10.0, particle_steps=1000)
+    assert verdict(tmp_path, "C7").verdict == "inconclusive"  # too little work to time
+    for case in ("cubic-const-av-g1.1-inviscid", "wendland_c2-const-av-g1.1-inviscid", "erf-const-av-refine-g1.1-inviscid",
+                 "cubic-const-av-g1.01-inviscid", "wendland_c2-const-av-g1.01-inviscid"):
+        make_case(tmp_path, case, 400, radius=0.1, s=0.15)
+    assert verdict(tmp_path, "C8").verdict == "holds" and verdict(tmp_path, "C8").value == pytest.approx(0.15)
+    assert verdict(tmp_path, "C9").verdict == "holds"  # Keplerian rings
+    make_case(tmp_path, "wendland_c2-const-av-g1.01-inviscid", 400, radius=0.1, s=0.5)
+    assert verdict(tmp_path, "C8").verdict == "fails"
+
+
+def test_every_claim_has_a_row_and_the_table_is_written(tmp_path):
+    verdicts = claims.evaluate(claims.CaseData(tmp_path, "smoke"))
+    assert [v.claim_id for v in verdicts] == [f"C{k}" for k in range(1, 15)]
+    assert all(v.verdict == "inconclusive" and "not run" in v.reason for v in verdicts)
+    df = claims.write_claims(verdicts, tmp_path / "claims", "smoke")
+    assert len(df) == 14 and (tmp_path / "claims" / "claims.html").stat().st_size > 0
