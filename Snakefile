@@ -28,6 +28,7 @@ include: "workflow/rules/claims.smk"
 
 
 rule reproduce_all:
+    localrule: True
     input:
         rules.tableA1.input,
         rules.figA40.input,
@@ -39,3 +40,4 @@ rule reproduce_all:
         rules.reports.input,
         rules.claims.output,
         f"{OUT}/profiles.nc",
+

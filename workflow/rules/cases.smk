@@ -37,6 +37,7 @@ rule run_case:
 
 
 rule reduce_case:
+    localrule: True
     input:
         record=f"{RESULTS}/{{profile}}/{{case}}/record.json",
     output:
@@ -48,6 +49,7 @@ rule reduce_case:
 
 
 rule ingest_case:
+    localrule: True
     input:
         record=f"{RESULTS}/{{profile}}/{{case}}/record.json",
         profiles=f"{RESULTS}/{{profile}}/{{case}}/profiles.nc",
@@ -61,6 +63,7 @@ rule ingest_case:
 
 
 rule combine_profiles:
+    localrule: True
     input:
         datasets_of(CASES),
     output:
@@ -70,5 +73,6 @@ rule combine_profiles:
 
 
 rule all_cases:
+    localrule: True
     input:
         [f"{case_dir(c)}/ingested.json" for c in CASES],

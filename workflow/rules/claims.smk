@@ -2,6 +2,7 @@
 
 
 rule claims:
+    localrule: True
     input:
         datasets_of(CASES),
         [f"{case_dir(c)}/ingested.json" for c in CASES],

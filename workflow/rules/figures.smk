@@ -5,6 +5,7 @@ for _fig, _spec in FIGURES.items():
     rule:
         name:
             _fig
+        localrule: True
         input:
             datasets_of(_spec["cases"]),
         output:
@@ -16,5 +17,6 @@ for _fig, _spec in FIGURES.items():
 
 
 rule all_figures:
+    localrule: True
     input:
         [f"{OUT}/figures/{f}.png" for f in FIGURES],

@@ -4,6 +4,7 @@ KERNEL_OUT = f"{RESULTS}/kernels"
 
 
 rule kernel_products:
+    localrule: True
     output:
         table_csv=f"{KERNEL_OUT}/table_A1.csv",
         table_md=f"{KERNEL_OUT}/table_A1.md",
@@ -18,18 +19,21 @@ rule kernel_products:
 
 
 rule tableA1:
+    localrule: True
     input:
         rules.kernel_products.output.table_csv,
         rules.kernel_products.output.table_md,
 
 
 rule figA40:
+    localrule: True
     input:
         rules.kernel_products.output.fig40,
         rules.kernel_products.output.fig40_nc,
 
 
 rule figA41:
+    localrule: True
     input:
         rules.kernel_products.output.fig41,
         rules.kernel_products.output.fig41_nc,

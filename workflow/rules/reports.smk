@@ -3,6 +3,7 @@
 
 
 rule report:
+    localrule: True
     input:
         lambda w: datasets_of(REPORTS[w.report]["cases"]) + [f"{case_dir(c)}/ingested.json" for c in REPORTS[w.report]["cases"]],
     output:
@@ -16,5 +17,6 @@ rule report:
 
 
 rule reports:
+    localrule: True
     input:
         [f"{OUT}/reports/{r}.html" for r in REPORTS],

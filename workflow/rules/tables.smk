@@ -2,6 +2,7 @@
 
 
 rule rates_table:
+    localrule: True
     input:
         datasets_of(CASES),
     output:

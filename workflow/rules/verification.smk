@@ -4,6 +4,7 @@ VERIFY_OUT = f"{RESULTS}/verification"
 
 
 rule run_verification:
+    localrule: True
     input:
         scenes=["experiments/scenes/sod.yaml", "experiments/scenes/sedov.yaml"],
     output:
@@ -21,5 +22,6 @@ rule run_verification:
 
 
 rule verification:
+    localrule: True
     input:
         rules.run_verification.output,
