@@ -9,7 +9,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 CORES ?= 2
 
-.PHONY: venv reproduce test test-slow bench clean
+.PHONY: venv reproduce smoke test test-slow bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -19,15 +19,21 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# The main job: the paper's grid at the default (quick) profile of workflow/config.yaml.
 reproduce: $(STAMP)
 	$(BIN)/snakemake reproduce_all --cores $(CORES)
-	@echo "figures and tables: results/kernels/ (Table A.1, Figs. A.40/A.41), results/verification/ (Sod, Sedov, summary.md)"
+	@echo "results/quick/: figures/ (Figs. 1-39), tables/rates.md, claims/claims.md, reports/*.html, profiles.nc;"
+	@echo "results/kernels/ (Table A.1, Figs. A.40/A.41), results/verification/, results/lmcb.sqlite"
+
+# The whole pipeline at the smoke profile (minutes; what tests/test_pipeline.py runs).
+smoke: $(STAMP)
+	$(BIN)/snakemake reproduce_all --cores $(CORES) --config profile=smoke
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: no test is marked slow yet
+	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_step.py

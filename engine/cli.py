@@ -123,8 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     from analysis.cli import add_commands
     from analysis.db_cli import add_parser as add_db_parser
 
+    from engine.export import add_parser as add_export_parser
+
     add_commands(sub)
     add_db_parser(sub)
+    add_export_parser(sub)
 
     verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")

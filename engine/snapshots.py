@@ -11,11 +11,14 @@ one output time of the gas particles::
         MassTable (float64[6] zeros: every particle carries its own mass),
         BoxSize (float64), Redshift = 0.0, NumFilesPerSnapshot = 1,
         Flag_Entropy_ICs = 0, Omega0 = 0.0, OmegaLambda = 0.0,
-        HubbleParam = 1.0, CaseId (str), CodeVersion (str)
+        HubbleParam = 1.0, Time_GYR (Time in Julian Gyr, EAGLE's name: pynbody
+        takes the snapshot time from it), CaseId (str), CodeVersion (str)
     /Units       attributes
         length_cm, mass_g, time_s (float64) -- the code units in cgs, plus the
         GADGET aliases UnitLength_in_cm, UnitMass_in_g,
-        UnitVelocity_in_cm_per_s, UnitTime_in_s that yt looks up
+        UnitVelocity_in_cm_per_s, UnitTime_in_s, UnitEnergy_in_cgs (pynbody
+        reads them; yt's Gadget frontend takes them through
+        ``yt.load(path, unit_base=...)``, see engine.export.yt_load_kwargs)
     /Config      attribute yaml (str): the resolved scene
     /PartType0   datasets, all of length N = NumPart_ThisFile[0]
         ParticleIDs (int64), Coordinates and Velocities (float64, N x 3; lower
@@ -29,7 +32,10 @@ carries ``description``, ``units`` (the cgs unit the factor converts to) and
 ``cgs_conversion_factor`` (multiply the stored value by it to get cgs); the
 factor is repeated under SWIFT's attribute name
 ``Conversion factor to CGS (not including cosmological corrections)`` together
-with SWIFT's ``U_L``/``U_M``/``U_t exponent`` attributes.
+with SWIFT's ``U_L``/``U_M``/``U_t exponent`` attributes, and under the EAGLE
+names pynbody parses: ``VarDescription`` (e.g. ``U_L^-3 U_M^1 [g/cm^3]``),
+``CGSConversionFactor`` and ``aexp-scale-exponent`` = ``h-scale-exponent`` = 0
+(no cosmological scaling), so that pynbody gives every array its units.
 
 Files are written atomically (temporary file in the same directory, then
 ``os.replace``), so a reader never sees a half-written snapshot under its
@@ -141,6 +147,8 @@ REQUIRED_FIELDS: tuple[str, ...] = (
 
 _UNIT_KEYS = ("length_cm", "mass_g", "time_s")
 _SWIFT_FACTOR_ATTR = "Conversion factor to CGS (not including cosmological corrections)"
+# Seconds in a Julian gigayear (pynbody's and the IAU's year of 365.25 days).
+_GYR_S = 3.15576e16
 _SNAP_RE = re.compile(r"^snap_(\d{5,})\.h5$")
 # GADGET stores particle numbers as 32-bit words; beyond that the HighWord
 # bookkeeping would be needed, which no run of this engine approaches.
@@ -326,6 +334,7 @@ def _header_attrs(
     box_size: float,
     case_id: str,
     code_version: str,
+    time_s: float,
 ) -> dict[str, Any]:
     numpart = np.zeros(6, dtype=np.uint32)
     numpart[0] = n
@@ -343,6 +352,9 @@ def _header_attrs(
         "Omega0": np.float64(0.0),
         "OmegaLambda": np.float64(0.0),
         "HubbleParam": np.float64(1.0),
+        # pynbody reads the time from Time_GYR (else it computes a cosmic age,
+        # meaningless here); yt reads Time.
+        "Time_GYR": np.float64(time * time_s / _GYR_S),
         "Dimension": np.int32(dimension),
         "CaseId": case_id,
         "CodeVersion": code_version,
@@ -355,11 +367,14 @@ def _units_attrs(units: Mapping[str, float]) -> dict[str, float]:
         "length_cm": length,
         "mass_g": mass,
         "time_s": t,
-        # GADGET names: yt's Gadget frontend reads these to set code units.
+        # GADGET names: pynbody reads these; yt's Gadget HDF5 frontend does not
+        # read this group and takes them only as yt.load(..., unit_base=...).
+        # UnitEnergy_in_cgs is what yt derives the specific-energy unit from.
         "UnitLength_in_cm": length,
         "UnitMass_in_g": mass,
         "UnitVelocity_in_cm_per_s": length / t,
         "UnitTime_in_s": t,
+        "UnitEnergy_in_cgs": mass * length**2 / t**2,
     }
 
 
@@ -374,6 +389,20 @@ def _write_dataset(group: h5py.Group, name: str, arr: np.ndarray, spec: FieldSpe
     dset.attrs[_SWIFT_FACTOR_ATTR] = factor
     for label, exponent in zip(("U_L", "U_M", "U_t"), spec.dims):
         dset.attrs[f"{label} exponent"] = np.float64(exponent)
+    # EAGLE's names, which pynbody parses for the units of each array (and
+    # whose zero scale exponents tell it there is no a or h factor).
+    dset.attrs["VarDescription"] = _var_description(spec)
+    dset.attrs["CGSConversionFactor"] = factor
+    dset.attrs["aexp-scale-exponent"] = np.float64(0.0)
+    dset.attrs["h-scale-exponent"] = np.float64(0.0)
+
+
+def _var_description(spec: FieldSpec) -> str:
+    # pynbody's parser looks for U_L, U_M, U_T each followed by ^power and
+    # checks the product against CGSConversionFactor; nothing else in the
+    # text may look like one of its unit tokens.
+    terms = [f"{label}^{exponent}" for label, exponent in zip(("U_L", "U_M", "U_T"), spec.dims) if exponent]
+    return " ".join(terms + [f"[{spec.units}]"])
 
 
 def _write_file(target: Path, header: dict, units: dict, config_yaml: str, arrays, specs) -> None:
@@ -474,7 +503,7 @@ def write_snapshot(
     arrays, specs, n = _prepare_fields(fields, dimension, field_specs or {})
     header = _header_attrs(
         n, time=time, step=step, dimension=dimension, box_size=box_size,
-        case_id=case_id, code_version=code_version,
+        case_id=case_id, code_version=code_version, time_s=units["time_s"],
     )
 
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -59,7 +59,7 @@ def test_sigterm_interrupts_and_resume_completes(tmp_path):
     _, err = proc.communicate(timeout=300)
     record = json.loads((out / "record.json").read_text())
     # SIGTERM is sent at t = 0.01 of 0.03, seconds before the run could end.
-    assert proc.returncode == 1
+    assert proc.returncode == 3  # engine.cli.EXIT_INTERRUPTED
     assert record["status"] == "interrupted" and "SIGTERM" in record["error"]
     assert checkpoint.exists(out)
     res = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
