@@ -16,5 +16,12 @@ def test_reproduce_all_dry_run_lists_every_product():
                          text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     plan = res.stdout + res.stderr
-    for rule in ("kernel_products", "run_verification", "reproduce_all"):
+    for rule in ("kernel_products", "run_verification", "reproduce_all", "rates_table", "claims", "combine_profiles"):
         assert rule in plan
+    # every case of the paper selection runs, and every figure of the paper is drawn (issue 6)
+    from engine.grid import Grid
+
+    for case in Grid.load().cases("paper"):
+        assert f"results/quick/{case}/record.json" in plan, case
+    for k in range(1, 40):
+        assert f"results/quick/figures/fig{k:02d}.png" in plan
