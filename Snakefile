@@ -25,6 +25,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/tables.smk"
 include: "workflow/rules/reports.smk"
 include: "workflow/rules/claims.smk"
+include: "workflow/rules/accuracy_cost.smk"
 
 
 rule reproduce_all:

@@ -123,9 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     from analysis.cli import add_commands
     from analysis.db_cli import add_parser as add_db_parser
 
+    from analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
     from engine.export import add_parser as add_export_parser
 
     add_commands(sub)
+    add_accuracy_cost_parser(sub)
     add_db_parser(sub)
     add_export_parser(sub)
 
@@ -146,7 +148,9 @@ def _analysis_errors() -> tuple:
     from analysis.figures import FigureError
     from analysis.reduce import ReductionError
 
-    errors = [CompareError, FigureError, ReductionError]
+    from analysis.accuracy_cost import StudyError
+
+    errors = [CompareError, FigureError, ReductionError, StudyError]
     try:
         from analysis.db import DatabaseError
         errors.append(DatabaseError)

@@ -1,0 +1,88 @@
+# The accuracy-cost study (SPEC §9; analysis/accuracy_cost.py, experiments/accuracy_cost.yaml,
+# docs/accuracy_cost.md):
+#
+#   snakemake accuracy_cost --cores 2 --config profile=smoke     CI: about two minutes
+#   snakemake accuracy_cost --cores 2                            quick profile: about 15-25 minutes
+#   snakemake accuracy_cost --cores 2 --forcerun accuracy_cost_collect    re-read the results database
+#
+# One job per (choice, problem, resolution) writes runs/<choice>/<problem>-<resolution>.json; one
+# benchmark job times every choice interleaved in one process; the collect step writes
+# results/<profile>/accuracy_cost/{table.csv,table.md,runs.csv,pareto.png,verdict.md}. The LMCB
+# cost column reads the results database (config db_url) when the collect step runs: it is not
+# an input, so ingesting new LMCB runs does not rerun anything until the collect step is forced.
+import sys
+
+from analysis.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
+
+AC_STUDY_FILE = "experiments/accuracy_cost.yaml"
+AC_STUDY = load_study(AC_STUDY_FILE)
+AC_OUT = f"{OUT}/accuracy_cost"
+AC_JOBS = ac_jobs(AC_STUDY, PROFILE)
+
+
+def ac_job_spec(wildcards):
+    """The job's resolved scene overrides: a param, so that editing one choice reruns its jobs only."""
+    return repr(scene_overrides(AC_STUDY, wildcards.choice, wildcards.problem, wildcards.res, wildcards.profile))
+
+
+rule accuracy_cost_run:
+    output:
+        f"{RESULTS}/{{profile}}/accuracy_cost/runs/{{choice}}/{{problem}}-{{res}}.json",
+    wildcard_constraints:
+        choice=r"[a-z0-9_]+-(const|asph)-[a-z0-9_]+(-refine)?",
+        problem=r"[a-z]+",
+        res=r"[0-9.]+",
+    params:
+        spec=ac_job_spec,
+    log:
+        f"{RESULTS}/{{profile}}/accuracy_cost/logs/{{choice}}/{{problem}}-{{res}}.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=60,
+    shell:
+        "NUMBA_NUM_THREADS={threads} lmcb accuracy-cost run --study {AC_STUDY_FILE:q} "
+        "--profile {wildcards.profile} --choice {wildcards.choice} --problem {wildcards.problem} "
+        "--resolution {wildcards.res} --out {output:q} > {log:q} 2>&1"
+
+
+rule accuracy_cost_bench:
+    output:
+        f"{RESULTS}/{{profile}}/accuracy_cost/cost_bench.json",
+    params:
+        spec=lambda w: repr((AC_STUDY["profiles"][w.profile]["bench"], list(dict.fromkeys(c for c, _, _ in ac_jobs(AC_STUDY, w.profile))))),
+    log:
+        f"{RESULTS}/{{profile}}/accuracy_cost/logs/cost_bench.log",
+    # All the workflow's cores, so that no job of ours runs beside the benchmark; it steps on one
+    # numba thread, so that the ratios are those of the pair loops, not of their parallel scaling.
+    threads: workflow.cores
+    resources:
+        mem_mb=2000,
+        runtime=60,
+    shell:
+        "NUMBA_NUM_THREADS=1 lmcb accuracy-cost bench --study {AC_STUDY_FILE:q} "
+        "--profile {wildcards.profile} --out {output:q} > {log:q} 2>&1"
+
+
+rule accuracy_cost_collect:
+    localrule: True
+    input:
+        runs=[str(job_path(AC_OUT, c, p, r)) for c, p, r in AC_JOBS],
+        bench=f"{AC_OUT}/cost_bench.json",
+    output:
+        table_csv=f"{AC_OUT}/table.csv",
+        table_md=f"{AC_OUT}/table.md",
+        runs_csv=f"{AC_OUT}/runs.csv",
+        pareto=f"{AC_OUT}/pareto.png",
+        verdict=f"{AC_OUT}/verdict.md",
+    log:
+        f"{AC_OUT}/logs/collect.log",
+    shell:
+        "lmcb accuracy-cost collect --study {AC_STUDY_FILE:q} --profile {PROFILE} "
+        "--runs {input.runs:q} --bench {input.bench:q} --db-url {DB_URL:q} --out {AC_OUT:q} > {log:q} 2>&1"
+
+
+rule accuracy_cost:
+    localrule: True
+    input:
+        rules.accuracy_cost_collect.output,
