@@ -70,8 +70,12 @@ profiles:
     t_end_factor: 1.0
     dt_snapshot: 1.0
     dt_rates: 0.1
+  # Cost of a run grows about as t_end^2 / delta^3 (particles accumulate ~ t / delta^2, steps ~ t / delta).
+  # Measured at 2.5x and t_end = 12 (one core): 9 s for W3 constant h, 30 s for Werf with refine;
+  # 2x and t_end = 20 costs about 5x that (61 s measured for W3), so the 25 cases take about half an
+  # hour to an hour on 2 cores (README: measured).
   quick:
-    description: "coarser (2x h and delta, 1/8 the particle mass) and shorter runs: the paper grid in about an hour on 2 cores"
+    description: "coarser (2x h and delta, 1/8 the particle mass) and shorter (t_end = 20, about three orbits) runs: the paper grid in about an hour on 2 cores"
     scale: 2.0
     t_end_factor: 0.2
     dt_snapshot: 1.0
