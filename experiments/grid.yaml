@@ -71,13 +71,14 @@ profiles:
     dt_snapshot: 1.0
     dt_rates: 0.1
   # Cost of a run grows about as t_end^2 / delta^3 (particles accumulate ~ t / delta^2, steps ~ t / delta).
-  # Measured at 2.5x and t_end = 12 (one core): 9 s for W3 constant h, 30 s for Werf with refine;
-  # 2x and t_end = 20 costs about 5x that (61 s measured for W3), so the 25 cases take about half an
-  # hour to an hour on 2 cores (README: measured).
+  # Measured at 2x and t_end = 20, one core: W3 constant h 61 s CPU, Werf refine av 144 s; the damped
+  # EoS runs are the slow ones (its signal speed c (1 - C x) keeps dt ~ 1.5e-5): a viscous one took
+  # 587 s CPU to t = 8.2, about an hour to t = 20. 2.5x and t_end = 12 costs ~0.18 of that (measured:
+  # W3 9 s, Werf refine 30 s), which brings the 25 cases to about an hour on 2 cores.
   quick:
-    description: "coarser (2x h and delta, 1/8 the particle mass) and shorter (t_end = 20, about three orbits) runs: the paper grid in about an hour on 2 cores"
-    scale: 2.0
-    t_end_factor: 0.2
+    description: "coarser (2.5x h and delta, 1/16 the particle mass) and shorter (t_end = 12, about two orbits) runs: the paper grid in about an hour on 2 cores"
+    scale: 2.5
+    t_end_factor: 0.12
     dt_snapshot: 1.0
     dt_rates: 0.1
   smoke:
