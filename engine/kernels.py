@@ -195,6 +195,26 @@ def erf_3d_df(q):
     return 0.0
 
 
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def erf_self_weight(volume, h, dim):
+    """Werf's weight inside a particle's own volume element: erf(a/h) in 1D, 2D and 3D.
+
+    ``volume`` = m_i / rho_i, a its radius as a d-ball (2a = V in 1D, pi a^2 in 2D,
+    4/3 pi a^3 in 3D). The radial weight of Werf is the Gaussian (2/sqrt(pi) h) exp(-q^2) in
+    every dimension (A.26, A.31), so the integral of W over the ball is erf(a/h): the finite
+    self term j = i of the Shepard sum (A.37) for a kernel whose point value W(0) diverges
+    (SPEC §2). Capped at the 4h truncation.
+    """
+    if dim == 3:
+        a = (0.75 * volume / math.pi) ** (1.0 / 3.0)
+    elif dim == 2:
+        a = math.sqrt(volume / math.pi)
+    else:
+        a = 0.5 * volume
+    return math.erf(min(a / h, 4.0))
+
+
 # --- registry ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Kernel:

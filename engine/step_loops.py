@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit, prange
 
 from engine.jitopts import FASTMATH
+from engine.kernels import erf_self_weight
 from engine.physics.dissipation import av_eta
 
 # Values of the DISSIPATION constant (SPEC §4).
@@ -176,7 +177,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
     pr = p/rho^2 and ex = (p* - p)/rho^2 (``prho2``, ``exrho2``; ex exists for eos_damping):
 
         dv_i/dt   = - sum_j m_j [(pr_i + pr_j)(1 + eta_ij) + ex_i + ex_j] grad_i W_ij
-        deps_i/dt = sum_j m_j [pr_i + (eta_ij (pr_i + pr_j) + ex_i + ex_j)/2] v_ij . grad_i W_ij
+        deps_i/dt = sum_j m_j [pr_i + eta_ij (pr_i + pr_j)/2 + xi_ij] v_ij . grad_i W_ij,
+        xi_ij = (ex_i + ex_j)/2 if v_ij . r_ij < 0 else ex_i
         drho_i/dt = sum_j m_j v_ij . grad_i W_ij                                   (A.9)
         div v_i   = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij
         curl v_i  = -(1/rho_i) sum_j m_j v_ij x grad_i W_ij
@@ -186,13 +188,24 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
     both conserve energy exactly with this momentum equation, but the symmetric split charges
     half of a hot particle's pdV work to its cold neighbour, whose eps then turns negative in a
     blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
-    The dissipative part is split evenly and heats both particles of an approaching pair.
+    The AV part is split evenly and heats both particles of an approaching pair (eta_ij = 0 unless
+    v_ij . r_ij < 0). So is the damped EoS's excess in an approaching pair; in a receding pair each
+    particle pays its own excess ex_i (xi_ij + xi_ji = ex_i + ex_j in both cases, so energy is
+    conserved exactly). Split evenly in every pair, a compressed particle's excess (up to
+    (1 + K|x|)^2 ~ 1e6 times p) did expansion work out of the thermal energy of a receding,
+    expanding neighbour whose own excess is zero (binary, quick profile: deps = -0.86 held while
+    eps fell to 3e-10, a Zeno collapse of the cooling limit; docs/physics.md, eos_damping).
 
     With REFINE (A.37, A.39; SPEC §5) the reversible force is the Shepard-normalised
     difference gradient, dv_i/dt = -(1/rho_i) sum_j (m_j/rho_j)(p_j - p_i) grad_i W_ij / S_i,
-    S_i = sum_j (m_j/rho_j) W_ij, div v is Shepard-normalised, and deps_i/dt = -(p_i/rho_i) div v_i;
-    the dissipative part keeps the symmetric form (a difference form would cancel it). This
-    does not conserve momentum exactly (SPEC §5: the drift is reported).
+    div v is Shepard-normalised, and deps_i/dt = -(p_i/rho_i) div v_i; the dissipative part keeps
+    the symmetric form (a difference form would cancel it). This does not conserve momentum
+    exactly (SPEC §5: the drift is reported). S_i = sum_j (m_j/rho_j) W_ij runs over j = 1..N
+    as A.37 writes it, i included: V_i W(0) for a kernel with a finite self term, and for Werf,
+    whose W(0) diverges, its weight inside the particle's own volume V_i = m_i/rho_i, erf(a_i/h)
+    (``engine.kernels.erf_self_weight``). Without it a Werf particle whose neighbours sit in the
+    kernel's Gaussian tail has S_i -> 0, and the normalisation turns the tail's vanishing
+    contributions into full-strength gradients (docs/physics.md: the binary's time-step collapse).
 
     With XSPH (A.18-A.19) ``xsph_dv`` = sum_j m_j (v_j - v_i) / rho_ij W_ij, rho_ij = (rho_i + rho_j)/2.
 
@@ -233,10 +246,13 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
         cx = 0.0
         cy = 0.0
         cz = 0.0
-        # Refinements: Shepard sum, difference gradient, normalised divergence, dissipative force.
+        # Refinements: Shepard sum S_i with its j = i term (A.37), difference gradient, divergence.
         shep = 0.0
-        if REFINE and SELF_TERM:
-            shep = mass[i] / rhoi * kernel_f(0.0) / hi**DIM
+        if REFINE:
+            if SELF_TERM:
+                shep = mass[i] / rhoi * KERNEL_NORM * kernel_f(0.0) / hi**DIM
+            else:
+                shep = erf_self_weight(mass[i] / rhoi, hi, DIM)
         gx = 0.0
         gy = 0.0
         gz = 0.0
@@ -275,8 +291,12 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
                 counters[i, 0] += 1
             prj = prho2[j]
             diss = eta * (pri + prj)
+            # Heating per unit m_j v_ij . grad_i W_ij: half the pair's dissipative term; the damped
+            # EoS's excess is halved only in approaching pairs, else each particle pays its own.
+            heat = 0.5 * diss
             if DISSIPATION == EOS_DAMPING:
                 diss += exi + exrho2[j]
+                heat = 0.5 * diss if vr < 0.0 else exi
             if REFINE:
                 f = mj * diss * dwdr_r
             else:
@@ -286,9 +306,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
             az -= f * dz
             s = mj * vr * dwdr_r
             if REFINE:
-                de += 0.5 * diss * s
+                de += heat * s
             else:
-                de += (pri + 0.5 * diss) * s
+                de += (pri + heat) * s
             dv += s
             if NEEDS_W:
                 w = KERNEL_NORM * kernel_f(q) * hinv**DIM
