@@ -63,7 +63,7 @@ def test_every_output_of_reproduce_all_exists(smoke_results):
         assert combined.sizes["case"] == len(cases)
 
 
-def test_database_holds_one_run_per_case_with_the_records_status(smoke_results):
+def test_database_holds_one_completed_run_per_case(smoke_results):
     con = sqlite3.connect(smoke_results / "lmcb.sqlite")
     rows = con.execute("SELECT case_id, status, COUNT(*) FROM runs WHERE profile = ? GROUP BY case_id",
                        (PROFILE,)).fetchall()
@@ -72,8 +72,7 @@ def test_database_holds_one_run_per_case_with_the_records_status(smoke_results):
     assert sorted(by_case) == sorted(Grid.load().cases("paper"))
     for case, (status, n) in by_case.items():
         record = json.loads((smoke_results / PROFILE / case / "record.json").read_text())
-        assert n == 1 and status == record["status"] in ("completed", "failed"), case
-        assert record["status"] == "completed" or record["error"], case  # a failure says why
+        assert n == 1 and status == record["status"] == "completed", (case, record.get("error"))
 
 
 def _planned_outputs(plan: str) -> set:
@@ -87,8 +86,9 @@ def test_rerunning_one_case_touches_only_what_depends_on_it(smoke_results):
                     f"results={smoke_results}", "--forcerun", str(record))
     assert res.returncode == 0, res.stderr[-3000:]
     outputs = {o for line in _planned_outputs(res.stdout + res.stderr) for o in line.split(", ")}
-    case_outputs = {o for o in outputs if f"/{PROFILE}/" in o and "/figures/" not in o and "/reports/" not in o
-                    and "/tables/" not in o and not o.endswith(f"/{PROFILE}/profiles.nc")}
+    shared = ("/figures/", "/reports/", "/tables/", "/claims/")
+    case_outputs = {o for o in outputs if f"/{PROFILE}/" in o and not any(s in o for s in shared)
+                    and not o.endswith(f"/{PROFILE}/profiles.nc")}
     assert case_outputs == {str(smoke_results / PROFILE / case / f) for f in
                             ("record.json", "profiles.nc", "ingested.json")}
     figures = {Path(o).stem for o in outputs if "/figures/" in o}
@@ -96,6 +96,7 @@ def test_rerunning_one_case_touches_only_what_depends_on_it(smoke_results):
     expected = {f for f, spec in load_figure_specs().items() if case in spec["cases"]}
     assert figures == expected and expected  # figs 1, 5, 8-10, 34, 37 show this case
     assert not any("/kernels/" in o or "/verification/" in o for o in outputs)
+    assert str(smoke_results / PROFILE / "claims" / "claims.md") in outputs  # the claims read every case
 
 
 def test_unknown_profile_is_refused_before_anything_runs(smoke_results):
