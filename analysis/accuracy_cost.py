@@ -48,6 +48,8 @@ from pathlib import Path
 
 import numpy as np
 
+from engine.atomic import jsonable, write_text_atomic
+
 log = logging.getLogger("lmcb.accuracy_cost")
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -951,20 +953,8 @@ def _verdict_numbers(bench: dict, claim: dict) -> str:
 
 
 # --- files -----------------------------------------------------------------------------------------------
-def _write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temporary file in the same directory + rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+_write_text = write_text_atomic
+_jsonable = jsonable
 
 
 def _clean(obj):

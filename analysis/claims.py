@@ -12,6 +12,7 @@ of the paper's 100, so a "holds" there says the trend is already present early i
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import xarray as xr
+
+log = logging.getLogger("lmcb.claims")
 
 MIN_DISC_N = 100        # fewer disc particles than this: percentiles and fits are noise
 TIMING_SCATTER = 0.25   # shared 2-core machine: per-particle-step timings scatter by up to ~25 %
@@ -81,12 +84,14 @@ class CaseData:
     def cost(self, case) -> tuple[float, int]:
         """(wall seconds per particle-step without the start-up and compilation, particle-steps):
         from the database's row when there is one, else from the record."""
+        from analysis.db import DatabaseError
+
         run = self.get(case)[1]
         if self.db is not None:
             try:
                 run = self.db.latest_run(case, self.profile) or run
-            except Exception:  # the record holds the same numbers
-                pass
+            except DatabaseError as exc:  # the record holds the same numbers
+                log.warning("%s: cost from record.json (database: %s)", case, exc)
         steps = int(run.get("particle_steps") or 0)
         loop_s = float(run["wall_s"]) - float(run.get("compile_s") or 0.0)
         return (loop_s / steps if steps else math.nan), steps
@@ -316,7 +321,7 @@ def _c12(data):
 
 
 def _c14(data):
-    groups = {"erf": ([f"erf-const-av-refine-g1.1-inviscid", "erf-const-av-refine-g1.01-inviscid"], 100, math.inf),
+    groups = {"erf": (["erf-const-av-refine-g1.1-inviscid", "erf-const-av-refine-g1.01-inviscid"], 100, math.inf),
               "compact g1.1": (["cubic-const-av-g1.1-inviscid", "wendland_c2-const-av-g1.1-inviscid"], 12 * 0.7, 15 * 1.3),
               "compact g1.01": (["cubic-const-av-g1.01-inviscid", "wendland_c2-const-av-g1.01-inviscid"], 25 * 0.7, 30 * 1.3)}
     cases = [c for cs, _, _ in groups.values() for c in cs]

@@ -149,14 +149,9 @@ def _analysis_errors() -> tuple:
     from analysis.reduce import ReductionError
 
     from analysis.accuracy_cost import StudyError
+    from analysis.db import DatabaseError
 
-    errors = [CompareError, FigureError, ReductionError, StudyError]
-    try:
-        from analysis.db import DatabaseError
-        errors.append(DatabaseError)
-    except ImportError:
-        pass
-    return tuple(errors)
+    return CompareError, FigureError, ReductionError, StudyError, DatabaseError
 
 
 def main(argv=None) -> int:

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import signal
 import socket
 import time
@@ -27,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from engine import checkpoint
+from engine.atomic import jsonable, write_text_atomic
 from engine import scene as scene_mod
 from engine.health import HealthError
 from engine.ics import make_initial_conditions
@@ -145,18 +145,6 @@ def particles_from_scene(scene: dict, physics: Physics) -> Particles:
     return p
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
 class Run:
@@ -199,9 +187,9 @@ class Run:
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
-        _atomic_write_text(self.out / "record.json", json.dumps(self.record, indent=2, default=_jsonable) + "\n")
+        write_text_atomic(self.out / "record.json", json.dumps(self.record, indent=2, default=jsonable) + "\n")
         # A copy of the outcome that survives the pipeline deleting record.json before a rerun.
-        _atomic_write_text(self.out / LAST_STATUS, json.dumps({"status": self.record["status"]}) + "\n")
+        write_text_atomic(self.out / LAST_STATUS, json.dumps({"status": self.record["status"]}) + "\n")
 
     def _previous_status(self) -> str | None:
         try:
@@ -316,7 +304,7 @@ class Run:
     def execute(self) -> dict:
         self.validate()
         self.out.mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(self.out / "scene.yaml", self.scene_yaml)
+        write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
         wall0, cpu0 = time.perf_counter(), time.process_time()
         handlers = self._install_signal_handlers()
         sim = None
@@ -396,7 +384,7 @@ class Run:
     def _write_rates(self, rows: list) -> None:
         lines = ["time,n_domain,injected,accreted,lost"]
         lines += [f"{r[0]:.10g},{int(r[1])},{int(r[2])},{int(r[3])},{int(r[4])}" for r in rows]
-        _atomic_write_text(self.out / "rates.csv", "\n".join(lines) + "\n")
+        write_text_atomic(self.out / "rates.csv", "\n".join(lines) + "\n")
 
     def _health(self, sim: Simulation) -> dict:
         p = sim.p
