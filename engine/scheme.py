@@ -314,6 +314,10 @@ class Scheme:
         elif ph.dissipation == "av_mm":
             dcoef = p.alphapred
         elif ph.dissipation == "eos_damping":
+            # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
+            # overshoots: engine.step_loops.velocity_divergence).
+            self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
+                                           p.divv)
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
             signal_cs = p.cstar
         if ph.viscosity == "constant":

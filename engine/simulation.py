@@ -121,11 +121,13 @@ class Simulation:
                     break
                 self._restore(backup)
                 self.rejected_steps += 1
-                if limit < self.physics.dt_min:
+                # A trial state without a usable limit (eps <= 0 somewhere, or a limit below dt_min)
+                # says only that dt was too long: retry with a quarter of it.
+                dt = limit if limit >= self.physics.dt_min else 0.25 * dt
+                if dt < self.physics.dt_min:
                     raise HealthError(f"time step collapsed below time.dt_min = {self.physics.dt_min:.3g} at step "
                                       f"{self.step_count} (t = {self.t:.6g}) while retrying a rejected step of the "
                                       "stiff damped EoS", step=self.step_count, quantity="dt")
-                dt = limit
             else:
                 raise HealthError(f"step {self.step_count} (t = {self.t:.6g}) rejected 30 times: the damped EoS "
                                   "keeps stiffening", step=self.step_count, quantity="dt")
@@ -162,10 +164,13 @@ class Simulation:
         """The time-step limit of the state just computed (no dt_max cap)."""
         saved = self.dt_max
         self.dt_max = np.inf
+        p = self.p
+        if first_violation(p.pos, p.vel, p.rho, p.eint, p.h, p.n)[1]:
+            return 0.0  # eps <= 0 or a non-finite value: the trial step was too long
         try:
             return self.next_dt()
         except HealthError:
-            return 0.0  # below dt_min: the caller refuses it
+            return 0.0  # below dt_min: the caller shortens the step
         finally:
             self.dt_max = saved
 

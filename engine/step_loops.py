@@ -176,9 +176,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
     Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure of §4,
     pr = p/rho^2 and ex = (p* - p)/rho^2 (``prho2``, ``exrho2``; ex exists for eos_damping):
 
-        dv_i/dt   = - sum_j m_j [(pr_i + pr_j)(1 + eta_ij) + ex_i + ex_j] grad_i W_ij
-        deps_i/dt = sum_j m_j [pr_i + eta_ij (pr_i + pr_j)/2 + xi_ij] v_ij . grad_i W_ij,
-        xi_ij = (ex_i + ex_j)/2 if v_ij . r_ij < 0 else ex_i
+        dv_i/dt   = - sum_j m_j [(pr_i + pr_j)(1 + eta_ij) + xi_ij] grad_i W_ij
+        deps_i/dt = sum_j m_j [pr_i + (eta_ij (pr_i + pr_j) + xi_ij)/2] v_ij . grad_i W_ij,
+        xi_ij = ex_i + ex_j if v_ij . r_ij < 0 else 0
         drho_i/dt = sum_j m_j v_ij . grad_i W_ij                                   (A.9)
         div v_i   = -(1/rho_i) sum_j m_j v_ij . grad_i W_ij
         curl v_i  = -(1/rho_i) sum_j m_j v_ij x grad_i W_ij
@@ -188,13 +188,14 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
     both conserve energy exactly with this momentum equation, but the symmetric split charges
     half of a hot particle's pdV work to its cold neighbour, whose eps then turns negative in a
     blast (measured: the Sedov scene fails at step 8). docs/physics.md records the departure.
-    The AV part is split evenly and heats both particles of an approaching pair (eta_ij = 0 unless
-    v_ij . r_ij < 0). So is the damped EoS's excess in an approaching pair; in a receding pair each
-    particle pays its own excess ex_i (xi_ij + xi_ji = ex_i + ex_j in both cases, so energy is
-    conserved exactly). Split evenly in every pair, a compressed particle's excess (up to
-    (1 + K|x|)^2 ~ 1e6 times p) did expansion work out of the thermal energy of a receding,
-    expanding neighbour whose own excess is zero (binary, quick profile: deps = -0.86 held while
-    eps fell to 3e-10, a Zeno collapse of the cooling limit; docs/physics.md, eos_damping).
+    The dissipative part is split evenly and heats both particles of an approaching pair: eta_ij = 0
+    unless v_ij . r_ij < 0, and the damped EoS's excess ex = (p* - p)/rho^2 enters a pair only when it
+    approaches (xi_ij), so it never turns heat into kinetic energy. Applied in every pair, a compressed
+    particle's excess (up to (1 + K|x|)^2 ~ 1e6 times p, lagged one step) did expansion work on
+    receding neighbours out of thermal energy: shared evenly, it drained an expanding neighbour
+    (binary, quick profile, t = 0.558: deps = -0.86 held while eps fell to 3e-10, a Zeno collapse
+    of the cooling limit); charged to the compressed particle itself, it drove that particle's eps
+    negative in one step once its own excess had pushed its neighbours apart (t = 18.527).
 
     With REFINE (A.37, A.39; SPEC §5) the reversible force is the Shepard-normalised
     difference gradient, dv_i/dt = -(1/rho_i) sum_j (m_j/rho_j)(p_j - p_i) grad_i W_ij / S_i,
@@ -291,12 +292,10 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
                 counters[i, 0] += 1
             prj = prho2[j]
             diss = eta * (pri + prj)
-            # Heating per unit m_j v_ij . grad_i W_ij: half the pair's dissipative term; the damped
-            # EoS's excess is halved only in approaching pairs, else each particle pays its own.
-            heat = 0.5 * diss
-            if DISSIPATION == EOS_DAMPING:
+            # The damped EoS's excess acts, like the AV, between approaching particles only (the
+            # pair's Riemann problem has a shock, B.37-B.38 -> B.41), and heats both evenly.
+            if DISSIPATION == EOS_DAMPING and vr < 0.0:
                 diss += exi + exrho2[j]
-                heat = 0.5 * diss if vr < 0.0 else exi
             if REFINE:
                 f = mj * diss * dwdr_r
             else:
@@ -306,9 +305,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
             az -= f * dz
             s = mj * vr * dwdr_r
             if REFINE:
-                de += heat * s
+                de += 0.5 * diss * s
             else:
-                de += (pri + heat) * s
+                de += (pri + 0.5 * diss) * s
             dv += s
             if NEEDS_W:
                 w = KERNEL_NORM * kernel_f(q) * hinv**DIM
@@ -382,6 +381,54 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
         else:
             vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
         hdt[i] = max(rmin, qmin * hi)
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, divv):
+    """div v of every particle, as ``forces`` computes it, for the damped EoS of the same evaluation.
+
+    -(1/rho_i) sum_j m_j v_ij . grad_i W_ij, or with REFINE -D_i / S_i (A.37, S_i with its j = i
+    term). B.41's p* is a function of the current compression: with the div v of the previous
+    evaluation (a one-step lag) the stiff excess (up to (1 + K|x|)^2 ~ 1e6 p at K = 2e3) answered
+    each step's compression in the next one, when the pair had already rebounded, and the
+    alternation grew (binary, quick profile, t = 15.024: x alternating in sign with growing
+    amplitude, eps from 3.7 to 5e11 in 14 steps).
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
+        hi = h[i]
+        rhoi = rho[i]
+        dv = 0.0
+        dvol = 0.0
+        shep = 0.0
+        if REFINE:
+            if SELF_TERM:
+                shep = mass[i] / rhoi * KERNEL_NORM * kernel_f(0.0) / hi**DIM
+            else:
+                shep = erf_self_weight(mass[i] / rhoi, hi, DIM)
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
+            q = max(r * hinv, qmin)
+            dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy + (vzi - vel[j, 2]) * dz
+            if REFINE:
+                vj = mass[j] / rho[j]
+                shep += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
+                dvol += vj * vr * dwdr_r
+            else:
+                dv += mass[j] * vr * dwdr_r
+        if REFINE:
+            divv[i] = -dvol / max(shep, 1e-300)
+        else:
+            divv[i] = -dv / rhoi
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

@@ -103,33 +103,34 @@ def test_werf_binary_smoke_case_completes(case_id, tmp_path):
     assert record["accounting"]["injected"]["count"] > 30
 
 
-# -- the damped EoS's excess in receding pairs (B.41; docs/physics.md, eos_damping) ----------------
-def _receding_pair(k, divv):
+# -- the damped EoS's excess acts between approaching particles only (B.41; docs/physics.md) -------
+def _three_particles(k):
+    """B rushes at A (q = 1, speed 1); C, 3.5 h beyond A, drifts away from it (speed 0.1)."""
     from engine.scheme import Scheme
 
     h = 0.01
     ph = Physics(kernel="erf", dissipation="eos_damping", eos_k=k, gamma=1.1)
-    p = Particles(2, effects=ph.effects())
-    p.add([[-0.5 * h, 0, 0], [0.5 * h, 0, 0]], [[-0.3, 0, 0], [0.3, 0, 0]], 1e-6, h, 1.0, 3e-3)
-    p.vpred[:2] = p.vel[:2]
-    p.epred[:2] = p.eint[:2]
-    p.divv[:2] = divv  # the lagged div v the damping reads: particle 0 compressed, 1 expanding
+    p = Particles(3, effects=ph.effects())
+    p.add([[-h, 0, 0], [0, 0, 0], [3.5 * h, 0, 0]], [[1.0, 0, 0], [0, 0, 0], [0.1, 0, 0]], 1e-6, h, 1.0, 3e-3)
+    p.vpred[:3] = p.vel[:3]
+    p.epred[:3] = p.eint[:3]
     Scheme(ph, capacity=p.capacity).derivatives(p)
-    order = np.argsort(p.ids[:2])
-    return p, order
+    o = np.argsort(p.ids[:3])  # B, A, C
+    return p.exrho2[o], p.prho2[o], p.divv[o], p.acc[o], p.deint[o], p.vpred[o], p.mass[o]
 
 
-def test_damped_excess_of_a_compressed_particle_does_not_cool_its_receding_neighbour():
-    """Particle 0's excess is (1 + C|x|)^2 - 1 ~ 1e3 times its pressure; particle 1 expands (no excess).
-    The pair recedes: the excess pushes them apart, and the kinetic energy it adds comes out of
-    particle 0's thermal energy alone. Split evenly (before), particle 1 paid half and, in the binary,
-    its eps was driven to zero while its own dissipation was nil."""
-    p, o = _receding_pair(2e3, [-5.0, 5.0])
-    p_ref, o_ref = _receding_pair(0.0, [-5.0, 5.0])  # K = 0: no damping, the reversible work only
-    assert p.exrho2[o[0]] > 100 * p.prho2[o[0]] and p.exrho2[o[1]] == 0.0
-    assert p.deint[o[1]] == pytest.approx(p_ref.deint[o_ref[1]], rel=1e-12)  # no share of 0's excess
-    assert p.deint[o[0]] < p_ref.deint[o_ref[0]]  # 0 pays for its own excess's work
-    # Energy: sum m (v . a + deps/dt) = 0 to round-off.
-    m = p.mass[:2]
-    power = np.sum(m * (np.einsum("ij,ij->i", p.vpred[:2], p.acc[:2]) + p.deint[:2]))
-    assert abs(power) < 1e-12 * np.sum(m * np.abs(np.einsum("ij,ij->i", p.vpred[:2], p.acc[:2])))
+def test_damped_excess_acts_between_approaching_particles_only():
+    """A and B are compressed (their excess is ~1e3 times p); C expands, with no excess of its own.
+    The receding pair A-C feels p only (C's acceleration and heating are those of K = 0): before,
+    A's excess pushed C away out of thermal energy, which drove eps to zero or below in the binary
+    (t = 0.558 and 18.527 of the quick case). The approaching pair A-B is repelled and heated, and
+    sum m (eps + v^2/2) is conserved."""
+    ex, pr, divv, acc, deint, v, m = _three_particles(2e3)
+    _, _, _, acc0, deint0, _, _ = _three_particles(0.0)
+    assert divv[0] < 0 and divv[1] < 0 < divv[2]
+    assert ex[0] > 100 * pr[0] and ex[1] > 100 * pr[1] and ex[2] == 0.0
+    assert np.allclose(acc[2], acc0[2], rtol=1e-12, atol=0) and deint[2] == pytest.approx(deint0[2], rel=1e-12)
+    assert np.all(deint[:2] - deint0[:2] > 100 * np.abs(deint0[:2]))  # A and B heated
+    assert acc[0, 0] < 100 * acc0[0, 0] < 0  # B pushed back far harder than by p alone
+    va = np.einsum("ij,ij->i", v, acc)
+    assert abs(np.sum(m * (va + deint))) < 1e-12 * np.sum(m * np.abs(va))
