@@ -21,6 +21,9 @@ STATE = {
 }
 
 
+VECTOR = {"type": "array", "items": {"type": "number"}, "minItems": 1, "maxItems": 3}
+
+
 def _schema(properties: dict, description: str) -> dict:
     return {"type": "object", "additionalProperties": False, "required": ["type"], "description": description,
             "properties": {"type": {"type": "string"}, **properties}}
@@ -94,6 +97,43 @@ IC_SCHEMAS = {
                                        "divergent kernel explode in the first step."},
     }, "Isolated uniform gas sphere (random positions) that rotates, drifts and expands into vacuum: "
        "a conservation test."),
+    "particles": _schema({
+        "pos": {"type": "array", "minItems": 1, "items": VECTOR,
+                "description": "Positions, one [x(, y(, z))] per particle (missing components are 0)."},
+        "vel": {"type": "array", "items": VECTOR, "default": [],
+                "description": "Velocities, one per particle; empty = all at rest."},
+        "mass": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Mass of each particle."},
+        "h": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1, "description": "Smoothing length."},
+        "rho": {"oneOf": [{"type": "number", "exclusiveMinimum": 0.0}, {"const": "kernel_sum"}], "default": 1.0,
+                "description": "Initial density (continuity density starts from it; summation overwrites it), or "
+                               "kernel_sum: sum_j m_j W(r_ij, h) with the scene's kernel (j = i included where the "
+                               "kernel's self term is finite), so that a continuity density starts consistent with "
+                               "the positions (a close Werf pair)."},
+        "eint": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "Specific thermal energy."},
+        "lattice_n": {"type": "integer", "minimum": 0, "default": 0,
+                      "description": "Also place a cubic (square, linear) lattice of this many particles per side, "
+                                     "centred on the origin, with the same m, h, rho and eps; 0 = none."},
+        "lattice_spacing": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1,
+                            "description": "Spacing of that lattice."},
+    }, "An explicit list of particles: the hand-made states of the stability suite (close pairs, an "
+       "isolated particle, particles about to cross the domain's shells)."),
+    "binary_ring": _schema({
+        "radius": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.2,
+                   "description": "Ring radius about the primary [r0]."},
+        "width": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.06, "description": "Radial width [r0]."},
+        "thickness": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.02,
+                      "description": "Full vertical thickness [r0]."},
+        "spacing": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.01,
+                    "description": "Lattice spacing (cubic lattice cut to the ring's rectangular cross-section)."},
+        "rho": {"type": "number", "exclusiveMinimum": 0.0, "default": 2.5e-13,
+                "description": "Density [code units; the injected stream has 2.5e-15 = 1e-14 g cm-3 / 3.98]."},
+        "eint": {"type": "number", "exclusiveMinimum": 0.0, "default": 3.1e-3,
+                 "description": "Specific thermal energy [code units; 3.1e-3 is 1e4 K at gamma = 1.1, mu = 1]."},
+        "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0, "description": "h / spacing."},
+        "primary_mass": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 1.0, "default": 0.5,
+                         "description": "M1 / (M1 + M2): sets the Keplerian speed sqrt(M1 / r) about the primary."},
+    }, "A dense Keplerian ring about the primary, in the binary's co-rotating frame (Omega = 1, "
+       "origin on the primary): the target the L1 stream hits in the stability suite."),
 }
 
 
@@ -206,10 +246,72 @@ def empty(ic: dict, dim: int, gamma: float) -> dict:
             "rho": np.zeros(0), "eint": np.zeros(0)}
 
 
+def particles(ic: dict, dim: int, gamma: float) -> dict:
+    """The listed particles (then an optional lattice at rest), equal m, h, rho and eps."""
+    listed = len(ic["pos"])
+    if ic["vel"] and len(ic["vel"]) != listed:
+        raise ValueError(f"vel lists {len(ic['vel'])} velocities for {listed} positions")
+    k, d = ic["lattice_n"], ic["lattice_spacing"]
+    g = (np.arange(k) - 0.5 * (k - 1)) * d
+    lattice = np.column_stack([a.ravel() for a in np.meshgrid(*([g] * dim), indexing="ij")]) if k else np.zeros((0, dim))
+    n = listed + lattice.shape[0]
+    pos, vel = np.zeros((n, 3)), np.zeros((n, 3))
+    for i, x in enumerate(ic["pos"]):
+        pos[i, : len(x)] = x
+    for i, v in enumerate(ic["vel"]):
+        vel[i, : len(v)] = v
+    if np.any(pos[:, dim:] != 0.0) or np.any(vel[:, dim:] != 0.0):
+        raise ValueError(f"pos/vel have components beyond dimension {dim}")
+    pos[listed:, :dim] = lattice
+    rho = 1.0 if ic["rho"] == "kernel_sum" else ic["rho"]  # kernel_sum: engine.run.particles_from_scene
+    return {"pos": pos, "vel": vel, "mass": np.full(n, ic["mass"]), "h": np.full(n, ic["h"]),
+            "rho": np.full(n, rho), "eint": np.full(n, ic["eint"])}
+
+
+def kernel_sum_density(pos, mass, h, kernel, dim: int) -> np.ndarray:
+    """rho_i = sum_j m_j W(|r_i - r_j|, h_i) (A.8; j = i only where W(0) is finite). Brute force: small sets."""
+    n = pos.shape[0]
+    if n > 20000:
+        raise ValueError(f"rho: kernel_sum is for small explicit sets (got {n} particles; at most 20000)")
+    rho = np.empty(n)
+    for i in range(n):
+        r = np.linalg.norm(pos - pos[i], axis=1)
+        w = kernel.w(np.where(r > 0, r, 1.0), h[i], dim) * (r > 0)
+        if kernel.finite_self_term:
+            w[i] = kernel.w(0.0, h[i], dim)
+        rho[i] = np.sum(mass * w)
+    return rho
+
+
+def binary_ring(ic: dict, dim: int, gamma: float) -> dict:
+    """Lattice ring |R - radius| < width/2, |z| < thickness/2; v = (sqrt(M1/R) - Omega R) phi-hat, Omega = 1."""
+    if dim != 3:
+        raise ValueError(f"initial_conditions.type binary_ring is 3D only (dimension: {dim})")
+    d = ic["spacing"]
+    r_out = ic["radius"] + 0.5 * ic["width"]
+    g = np.arange(-r_out + 0.5 * d, r_out, d)
+    gz = np.arange(-0.5 * ic["thickness"] + 0.5 * d, 0.5 * ic["thickness"], d)
+    if gz.size == 0:
+        gz = np.zeros(1)
+    X, Y, Z = np.meshgrid(g, g, gz, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    cyl = np.hypot(pos[:, 0], pos[:, 1])
+    pos = pos[np.abs(cyl - ic["radius"]) < 0.5 * ic["width"]]
+    cyl = np.hypot(pos[:, 0], pos[:, 1])
+    n = pos.shape[0]
+    if n == 0:
+        raise ValueError("binary_ring: spacing is too coarse for the ring's cross-section (no particle)")
+    v_phi = np.sqrt(ic["primary_mass"] / cyl) - cyl  # Keplerian about the primary, seen co-rotating (Omega = 1)
+    vel = np.column_stack([-v_phi * pos[:, 1] / cyl, v_phi * pos[:, 0] / cyl, np.zeros(n)])
+    return {"pos": pos, "vel": vel, "mass": np.full(n, ic["rho"] * d**3), "h": np.full(n, ic["h_factor"] * d),
+            "rho": np.full(n, ic["rho"]), "eint": np.full(n, ic["eint"])}
+
+
 GENERATORS = {"shock_tube": shock_tube, "sedov": sedov, "blob": blob, "empty": empty,
-              "keplerian_ring": keplerian_ring}
+              "keplerian_ring": keplerian_ring, "particles": particles, "binary_ring": binary_ring}
 #: Dimensions each generator supports (checked when a scene is validated).
-IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": (2, 3), "keplerian_ring": (2,)}
+IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": (2, 3), "keplerian_ring": (2,),
+                 "particles": (1, 2, 3), "binary_ring": (3,)}
 assert set(GENERATORS) == set(IC_SCHEMAS) == set(IC_DIMENSIONS)
 
 

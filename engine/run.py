@@ -127,6 +127,12 @@ def particles_from_scene(scene: dict, physics: Physics) -> Particles:
     except ValueError as exc:
         raise scene_mod.SceneError(f"initial_conditions: {exc}") from None
     dim = scene["dimension"]
+    ic = scene["initial_conditions"]
+    if ic["type"] == "particles" and ic["rho"] == "kernel_sum":
+        from engine.ics import kernel_sum_density
+
+        arrays["rho"] = kernel_sum_density(arrays["pos"], arrays["mass"], arrays["h"],
+                                           KERNELS[scene["physics"]["kernel"]], dim)
     b = scene["boundaries"]
     if b["periodic"]:
         lo, hi = np.asarray(b["box_lo"][:dim]), np.asarray(b["box_hi"][:dim])
@@ -214,7 +220,7 @@ class Run:
 
     def save_checkpoint(self, sim: Simulation, next_snapshot: int, rates: list) -> None:
         clock = {"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
-                 "energy0": self._baseline["energy"]}
+                 "energy0": self._baseline["energy"], "rejected_steps": sim.rejected_steps, "min_dt": sim.min_dt}
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
                 "momentum0": self._baseline["momentum"],
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict()))}
@@ -241,6 +247,8 @@ class Run:
                              dt_empty=self._dt_empty(physics))
             sim.step_count = int(clock["step"])
             sim.particle_steps = int(clock["particle_steps"])
+            sim.rejected_steps = int(clock.get("rejected_steps", 0))  # absent in older checkpoints
+            sim.min_dt = float(clock.get("min_dt", np.inf))
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
@@ -407,6 +415,9 @@ class Run:
             # Momentum is conserved only without an external field and without particles entering or leaving.
             "momentum_error": float(np.linalg.norm(tot["momentum"] - self._baseline["momentum"])) / scale
             if self._baseline and sim.binary is None and not sim.effects else None,
+            "rejected_steps": int(sim.rejected_steps),
+            "min_dt": float(sim.min_dt) if np.isfinite(sim.min_dt) else None,
+            "merged_pairs": sum(int(getattr(e, "merged", 0)) for e in sim.effects),
         }
 
     def _install_signal_handlers(self):

@@ -54,6 +54,7 @@ class Simulation:
         self.dt_limiter = ""
         self.effects = list(effects)
         self.rejected_steps = 0
+        self.min_dt = np.inf  # shortest step taken (a health counter of record.json)
         self._saved = None
         self.dt_empty = dt_empty
         self.binary = physics.binary_obj
@@ -135,6 +136,7 @@ class Simulation:
         self.step_count += 1
         self.particle_steps += self.p.n
         self.last_dt = dt
+        self.min_dt = min(self.min_dt, dt)
         self.check_health()
         for effect in self.effects:
             effect.apply(self)
