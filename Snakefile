@@ -3,7 +3,7 @@
 #
 #   snakemake reproduce_all --cores 2                      everything, default profile (quick)
 #   snakemake reproduce_all --cores 2 --config profile=smoke
-#   snakemake fig08 | rates_table | tableA1 | reports | claims | verification
+#   snakemake fig08 | rates_table | tableA1 | reports | claims | verification | stability
 #   snakemake --forcerun run_case results/quick/<case_id>/record.json    one case alone
 #   lmcb rerun <case_id>                                   one case and what depends on it
 
@@ -26,6 +26,7 @@ include: "workflow/rules/tables.smk"
 include: "workflow/rules/reports.smk"
 include: "workflow/rules/claims.smk"
 include: "workflow/rules/accuracy_cost.smk"
+include: "workflow/rules/stability.smk"
 
 
 rule reproduce_all:
@@ -35,6 +36,7 @@ rule reproduce_all:
         rules.figA40.input,
         rules.figA41.input,
         rules.verification.input,
+        rules.stability.output,
         rules.all_cases.input,
         rules.all_figures.input,
         rules.rates_table.output,

@@ -9,7 +9,8 @@ A case is **stable** when its run completes, every value stays finite, rho > 0 a
 (the engine's health check stops a run at the first violation, naming particle, step and
 quantity), the energy error stays within its bound and its check passes.
 
-    lmcb stability run [--long] [--only NAME ...] [--out results/stability]
+    lmcb stability run [--long] [--only NAME ...] [--out results/stability] [--failure-ok]
+    snakemake stability
     lmcb stability list
 
 write ``stability.csv`` and ``stability.md`` (one row per case, with the health counters of
@@ -366,6 +367,8 @@ def add_parser(sub) -> None:
     r.add_argument("--only", nargs="+", metavar="CASE", help="run only these cases")
     r.add_argument("--long", action="store_true", help="also run the long variants (e.g. 50 orbits)")
     r.add_argument("--suite", default=str(SUITE))
+    r.add_argument("--failure-ok", action="store_true",
+                   help="exit 0 even when a case is UNSTABLE (the table records it; the pipeline's use)")
     r.set_defaults(func=_cmd_run)
     ls = s.add_parser("list", help="list the hard cases")
     ls.add_argument("--suite", default=str(SUITE))
@@ -376,7 +379,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     df = run_suite(args.out, args.only, args.long, args.suite)
     print(df[["case", "verdict", "energy_error", "check_detail"]].to_string(index=False))
     print(f"{args.out}/stability.md")
-    return 0 if (df["verdict"] != "UNSTABLE").all() else 1
+    return 0 if args.failure_ok or (df["verdict"] != "UNSTABLE").all() else 1
 
 
 def _cmd_list(args: argparse.Namespace) -> int:

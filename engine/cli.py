@@ -124,12 +124,14 @@ def build_parser() -> argparse.ArgumentParser:
     from analysis.db_cli import add_parser as add_db_parser
 
     from analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
+    from analysis.publish import add_parser as add_publish_parser
     from analysis.stability import add_parser as add_stability_parser
     from engine.export import add_parser as add_export_parser
 
     add_commands(sub)
     add_accuracy_cost_parser(sub)
     add_stability_parser(sub)
+    add_publish_parser(sub)
     add_db_parser(sub)
     add_export_parser(sub)
 
@@ -152,9 +154,10 @@ def _analysis_errors() -> tuple:
 
     from analysis.accuracy_cost import StudyError
     from analysis.db import DatabaseError
+    from analysis.publish import PublishError
     from analysis.stability import SuiteError
 
-    return CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError
+    return CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
 
 
 def main(argv=None) -> int:

@@ -220,31 +220,31 @@ cases:
     energy_bound: 2.0e-3   # measured 1.8e-4
     check: h_capped
 
-  inviscid_ring_10_orbits:
-    what: A pressure-free Keplerian ring with no dissipation at all, 10 orbits at R0 = 1.
+  inviscid_ring_50_orbits:
+    what: A pressure-free Keplerian ring with no dissipation at all, 50 orbits at R0 = 1 (spacing 0.04).
     base: experiments/scenes/ring.yaml
     set: &ring
-      name: inviscid_ring_10_orbits
+      name: inviscid_ring_50_orbits
       physics.viscosity: {model: none}
       initial_conditions.nu: 1.0e-12
       initial_conditions.r_min: 0.8
       initial_conditions.r_max: 1.2
       initial_conditions.spacing: 0.04
-      time.t_end: 62.83185307179586
-      output.dt_snapshot: 31.41592653589793
-      output.dt_rates: 6.283185307179586
-    energy_bound: 3.0e-3   # measured 1.0e-3: the leapfrog's bounded oscillation at omega dt ~ 0.055
+      time.t_end: 314.1592653589793
+      output.dt_snapshot: 62.83185307179586
+      output.dt_rates: 31.41592653589793
+    # measured 1.0e-3 after 10 orbits and 1.5e-3 after 50: a slow drift on top of the leapfrog's
+    # oscillation (omega dt ~ 0.045; the adaptive step is not symplectic)
+    energy_bound: 3.0e-3
     check: ring_keeps_radius
 
-  inviscid_ring_50_orbits:
-    what: The same ring for 50 orbits (the long variant).
+  inviscid_ring_50_orbits_fine:
+    what: The same ring at half the spacing (4x the particles; the long variant).
     long: true
     base: experiments/scenes/ring.yaml
     set:
       <<: *ring
-      name: inviscid_ring_50_orbits
-      time.t_end: 314.1592653589793
-      output.dt_snapshot: 62.83185307179586
-      output.dt_rates: 31.41592653589793
-    energy_bound: 3.0e-3   # no secular growth over 50 orbits
+      name: inviscid_ring_50_orbits_fine
+      initial_conditions.spacing: 0.02
+    energy_bound: 3.0e-3
     check: ring_keeps_radius
