@@ -1,0 +1,40 @@
+"""The README's generated claims table (analysis/publish.py): copied from claims.csv, nothing else touched."""
+import pandas as pd
+import pytest
+
+from analysis import publish
+
+
+def _claims(root, profile, verdicts):
+    d = root / profile / "claims"
+    d.mkdir(parents=True)
+    pd.DataFrame({"claim": [f"C{i + 1}" for i in range(len(verdicts))], "verdict": verdicts,
+                  "value": [0.5 + i for i in range(len(verdicts))], "statement": ["a claim"] * len(verdicts)}
+                 ).to_csv(d / "claims.csv", index=False)
+
+
+def test_publish_rewrites_only_the_marked_block(tmp_path):
+    _claims(tmp_path, "quick", ["holds", "fails", "inconclusive"])
+    _claims(tmp_path, "paper", ["holds", "inconclusive", "inconclusive"])
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# Title\nbefore\n{publish.BEGIN}\nold text\n{publish.END}\nafter\n")
+    publish.publish(readme, tmp_path, ["quick", "paper"])
+    text = readme.read_text()
+    assert text.startswith("# Title\nbefore\n" + publish.BEGIN) and text.endswith(publish.END + "\nafter\n")
+    assert "old text" not in text
+    assert "| C2 " in text and "**fails** (1.5)" in text and "**inconclusive** (1.5)" in text
+    assert "`quick`: 1 fails, 1 holds, 1 inconclusive" in text
+    publish.publish(readme, tmp_path, ["quick", "paper"])  # idempotent: one block, not two
+    assert readme.read_text().count(publish.BEGIN) == 1
+
+
+def test_publish_refuses_without_markers_or_table(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("no markers\n")
+    _claims(tmp_path, "quick", ["holds"])
+    with pytest.raises(publish.PublishError, match="lacks the markers"):
+        publish.publish(readme, tmp_path, ["quick"])
+    assert readme.read_text() == "no markers\n"
+    readme.write_text(f"{publish.BEGIN}\n{publish.END}\n")
+    with pytest.raises(publish.PublishError, match="paper/claims/claims.csv does not exist"):
+        publish.publish(readme, tmp_path, ["quick", "paper"])
