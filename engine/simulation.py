@@ -10,7 +10,7 @@ import numpy as np
 from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
 from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
-from engine.physics.external import add_coriolis, roche_potential_array
+from engine.physics.external import add_coriolis, orbital_timestep, roche_potential_array
 from engine.physics.switches import advance_alpha, kick_predict_alpha
 from engine.particles import Particles
 from engine.scheme import Physics, Scheme
@@ -90,8 +90,10 @@ class Simulation:
         ph = self.physics
         dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
                                       ph.c_visc, self._dtc, self._dtf)
-        dt = min(dtc, dtf, self.dt_max)
-        self.dt_limiter = "courant" if dt == dtc else ("force" if dt == dtf else "dt_max")
+        dto = self._orbital_dt()
+        dt = min(dtc, dtf, dto, self.dt_max)
+        self.dt_limiter = ("courant" if dt == dtc else "force" if dt == dtf else "orbital" if dt == dto
+                           else "dt_max")
         if not np.isfinite(dt) or dt < ph.dt_min:
             i = int(limiter)
             raise HealthError(
@@ -100,6 +102,16 @@ class Simulation:
                 f"(v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, h = {p.h[i]:.3g})",
                 particle_id=int(p.ids[i]), step=self.step_count, quantity="dt")
         return float(dt)
+
+    def _orbital_dt(self) -> float:
+        """The external field's own limit (``engine.physics.external.orbital_timestep``), or inf."""
+        ph = self.physics
+        if self.binary is not None:
+            b = self.binary
+            return orbital_timestep(self.p.pos, self.p.n, b.m1, b.m2, b.separation, ph.c_force)
+        if ph.point_mass is not None:
+            return orbital_timestep(self.p.pos, self.p.n, ph.point_mass, 0.0, 0.0, ph.c_force)
+        return np.inf
 
     def step(self, dt: float | None = None) -> float:
         """Advance by one leapfrog step (``engine.integrate``); returns the dt used.

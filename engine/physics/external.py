@@ -69,3 +69,26 @@ def point_mass_acceleration(pos, n, m, acc):
         acc[i, 0] += f * x
         acc[i, 1] += f * y
         acc[i, 2] += f * z
+
+
+@njit(parallel=True, cache=True)
+def orbital_timestep(pos, n, m1, m2, separation, c_force):
+    """Smallest C_f sqrt(r_k^3 / (G M_k)) = C_f / Omega_K over both stars (M2 = 0: a point mass).
+
+    The force step C_f sqrt(h / |a|) resolves the SPH forces on the scale h; an orbit of radius
+    r about a star needs r in its place. With h <= r the force step is the shorter one, but
+    ASPH lets h grow to h_max = 0.1 next to the primary (R_in = 0.01), where the force step then
+    allowed a tenth of an orbit per step: measured on the quick W2 ASPH binary (gamma = 1.1),
+    the energy budget opened by 1900 %.
+    """
+    best = math.inf
+    for i in prange(n):
+        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+        r2 = x * x + y * y + z * z
+        dt = c_force * math.sqrt(r2 * math.sqrt(r2) / m1)
+        if m2 > 0.0:
+            dx = x - separation
+            s2 = dx * dx + y * y + z * z
+            dt = min(dt, c_force * math.sqrt(s2 * math.sqrt(s2) / m2))
+        best = min(best, dt)
+    return best
