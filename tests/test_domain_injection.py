@@ -134,7 +134,6 @@ def test_smoke_binary_run_forms_a_keplerian_disc(tmp_path):
     assert disc["j_mean"] > 0
     assert disc["ratio"] == pytest.approx(1.0, abs=0.3)
     assert res["health"]["min_internal_energy"] > 0
-    # The energy budget (in domain + removed - injected) closes to 3 % here (measured; 1.2 % with
-    # 2.5x smaller steps): a new particle's first half kick lacks its SPH force, an O(dt) error
-    # per injection (docs/physics.md). 5 % bounds it at this resolution.
+    # The energy budget (in domain + removed - injected) closes to 2.7 % here (measured; 0.98 % with
+    # C_cfl = C_f = 0.1: first order in dt, cause still open, docs/physics.md). 5 % bounds it.
     assert res["health"]["energy_error"] < 0.05
