@@ -20,6 +20,13 @@ FIGURES = load_figure_specs(config["figures"])
 REPORTS = load_yaml(Path(config["reports"]).read_text())
 DB_URL = config["db_url"] or f"sqlite:///{RESULTS}/lmcb.sqlite"
 
+from engine.provenance import code_version
+
+if code_version().endswith(".dirty"):
+    # Runs record the code version; results of a tree with uncommitted edits cannot be traced to a commit.
+    print(f"lmcb: WARNING: the working tree has uncommitted changes; runs will be recorded as code version "
+          f"{code_version()} (commit, or run from a clean `git worktree`, for results of record)", file=sys.stderr)
+
 wildcard_constraints:
     case=r"[a-z0-9_.+-]+",
     profile=r"[a-z0-9_]+",
