@@ -1,19 +1,27 @@
 """Benchmark of the engine's SPH step against the reference steps of ../shared/bench/.
 
 One command measures, in the same run (the machine is shared and noisy, so only ratios
-measured side by side mean anything):
+measured side by side mean anything), in interleaved rounds (C, numba, engine, C, ...):
 
 - the C reference (``sph_ref.c``, gcc -O3 -march=native -ffast-math -fopenmp),
 - the numba reference (``sph_ref_numba.py`` with SPH_FASTMATH=1),
 - the engine: cubic kernel, constant h, Monaghan AV, periodic unit box, N random particles
-  with h = 1.2 N^(-1/3) (about 57.9 neighbours, as the references),
+  with h = 1.2 N^(-1/3) (about 57.9 neighbours, as the references), stepped as a run steps it:
+  leapfrog steps of the Courant length, the neighbour list kept across steps (Verlet skin,
+  ``engine.neighbours``), timed after ``--warmup`` steps (random positions relax violently
+  first; the displacements per step double and decay within ~40 steps). The same engine with skin 0 (a fresh search every step) runs in the
+  same process, interleaved step block by step block, so the gain from reuse is a ratio
+  measured side by side; both runs are bit-identical, so they do the same work,
 
 on 1 and 2 threads, and prints a table of density-loop and force-loop pair interactions per
-second, particle-steps per second, and the engine / reference ratios. "Pairs" are i -> j
+second, particle-steps per second, and the engine / reference ratios, plain and pair-weighted
+(particle-steps/s times neighbours per particle: equal work per pair). "Pairs" are i -> j
 evaluations, self excluded, as the references count them. The engine's step is its whole
-step (sort, neighbour search, density, EoS, forces, time-step limits, leapfrog, health check).
+step (neighbour list, density, EoS, forces, time-step limits, leapfrog, health check); its
+particle-steps/s is the mean over a block of steps (the list is rebuilt on some steps only),
+the median over rounds. The references rebuild their list every step, as they are written.
 
-    python benchmarks/bench_step.py [--n 100000] [--steps 10] [--threads 1 2] [--out benchmarks/out]
+    python benchmarks/bench_step.py [--n 100000] [--steps 10] [--rounds 3] [--warmup 40] [--threads 1 2]
 """
 from __future__ import annotations
 
@@ -31,6 +39,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 SHARED_BENCH = ROOT.parent / "shared" / "bench"
+ENGINE = "lmcb engine"
+ENGINE_SKIN0 = "lmcb engine, skin 0"
 
 
 def _parse(text: str) -> dict:
@@ -65,93 +75,142 @@ def run_numba_reference(n: int, steps: int, threads: int) -> dict | None:
     return _parse(res.stdout)
 
 
-def run_engine(n: int, steps: int, threads: int) -> dict:
-    """Time the engine in a subprocess (numba's thread count is fixed per process)."""
-    code = f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_step; bench_step._engine_inner({n}, {steps}, {threads})"
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
-    return json.loads(res.stdout.strip().splitlines()[-1])
+class EngineWorker:
+    """An engine process (numba's thread count is fixed per process) that keeps its two runs
+    between rounds, as a simulation keeps its neighbour list from step to step."""
+
+    def __init__(self, n: int, threads: int, warmup: int):
+        code = (f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_step; "
+                f"bench_step._engine_worker({n}, {threads}, {warmup})")
+        self.proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, cwd=ROOT)
+        self._read()  # set-up done
+
+    def _read(self) -> dict:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"engine worker exited with {self.proc.wait()}")
+        return json.loads(line)
+
+    def measure(self, steps: int) -> dict:
+        self.proc.stdin.write(f"{steps}\n")
+        self.proc.stdin.flush()
+        return self._read()
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
 
 
-def _engine_inner(n: int, steps: int, threads: int) -> None:
+def _engine_worker(n: int, threads: int, warmup: int) -> None:
+    """Answer each line ``steps`` on stdin with a JSON line: both runs, ``steps`` steps each."""
     import numba
 
     numba.set_num_threads(threads)
-    from engine.particles import Particles
-    from engine.scheme import Physics
-    from engine.simulation import Simulation
+    from bench_skin import relaxed_simulations
 
-    rng = np.random.default_rng(1)
-    pos = rng.random((n, 3))
-    vel = 0.1 * (rng.random((n, 3)) - 0.5)
-    h = 1.2 / n ** (1 / 3)
-    p = Particles(n)
-    p.add(pos, vel, 1.0 / n, h, 1.0, 1.0)
-    physics = Physics(dim=3, kernel="cubic", periodic=True, box_lo=(0, 0, 0), box_hi=(1, 1, 1), gamma=5 / 3)
-    t0 = time.perf_counter()
-    sim = Simulation(physics, p)
-    sim.step(1e-4 * h)  # warm-up: first-call dispatch
-    compile_s = time.perf_counter() - t0
-    dt = 1e-4 * h
-    step_times = []
-    for _ in range(steps):
-        t = time.perf_counter()
-        sim.step(dt)
-        step_times.append(time.perf_counter() - t)
-    sc = sim.scheme
-    nl = sc.neighbours
-    dens, force = [], []
-    for _ in range(steps):
+    from engine.neighbours import DEFAULT_SKIN
+
+    relaxed = relaxed_simulations(n, (DEFAULT_SKIN, 0.0), warmup)
+    sims = {ENGINE: relaxed[DEFAULT_SKIN], ENGINE_SKIN0: relaxed[0.0]}
+    for sim in sims.values():
+        sim.step()  # first-call dispatch
+    print(json.dumps({"ready": True}), flush=True)
+    for line in sys.stdin:
+        steps = int(line)
+        out = {}
+        for name, sim in sims.items():
+            nl = sim.scheme.neighbours
+            builds, evaluations = nl.rebuilds, nl.evaluations
+            t = time.perf_counter()
+            for _ in range(steps):
+                sim.step()
+            step_s = (time.perf_counter() - t) / steps
+            out[name] = {"particle_steps_per_s": n / step_s, "mean_nb": nl.pairs / n,
+                         "evaluations_per_search": (nl.evaluations - evaluations) / max(nl.rebuilds - builds, 1)}
+        # Pair rates of the loops alone, on the list of the current step (skin run: the exact list).
+        sc, p = sims[ENGINE].scheme, sims[ENGINE].p
         t = time.perf_counter()
         sc.density(p)
         t1 = time.perf_counter()
         sc.forces(p)
         t2 = time.perf_counter()
-        dens.append(t1 - t)
-        force.append(t2 - t1)
-    pairs = nl.pairs
-    print(json.dumps({
-        "density_pairs_per_s": pairs / float(np.median(dens)),
-        "force_pairs_per_s": pairs / float(np.median(force)),
-        "particle_steps_per_s": n / float(np.median(step_times)),
-        "mean_nb": pairs / n,
-        "compile_s": compile_s,
-    }))
+        pairs = sc.neighbours.pairs
+        out[ENGINE].update(density_pairs_per_s=pairs / (t1 - t), force_pairs_per_s=pairs / (t2 - t1))
+        same = np.array_equal(sims[ENGINE].p.pos[:n], sims[ENGINE_SKIN0].p.pos[:n])
+        out["bit_identical"] = bool(same)
+        print(json.dumps(out), flush=True)
 
 
 def _fmt(x):
     return "—" if x is None else f"{x:.3g}"
 
 
+def _median(rows: list, key: str):
+    values = [r[key] for r in rows if r and r.get(key) is not None]
+    return float(np.median(values)) if values else None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=100_000)
     ap.add_argument("--steps", type=int, default=10)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--warmup", type=int, default=40, help="engine steps before timing (the random start relaxes)")
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out"))
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    keys = ("density_pairs_per_s", "force_pairs_per_s", "particle_steps_per_s", "mean_nb", "evaluations_per_search")
     rows = []
+    identical = True
     for threads in args.threads:
-        for name, fn in (("C -O3 -ffast-math", lambda: run_c_reference(args.n, args.steps, threads, out)),
-                         ("numba reference + fastmath", lambda: run_numba_reference(args.n, args.steps, threads)),
-                         ("lmcb engine", lambda: run_engine(args.n, args.steps, threads))):
-            print(f"running {name} on {threads} thread(s) ...", flush=True)
-            r = fn()
-            rows.append({"impl": name, "threads": threads, **(r or {})})
-    lines = [f"N = {args.n}, {args.steps} steps (medians), cubic kernel, constant h, AV, periodic box", "",
-             "| implementation | threads | mean nb | density pairs/s | force pairs/s | particle-steps/s | engine / this (step) |",
-             "|---|---|---|---|---|---|---|"]
+        print(f"{threads} thread(s): engine set-up ...", flush=True)
+        worker = EngineWorker(args.n, threads, args.warmup)
+        samples = {name: [] for name in ("C -O3 -ffast-math", "numba reference + fastmath", ENGINE, ENGINE_SKIN0)}
+        try:
+            for r in range(args.rounds):
+                print(f"  round {r + 1}/{args.rounds}: C, numba reference, engine", flush=True)
+                samples["C -O3 -ffast-math"].append(run_c_reference(args.n, args.steps, threads, out))
+                samples["numba reference + fastmath"].append(run_numba_reference(args.n, args.steps, threads))
+                res = worker.measure(args.steps)
+                identical &= res.pop("bit_identical")
+                for name, values in res.items():
+                    samples[name].append(values)
+        finally:
+            worker.close()
+        for name, values in samples.items():
+            rows.append({"impl": name, "threads": threads, **{k: _median(values, k) for k in keys}})
+    lines = [f"N = {args.n}; medians of {args.rounds} interleaved rounds of {args.steps} steps; cubic kernel, constant "
+             f"h, AV, periodic box. Engine: Courant leapfrog steps after {args.warmup} steps of relaxation, list kept "
+             f"across steps (skin {_skin()} h); skin-0 run bit-identical to it: {identical}.", "",
+             "| implementation | threads | mean nb | density pairs/s | force pairs/s | particle-steps/s | "
+             "steps per search | engine / this (step) | engine / this (pair-weighted) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        eng = next(e for e in rows if e["impl"] == "lmcb engine" and e["threads"] == r["threads"])
-        ratio = (eng.get("particle_steps_per_s", 0) / r["particle_steps_per_s"]) if r.get("particle_steps_per_s") else None
-        lines.append(f"| {r['impl']} | {r['threads']} | {_fmt(r.get('mean_nb'))} | {_fmt(r.get('density_pairs_per_s'))} | "
-                     f"{_fmt(r.get('force_pairs_per_s'))} | {_fmt(r.get('particle_steps_per_s'))} | {_fmt(ratio)} |")
+        eng = next(e for e in rows if e["impl"] == ENGINE and e["threads"] == r["threads"])
+        ratio = weighted = None
+        if r.get("particle_steps_per_s") and eng.get("particle_steps_per_s"):
+            ratio = eng["particle_steps_per_s"] / r["particle_steps_per_s"]
+            if r.get("mean_nb") and eng.get("mean_nb"):
+                weighted = ratio * eng["mean_nb"] / r["mean_nb"]
+        lines.append(f"| {r['impl']} | {r['threads']} | {_fmt(r.get('mean_nb'))} | {_fmt(r.get('density_pairs_per_s'))} "
+                     f"| {_fmt(r.get('force_pairs_per_s'))} | {_fmt(r.get('particle_steps_per_s'))} | "
+                     f"{_fmt(r.get('evaluations_per_search')) if r['impl'].startswith(ENGINE) else '1'} | "
+                     f"{_fmt(ratio)} | {_fmt(weighted)} |")
     table = "\n".join(lines)
     print(table)
     (out / "bench_step.md").write_text(table + "\n")
     (out / "bench_step.json").write_text(json.dumps(rows, indent=2) + "\n")
     return 0
+
+
+def _skin():
+    sys.path.insert(0, str(ROOT))
+    from engine.neighbours import DEFAULT_SKIN
+
+    return f"{DEFAULT_SKIN:g}"
 
 
 if __name__ == "__main__":

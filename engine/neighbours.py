@@ -1,4 +1,4 @@
-"""Neighbour search for variable smoothing lengths: a cell list and a brute-force reference.
+"""Neighbour lists for variable smoothing lengths, reused across steps (Verlet skin).
 
 Pairs are defined symmetrically, as the equations need them (C.7): i and j interact when
 
@@ -6,16 +6,24 @@ Pairs are defined symmetrically, as the equations need them (C.7): i and j inter
 
 so the list of i holds j exactly when the list of j holds i, and pairwise forces cancel.
 
-The fast path bins particles into cubic cells of side ``cell_size`` >= support * max(h),
-sorts the particles by cell (the caller permutes its arrays with the returned order, which
-makes the later gather loops walk memory almost sequentially), and gathers for every i the
-particles of the neighbouring cells into a fixed-stride list ``nbr[i, :nnb[i]]``. A fixed
-stride keeps the search a single parallel pass without races; the capacity grows when a
-particle overflows it, and the search is then repeated. Unused dimensions (1D, 2D) hold a
-single cell. The cell list was chosen over a tree because the scenes of the engine core have
-nearly uniform h, where a 27-cell gather does no wasted work and vectorises; the benchmark
-``benchmarks/bench_step.py`` measures it against the C reference. Scenes with a wide range
-of h (ASPH in the binary) would favour a tree, whose cost does not grow with max(h)/min(h).
+The search bins particles into cubic cells of side >= the search radius and, for each
+particle, tests the particles of the 3 x 3 columns of cells around it that come after it in
+cell order (``gather_half``: every pair once), into fixed-stride rows that the stride grows
+to fit; two transposes and a merge complete every row, in ascending index order
+(``complete_rows``). Unused dimensions (1D, 2D) hold a single cell. The cell list was chosen
+over a tree because the scenes of the engine core have nearly uniform h, where cells waste
+little; ``benchmarks/bench_step.py`` measures it against the C reference.
+
+``NeighbourList.update`` reuses the search across steps (Verlet 1967): it gathers *candidates*
+within (support + skin) h_ij and keeps them while no pair can have come within support h_ij
+from outside (``skin_used``), so most steps neither sort, permute nor gather. Every step then
+filters the candidates down to the exact list (``filter_neighbours``), in ascending index
+order. The pair loops therefore see the same list, term for term and in the same order, as a
+search rebuilt that step: results do not depend on when the list was built, which keeps a
+resumed run bit-identical to an uninterrupted one whatever step it stopped at, and a run with
+a skin bit-identical to one without (tests/test_skin.py). For the same reason the memory order
+of the particles (which the pair loops' sums follow) changes only by a rule of the current
+state alone (``block_disorder``), never because a list happened to expire.
 
 ``brute_force_pairs`` is the O(N^2) reference that the tests compare the fast path against.
 """
@@ -23,11 +31,27 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
 #: Most cells a grid may have, relative to the particle number (keeps empty cells cheap).
 MAX_CELLS_PER_PARTICLE = 4
+#: Default skin, in units of the pair's h_ij: candidates lie within (support + skin) h_ij.
+#: Measured by benchmarks/bench_skin.py (docs/design.md): on the benchmark scene (N = 1e5,
+#: cubic kernel, Courant steps) 0.3-0.6 are within noise of each other, 1.3x (1 thread) and
+#: 1.4x (2 threads) faster than 0; 0.4 lasts 6 steps there; 0.2 is short-lived, 0.8+ filters 2.8x.
+DEFAULT_SKIN = 0.4
+#: Side of a locality block, in cells: the memory order is sorted by block, then by cell.
+SORT_BLOCK = 4
+#: The particles are re-sorted when more than this fraction is out of block order.
+SORT_DISORDER = 0.25
+#: A list with a skin is built only when it is expected to serve at least this many evaluations
+#: (it costs more to build and must be filtered; below this, an exact list each step is cheaper:
+#: the break-even life measured by benchmarks/bench_skin.py is 1.8-2.7 evaluations).
+MIN_LIFETIME = 3.0
+#: Relative head-room of the reuse test over floating-point error in the displacements.
+REUSE_SLACK = 1e-6
 
 
 class NeighbourGrid:
@@ -41,6 +65,28 @@ class NeighbourGrid:
         self.box = np.asarray(box, dtype=np.float64)
 
 
+def _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi):
+    """Origin and extent of the region to grid: the periodic box, or the particles' bounding box."""
+    lo = np.zeros(3)
+    extent = np.zeros(3)
+    if periodic:
+        lo[:dim] = box_lo[:dim]
+        extent[:dim] = np.asarray(box_hi[:dim]) - np.asarray(box_lo[:dim])
+        if np.any(extent[:dim] < 2.0 * search_radius):
+            raise ValueError(
+                f"periodic box {extent[:dim].tolist()} is smaller than twice the interaction "
+                f"radius {search_radius:.4g}: the minimum-image convention would miss pairs")
+        cell_side = extent[:dim] / extent[0]
+        if not np.allclose(cell_side, 1.0, rtol=1e-12):
+            raise ValueError("periodic boxes must be cubes in the used dimensions "
+                             f"(got extents {extent[:dim].tolist()})")
+    elif n:
+        p = pos[:n, :]
+        lo = p.min(axis=0).copy()
+        extent = p.max(axis=0) - lo
+    return lo, extent
+
+
 def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=None):
     """Choose the cell grid for ``n`` particles whose largest interaction radius is given.
 
@@ -50,20 +96,7 @@ def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=No
     """
     if search_radius <= 0.0 or not math.isfinite(search_radius):
         raise ValueError(f"neighbour search radius must be positive and finite (got {search_radius})")
-    if periodic:
-        lo = np.zeros(3)
-        lo[:dim] = box_lo[:dim]
-        extent = np.zeros(3)
-        extent[:dim] = np.asarray(box_hi[:dim]) - np.asarray(box_lo[:dim])
-        if np.any(extent[:dim] < 2.0 * search_radius):
-            raise ValueError(
-                f"periodic box {extent[:dim].tolist()} is smaller than twice the interaction "
-                f"radius {search_radius:.4g}: the minimum-image convention would miss pairs")
-    else:
-        p = pos[:n, :]
-        lo = p.min(axis=0) if n else np.zeros(3)
-        extent = (p.max(axis=0) - lo) if n else np.zeros(3)
-        lo = lo.copy()
+    lo, extent = _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi)
     cell = search_radius
     budget = max(MAX_CELLS_PER_PARTICLE * max(n, 1), 27)
     while True:
@@ -74,23 +107,63 @@ def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=No
             break
         cell *= 1.25
     if periodic:
-        # Cells must tile the periodic box exactly; their side is then >= search_radius.
-        cell_side = extent[:dim] / ncell[:dim]
-        cell = float(cell_side.min())
-        if not np.allclose(cell_side, cell, rtol=1e-12):
-            raise ValueError("periodic boxes must be cubes in the used dimensions "
-                             f"(got extents {extent[:dim].tolist()})")
+        cell = float(extent[0] / ncell[0])  # cells tile the periodic box exactly; side >= search_radius
     box = np.zeros(3)
     if periodic:
         box[:dim] = extent[:dim]
     return NeighbourGrid(lo, cell, ncell, periodic, box)
 
 
+class BlockGrid(NeighbourGrid):
+    """The locality grid: blocks (``ncell`` of them, side ``cell_size``) of ``bsize`` cells of side ``cell``."""
+
+    def __init__(self, lo, cell, bsize, ncells, periodic, box):
+        self.cell = float(cell)
+        self.bsize = np.asarray(bsize, dtype=np.int64)
+        self.ncells = np.asarray(ncells, dtype=np.int64)
+        nblock = -(-self.ncells // self.bsize)
+        super().__init__(lo, cell * float(self.bsize.max()), nblock, periodic, box)
+
+
+def plan_blocks(pos, n, dim, cell_min, periodic=False, box_lo=None, box_hi=None, block=SORT_BLOCK):
+    """The locality grid that the memory order is sorted by: blocks of ``block``^dim cells.
+
+    Unlike ``plan_grid`` it depends on the state only through coarse, quantised values, so that
+    a particle at rest keeps its block while others move, h jitters or the bounding box grows:
+    the cell side is ``cell_min`` rounded up to a power of 2^(1/8), and an open grid's origin
+    is a multiple of the block side.
+    """
+    cell = 2.0 ** (math.ceil(8.0 * math.log2(cell_min)) / 8.0)
+    lo, extent = _extent(pos, n, dim, 0.0, periodic, box_lo, box_hi)
+    bsize = np.ones(3, dtype=np.int64)
+    bsize[:dim] = block
+    budget = max(MAX_CELLS_PER_PARTICLE * max(n, 1), 27 * block**dim)
+    while True:
+        ncells = np.ones(3, dtype=np.int64)
+        origin = lo.copy()
+        if periodic:
+            ncells[:dim] = max(1, int(extent[0] / cell))
+            side = float(extent[0] / ncells[0])
+        else:
+            side = cell
+            origin[:dim] = np.floor(lo[:dim] / (block * cell)) * (block * cell)
+            for d in range(dim):
+                ncells[d] = (int((lo[d] + extent[d] - origin[d]) / (block * cell)) + 1) * block
+        if int(np.prod(-(-ncells // bsize) * bsize)) <= budget:
+            break
+        cell *= 2.0
+    box = np.zeros(3)
+    if periodic:
+        box[:dim] = extent[:dim]
+    return BlockGrid(origin, side, bsize, ncells, periodic, box)
+
+
 @njit(cache=True)
 def bin_particles(pos, n, lo, cell_size, ncell, cell_of, cell_start, order):
     """Counting sort of particles into cells: cell index, cell start offsets and order.
 
-    After the call, particles ``order[cell_start[c]:cell_start[c+1]]`` lie in cell c.
+    After the call, particles ``order[cell_start[c]:cell_start[c+1]]`` lie in cell c, in
+    ascending index order within each cell.
     """
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     ntot = nx * ny * nz
@@ -113,97 +186,315 @@ def bin_particles(pos, n, lo, cell_size, ncell, cell_of, cell_start, order):
         fill[c] += 1
 
 
-@njit(parallel=True, cache=True)
-def gather_neighbours(pos, h, n, support, hmax, lo, cell_size, ncell, periodic, box,
-                      cell_start, nbr, nnb):
-    """Fill ``nbr[i, :nnb[i]]`` with every j != i with |r_ij| < support (h_i + h_j)/2.
+@njit(cache=True, inline="always")
+def _block_key(pos, i, lo, inv, ncells, nblock, bsize):
+    """(block index, cell index within the block) of particle i on the locality grid."""
+    cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), ncells[0] - 1)
+    cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ncells[1] - 1)
+    cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), ncells[2] - 1)
+    b = ((cx // bsize[0]) * nblock[1] + cy // bsize[1]) * nblock[2] + cz // bsize[2]
+    w = ((cx % bsize[0]) * bsize[1] + cy % bsize[1]) * bsize[2] + cz % bsize[2]
+    return b, w
 
-    Particles must be sorted by cell (``bin_particles`` then a permutation). Returns the
-    total number of pairs and the largest per-particle count, which exceeds the list's
-    stride when the caller must grow it and search again.
+
+@njit(parallel=True, cache=True)
+def block_disorder(pos, n, lo, cell, ncells, nblock, bsize, block_of):
+    """Number of particles whose block index is below their predecessor's in memory.
+
+    Zero right after ``sort_by_blocks``; it grows as particles cross block faces. The block
+    index orders blocks lexicographically, so the count is unchanged when an open grid grows
+    by whole blocks (quantised origin, ``plan_blocks``).
+    """
+    inv = 1.0 / cell
+    for i in prange(n):
+        b, _ = _block_key(pos, i, lo, inv, ncells, nblock, bsize)
+        block_of[i] = b
+    count = 0
+    for i in prange(1, n):
+        count += block_of[i] < block_of[i - 1]
+    return count
+
+
+@njit(cache=True)
+def sort_by_blocks(pos, n, lo, cell, ncells, nblock, bsize, key, key_start, order, block_start):
+    """Counting sort by (block, cell within the block): ``order`` and each block's first row.
+
+    Stable: particles of one cell keep their relative order, so the result depends on the
+    current state and memory order alone.
+    """
+    inv = 1.0 / cell
+    per_block = bsize[0] * bsize[1] * bsize[2]
+    nblocks = nblock[0] * nblock[1] * nblock[2]
+    nkeys = nblocks * per_block
+    for k in range(nkeys + 1):
+        key_start[k] = 0
+    for i in range(n):
+        b, w = _block_key(pos, i, lo, inv, ncells, nblock, bsize)
+        key[i] = b * per_block + w
+        key_start[key[i] + 1] += 1
+    for k in range(nkeys):
+        key_start[k + 1] += key_start[k]
+    for b in range(nblocks + 1):
+        block_start[b] = key_start[b * per_block]
+    fill = key_start[:nkeys].copy()
+    for i in range(n):
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+
+
+@njit(cache=True)
+def block_starts(block_of, n, nblocks, block_start):
+    """First row of every block, for particles already in block order (no disorder)."""
+    b = 0
+    for i in range(n):
+        while b <= block_of[i]:
+            block_start[b] = i
+            b += 1
+    while b <= nblocks:
+        block_start[b] = n
+        b += 1
+
+
+@njit(cache=True, inline="always")
+def _axis_runs(c, nc, periodic):
+    """Cells c-1..c+1 of one axis as runs of consecutive cells, each seen through one image.
+
+    Returns (runs, first, last, shift, first, last, shift): one or two runs; shift is the
+    multiple of the period added to x_i (+1 for the cells wrapped from below, -1 from above).
+    """
+    if nc == 1:
+        return 1, 0, 0, 0, 0, 0, 0
+    if not periodic:
+        return 1, max(c - 1, 0), min(c + 1, nc - 1), 0, 0, 0, 0
+    if c == 0:
+        return 2, 0, 1, 0, nc - 1, nc - 1, 1
+    if c == nc - 1:
+        return 2, nc - 2, nc - 1, 0, 0, 0, -1
+    return 1, c - 1, c + 1, 0, 0, 0, 0
+
+
+@njit(cache=True)
+def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order, row):
+    """The partners t > s of slot s (cell order), as particle indices: each pair is found once.
+
+    The cells within one of s's form 3 x 3 columns along z, each one or two contiguous runs
+    of slots; restricting every run to slots after s halves the work without a per-pair test.
+    Returns the count (beyond ``row``'s length the last entry is overwritten).
     """
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    cap = nbr.shape[1]
-    last = cap - 1
+    last = row.shape[0] - 1
+    xi, yi, zi = sx[s], sy[s], sz[s]
+    hi = sh[s]
+    cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
+    cy = min(max(int((yi - lo[1]) * inv), 0), ny - 1)
+    cz = min(max(int((zi - lo[2]) * inv), 0), nz - 1)
+    kx, ax0, ax1, ash, bx0, bx1, bsh = _axis_runs(cx, nx, periodic)
+    ky, ay0, ay1, aysh, by0, by1, bysh = _axis_runs(cy, ny, periodic)
+    kz, az0, az1, azsh, bz0, bz1, bzsh = _axis_runs(cz, nz, periodic)
+    count = 0
+    for ra in range(kx):
+        x0, x1, xsh = (ax0, ax1, ash) if ra == 0 else (bx0, bx1, bsh)
+        xs = xi + xsh * box[0]
+        for gx in range(x0, x1 + 1):
+            for rb in range(ky):
+                y0, y1, ysh = (ay0, ay1, aysh) if rb == 0 else (by0, by1, bysh)
+                ys = yi + ysh * box[1]
+                for gy in range(y0, y1 + 1):
+                    col = (gx * ny + gy) * nz
+                    for rc in range(kz):
+                        z0, z1, zsh = (az0, az1, azsh) if rc == 0 else (bz0, bz1, bzsh)
+                        zs = zi + zsh * box[2]
+                        first = max(cell_start[col + z0], s + 1)
+                        end = cell_start[col + z1 + 1]
+                        if count + (end - first) <= last:
+                            # Room for the whole run: the compaction's dependence chain is one add.
+                            for t in range(first, end):
+                                dx = xs - sx[t]
+                                dy = ys - sy[t]
+                                dz = zs - sz[t]
+                                rmax = half_support * (hi + sh[t])
+                                # Branch-free compaction: always store, advance only for a neighbour.
+                                row[count] = order[t]
+                                count += dx * dx + dy * dy + dz * dz < rmax * rmax
+                        else:
+                            for t in range(first, end):
+                                dx = xs - sx[t]
+                                dy = ys - sy[t]
+                                dz = zs - sz[t]
+                                rmax = half_support * (hi + sh[t])
+                                row[min(count, last)] = order[t]  # past the row, overwrite the last slot
+                                count += dx * dx + dy * dy + dz * dz < rmax * rmax
+    return count
+
+
+@njit(parallel=True, cache=True)
+def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_start, order, nbr, nnb):
+    """Half of the pairs |r_ij| < support (h_i + h_j)/2: row i holds the partners found from i's slot.
+
+    ``ssoa`` holds x, y, z and h in cell order (``bin_particles`` at the current positions; slot
+    s is particle ``order[s]``), so that the inner loop reads memory sequentially. Cells must
+    be at least ``support`` max(h) wide. Every pair is in exactly one of its two rows;
+    ``complete_rows`` makes the full, ascending list. The pair test, (x_i + shift) - x_j, is
+    the floating-point expression ``filter_neighbours`` evaluates too. Returns the number of
+    pairs and the largest row (larger than the stride: grow it and search again).
+    """
     half_support = 0.5 * support
     inv = 1.0 / cell_size
+    sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
     total = 0
     largest = 0
-    for i in prange(n):
-        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        hi = h[i]
-        reach = support * 0.5 * (hi + hmax)
-        span = int(math.ceil(reach * inv))
-        cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
-        cy = min(max(int((yi - lo[1]) * inv), 0), ny - 1)
-        cz = min(max(int((zi - lo[2]) * inv), 0), nz - 1)
-        sx, sy, sz = min(span, nx // 2) if periodic and nx > 1 else span, \
-            min(span, ny // 2) if periodic and ny > 1 else span, \
-            min(span, nz // 2) if periodic and nz > 1 else span
-        if nx == 1:
-            sx = 0
-        if ny == 1:
-            sy = 0
-        if nz == 1:
-            sz = 0
-        count = 0
-        slot = 0
-        for ox in range(cx - sx, cx + sx + 1):
-            shx = 0.0
-            gx = ox
-            if periodic:
-                if gx < 0:
-                    gx += nx
-                    shx = box[0]
-                elif gx >= nx:
-                    gx -= nx
-                    shx = -box[0]
-            elif gx < 0 or gx >= nx:
-                continue
-            for oy in range(cy - sy, cy + sy + 1):
-                shy = 0.0
-                gy = oy
-                if periodic:
-                    if gy < 0:
-                        gy += ny
-                        shy = box[1]
-                    elif gy >= ny:
-                        gy -= ny
-                        shy = -box[1]
-                elif gy < 0 or gy >= ny:
-                    continue
-                for oz in range(cz - sz, cz + sz + 1):
-                    shz = 0.0
-                    gz = oz
-                    if periodic:
-                        if gz < 0:
-                            gz += nz
-                            shz = box[2]
-                        elif gz >= nz:
-                            gz -= nz
-                            shz = -box[2]
-                    elif gz < 0 or gz >= nz:
-                        continue
-                    c = (gx * ny + gy) * nz + gz
-                    # Shifting i rather than j keeps the inner loop free of periodic logic.
-                    xs = xi + shx
-                    ys = yi + shy
-                    zs = zi + shz
-                    for j in range(cell_start[c], cell_start[c + 1]):
-                        dx = xs - pos[j, 0]
-                        dy = ys - pos[j, 1]
-                        dz = zs - pos[j, 2]
-                        rmax = half_support * (hi + h[j])
-                        inside = (dx * dx + dy * dy + dz * dz < rmax * rmax) & (j != i)
-                        # Branch-free compaction (as in ../shared/bench): always store, advance
-                        # only for a neighbour; past the stride keep overwriting the last slot.
-                        nbr[i, slot] = j
-                        count += inside
-                        slot = count if count < last else last
+    cap = nbr.shape[1]
+    for s in prange(n):
+        i = order[s]
+        count = _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order, nbr[i])
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)
     return total, largest
+
+
+@njit(parallel=True, cache=True)
+def sorted_copies(pos, h, n, order, ssoa):
+    """x, y, z and h in the order of ``order`` (the gather's cell order), one row each."""
+    for s in prange(n):
+        i = order[s]
+        ssoa[0, s] = pos[i, 0]
+        ssoa[1, s] = pos[i, 1]
+        ssoa[2, s] = pos[i, 2]
+        ssoa[3, s] = h[i]
+
+
+@njit(parallel=True, cache=True)
+def transpose_pairs(src, nsrc, n, dst, ndst, parts):
+    """``dst[i]`` = the j whose row ``src[j]`` holds i, ascending; returns the largest full row.
+
+    Walking j in order appends to every row in ascending order: one pass over the pairs sorts
+    all rows (3-6 ns per pair measured, against ~30 for an insertion sort of the rows). Each
+    of ``parts`` threads walks every j but writes only the rows of its share of i, so no two
+    threads write one row. A row that would overflow ``dst`` is counted, not written: the
+    caller grows the list and retries. "Full row" is |dst[i]| + |src[i]|.
+    """
+    cap = dst.shape[1]
+    largest = 0
+    for part in prange(parts):
+        lo = part * n // parts
+        hi = (part + 1) * n // parts
+        for i in range(lo, hi):
+            ndst[i] = 0
+        for j in range(n):
+            for k in range(nsrc[j]):
+                i = src[j, k]
+                if lo <= i < hi:
+                    if ndst[i] < cap:
+                        dst[i, ndst[i]] = j
+                    ndst[i] += 1
+        biggest = 0
+        for i in range(lo, hi):
+            biggest = max(biggest, ndst[i] + nsrc[i])
+        largest = max(largest, biggest)
+    return largest
+
+
+@njit(parallel=True, cache=True)
+def merge_rows(a, na, b, nb, n):
+    """a[i] <- the ascending merge of a[i, :na[i]] and b[i, :nb[i]] (both ascending), in place."""
+    for i in prange(n):
+        p = na[i] - 1
+        q = nb[i] - 1
+        w = na[i] + nb[i] - 1
+        while q >= 0:
+            if p >= 0 and a[i, p] > b[i, q]:
+                a[i, w] = a[i, p]
+                p -= 1
+            else:
+                a[i, w] = b[i, q]
+                q -= 1
+            w -= 1
+        na[i] = na[i] + nb[i]
+
+
+def complete_rows(half, nhalf, n, out, nout):
+    """The full list in ``out``, rows ascending, from ``gather_half``'s (``half`` is overwritten).
+
+    out = transpose(half): for each i, the partners that found it, ascending; transposing that
+    back gives each half row sorted; merging the two gives row i. Two passes over half the
+    pairs, against a sort of every row. Returns False, writing nothing useful, when a row
+    would not fit the stride.
+    """
+    parts = numba.get_num_threads()
+    if transpose_pairs(half, nhalf, n, out, nout, parts) > out.shape[1]:
+        return False
+    transpose_pairs(out, nout, n, half, nhalf, parts)
+    merge_rows(out, nout, half, nhalf, n)
+    return True
+
+
+@njit(parallel=True, cache=True)
+def filter_neighbours(pos, h, n, support, periodic, box, cand, ncand, nbr, nnb):
+    """The exact list from a candidate list: j of ``cand[i]`` with |r_ij| < support h_ij, in order.
+
+    Minimum image (x_i - L round(x_ij / L)) - x_j when periodic: for a pair within the support
+    the same operations on the same values as the gather's (x_i + shift) - x_j, so the result
+    equals a fresh ``gather_neighbours`` at ``support`` bit for bit. Two passes per row, the test (vectorised: no loop-carried dependence) writing j
+    or -1, then the compaction; measured twice as fast as one branch-free pass. ``nbr`` must be
+    as wide as ``cand``. Returns the total number of pairs.
+    """
+    half_support = 0.5 * support
+    ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
+    iby = 1.0 / box[1] if box[1] > 0.0 else 0.0
+    ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
+    total = 0
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hi = h[i]
+        m = ncand[i]
+        for k in range(m):
+            j = cand[i, k]
+            dx = xi - pos[j, 0]
+            dy = yi - pos[j, 1]
+            dz = zi - pos[j, 2]
+            if periodic:
+                dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
+                dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
+                dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
+            rmax = half_support * (hi + h[j])
+            nbr[i, k] = j if dx * dx + dy * dy + dz * dz < rmax * rmax else -1
+        slot = 0
+        for k in range(m):
+            v = nbr[i, k]
+            nbr[i, slot] = v
+            slot += v >= 0
+        nnb[i] = slot
+        total += slot
+    return total
+
+
+@njit(parallel=True, cache=True)
+def skin_used(pos, h, pos0, h0, n, support, periodic, box):
+    """max_i 2 e_i / h0_i, e_i = |r_i - r0_i| + (support/2) max(h_i - h0_i, 0), since the build.
+
+    A pair missing from a list built with candidates within (S + s) h0_ij (S = support) was
+    at least that far apart; since then it closed by at most d_i + d_j (displacements,
+    minimum image) while its interaction radius S h_ij grew by (S/2)(dh_i + dh_j). It cannot
+    be within S h_ij while e_i + e_j < s h0_ij, which holds for every pair when each
+    e_k < (s/2) h0_k, i.e. while the returned value stays below s.
+    """
+    half_support = 0.5 * support
+    ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
+    iby = 1.0 / box[1] if box[1] > 0.0 else 0.0
+    ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
+    used = 0.0
+    for i in prange(n):
+        dx = pos[i, 0] - pos0[i, 0]
+        dy = pos[i, 1] - pos0[i, 1]
+        dz = pos[i, 2] - pos0[i, 2]
+        if periodic:
+            dx -= box[0] * math.floor(dx * ibx + 0.5)
+            dy -= box[1] * math.floor(dy * iby + 0.5)
+            dz -= box[2] * math.floor(dz * ibz + 0.5)
+        grow = max(h[i] - h0[i], 0.0)
+        used = max(used, 2.0 * (math.sqrt(dx * dx + dy * dy + dz * dz) + half_support * grow) / h0[i])
+    return used
 
 
 @njit(cache=True)
@@ -230,7 +521,7 @@ def brute_force_pairs(pos, h, n, support, periodic, box):
 
 
 class NeighbourList:
-    """A reusable neighbour list with its cell-list buffers (no allocation per step).
+    """The exact neighbour list of each evaluation, from candidates reused across steps.
 
     Parameters
     ----------
@@ -244,59 +535,192 @@ class NeighbourList:
         Periodic box, when the scene has one.
     stride : int
         Initial capacity of each particle's neighbour row.
+    skin : float
+        Verlet skin in units of h_ij (``DEFAULT_SKIN``); 0 searches afresh at every evaluation.
+
+    After ``update``, ``nbr[i, :nnb[i]]`` is the exact list (ascending indices) and ``pairs``
+    its length; ``cand`` / ``ncand`` hold the candidates of the current skin list.
+    ``rebuilds``, ``sorts`` and ``evaluations`` count gathers, memory sorts and updates.
     """
 
-    def __init__(self, dim, support, capacity, periodic=False, box_lo=None, box_hi=None, stride=64):
+    def __init__(self, dim, support, capacity, periodic=False, box_lo=None, box_hi=None, stride=64,
+                 skin=DEFAULT_SKIN):
+        if not skin >= 0.0:
+            raise ValueError(f"neighbour skin must be >= 0 (got {skin})")
         self.dim = dim
         self.support = float(support)
+        self.skin = float(skin)
         self.periodic = bool(periodic)
         self.box_lo = None if box_lo is None else np.asarray(box_lo, dtype=float)
         self.box_hi = None if box_hi is None else np.asarray(box_hi, dtype=float)
-        self.nbr = np.zeros((capacity, stride), dtype=np.int32)
-        self.nnb = np.zeros(capacity, dtype=np.int32)
-        self.cell_of = np.zeros(capacity, dtype=np.int64)
-        self.order = np.zeros(capacity, dtype=np.int64)
-        self.cell_start = np.zeros(28, dtype=np.int64)
-        self.grid = None
+        self.box = np.zeros(3)
+        if self.periodic:
+            self.box[:dim] = (self.box_hi - self.box_lo)[:dim]
+        self.nbr = np.zeros((0, stride), dtype=np.int32)
+        self.cand = np.zeros((0, stride), dtype=np.int32)
+        self._capacity = 0
+        self.ensure_capacity(capacity)
+        self.cell_start = np.zeros(28, dtype=np.int64)   # first row of each locality block
+        self._key_start = np.zeros(28, dtype=np.int64)
+        self._list_start = np.zeros(28, dtype=np.int64)  # cells of the gather
+        self._grid = None
+        self._sorted_now = False
+        self.margin = 0.0  # skin of the current candidate list (0: the list is exact)
+        self._have_list = False
+        self._built_n = -1
+        self.uses = 0
+        self._rate = 0.0              # skin_used per evaluation, from the last reuse test
+        self._since_invalidation = 0
+        self._interval = math.inf     # evaluations between invalidations (running mean)
         self.pairs = 0
+        self.candidates = 0
         self.rebuilds = 0
+        self.sorts = 0
+        self.evaluations = 0
 
     def ensure_capacity(self, capacity):
-        if capacity > self.nbr.shape[0]:
-            stride = self.nbr.shape[1]
-            self.nbr = np.zeros((capacity, stride), dtype=np.int32)
+        if capacity > self._capacity:
+            self.nbr = np.zeros((capacity, self.nbr.shape[1]), dtype=np.int32)
+            self.cand = np.zeros((capacity, self.cand.shape[1]), dtype=np.int32)
             self.nnb = np.zeros(capacity, dtype=np.int32)
+            self.ncand = np.zeros(capacity, dtype=np.int32)
             self.cell_of = np.zeros(capacity, dtype=np.int64)
             self.order = np.zeros(capacity, dtype=np.int64)
+            self._key = np.zeros(capacity, dtype=np.int64)
+            self._block_of = np.zeros(capacity, dtype=np.int64)
+            self.pos0 = np.zeros((capacity, 3))
+            self.h0 = np.zeros(capacity)
+            self._ssoa = np.zeros((4, capacity))
+            self._capacity = capacity
+            self._have_list = False
 
-    def sort_order(self, pos, h, n):
-        """Bin ``n`` particles; returns the permutation that sorts them by cell.
+    # -- the step's entry point --------------------------------------------------------------
+    def update(self, pos, h, n, permute):
+        """The exact list of the current state; returns (nbr, nnb).
 
-        The caller applies it to every per-particle array, then calls ``search``.
+        ``permute(order)`` must reorder every per-particle array of the caller in place (new
+        row k = old row ``order[k]``), ``pos`` and ``h`` included; it is called when the
+        memory order has lost its locality (``block_disorder``), a rule of the current state
+        alone, so that two runs in the same state reorder alike whatever their lists' history.
         """
-        hmax = float(h[:n].max()) if n else 1.0
-        self.grid = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
-        ncells = int(np.prod(self.grid.ncell))
-        if self.cell_start.shape[0] < ncells + 1:
-            self.cell_start = np.zeros(ncells + 1, dtype=np.int64)
+        self.evaluations += 1
+        self._since_invalidation += 1
         self.ensure_capacity(n)
-        g = self.grid
-        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self.cell_start, self.order)
-        return self.order[:n]
-
-    def search(self, pos, h, n):
-        """Fill the list for particles already sorted by ``sort_order`` (same positions)."""
-        g = self.grid
-        g_bins = self.cell_start
-        # Sorted positions need cell_start only, which permutation does not change.
-        hmax = float(h[:n].max()) if n else 1.0
-        while True:
-            total, largest = gather_neighbours(pos, h, n, self.support, hmax, g.lo, g.cell_size, g.ncell,
-                                               g.periodic, g.box, g_bins, self.nbr, self.nnb)
-            if largest < self.nbr.shape[1]:  # the last slot is the compaction scratch
-                break
-            # Grow with head-room so that a slowly densifying flow does not search twice each step.
-            self.nbr = np.zeros((self.nbr.shape[0], int(largest * 1.25) + 8), dtype=np.int32)
-        self.pairs = int(total)
-        self.rebuilds += 1
+        hmax = float(h[:n].max())
+        order = self._locality_order(pos, n, hmax)
+        if order is not None:
+            permute(order)
+            self._have_list = False  # its indices are stale
+        if not self._reusable(pos, h, n):
+            self._build(pos, h, n, hmax)
+        if self.margin > 0.0:
+            self._filter(pos, h, n)
         return self.nbr, self.nnb
+
+    def invalidate(self):
+        """Particles were added, removed or restored: the list and the binning no longer apply."""
+        self._have_list = False
+        self._sorted_now = False
+        since = float(self._since_invalidation)
+        self._interval = since if math.isinf(self._interval) else 0.5 * (self._interval + since)
+        self._since_invalidation = 0
+
+    @property
+    def grid(self):
+        """The locality blocks, when the particles are sorted by them at their current positions.
+
+        Then ``cell_start[b]`` is the first row of block b (``engine.injection`` searches them);
+        otherwise None.
+        """
+        return self._grid if self._sorted_now else None
+
+    # -- parts --------------------------------------------------------------------------------
+    def _locality_order(self, pos, n, hmax):
+        """The block sort order when more than ``SORT_DISORDER`` of the particles are out of it."""
+        g = plan_blocks(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
+        nblocks = int(np.prod(g.ncell))
+        if self.cell_start.shape[0] < nblocks + 1:
+            self.cell_start = np.zeros(nblocks + 1, dtype=np.int64)
+        self._grid = g
+        disorder = block_disorder(pos, n, g.lo, g.cell, g.ncells, g.ncell, g.bsize, self._block_of)
+        self._sorted_now = disorder == 0
+        if disorder == 0:
+            block_starts(self._block_of, n, nblocks, self.cell_start)
+        if disorder <= SORT_DISORDER * n:
+            return None
+        nkeys = nblocks * int(np.prod(g.bsize))
+        if self._key_start.shape[0] < nkeys + 1:
+            self._key_start = np.zeros(nkeys + 1, dtype=np.int64)
+        sort_by_blocks(pos, n, g.lo, g.cell, g.ncells, g.ncell, g.bsize, self._key, self._key_start, self.order,
+                       self.cell_start)
+        self._sorted_now = True
+        self.sorts += 1
+        return self.order[:n].copy()
+
+    def _reusable(self, pos, h, n):
+        """Whether the candidates still hold every pair (``skin_used`` below their margin)."""
+        if not self._have_list or n != self._built_n or self.skin == 0.0:
+            return False
+        used = skin_used(pos, h, self.pos0, self.h0, n, self.support, self.periodic, self.box)
+        self._rate = used / self.uses
+        if self.margin > 0.0 and used < self.margin * (1.0 - REUSE_SLACK):
+            self.uses += 1
+            return True
+        return False
+
+    def _choose_margin(self, hmax):
+        """The skin for a new list: 0 when it would not last ``MIN_LIFETIME`` evaluations.
+
+        The expected life is the skin over the displacement rate of the last list, capped by
+        the interval between invalidations (injection every few steps, say). The choice
+        changes the cost only: the exact list is the same either way.
+        """
+        if self.skin == 0.0:
+            return 0.0
+        if self.periodic and np.min(self.box[: self.dim]) < 2.0 * (self.support + self.skin) * hmax:
+            return 0.0
+        life = self.skin / self._rate if self._rate > 0.0 else math.inf
+        interval = max(self._interval, self._since_invalidation)
+        return self.skin if min(life, interval) >= MIN_LIFETIME else 0.0
+
+    def _build(self, pos, h, n, hmax):
+        """Gather (support + margin) half lists, then complete them into ascending rows."""
+        margin = self._choose_margin(hmax)
+        support = self.support + margin
+        g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi)
+        ncells = int(np.prod(g.ncell))
+        if self._list_start.shape[0] < ncells + 1:
+            self._list_start = np.zeros(ncells + 1, dtype=np.int64)
+        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        sorted_copies(pos, h, n, self.order, self._ssoa)
+        while True:
+            # The exact list is the scratch of a skin list's search, and the reverse.
+            scratch, count = (self.nbr, self.nnb) if margin > 0.0 else (self.cand, self.ncand)
+            out, out_count = (self.cand, self.ncand) if margin > 0.0 else (self.nbr, self.nnb)
+            total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
+                                         self._list_start, self.order, scratch, count)
+            # The last slot of a row is the compaction's scratch; rows must also hold both halves.
+            if largest < scratch.shape[1] and complete_rows(scratch, count, n, out, out_count):
+                break
+            self._grow(max(largest, int(out_count[:n].max()) + int(count[:n].max())))
+        self.candidates = 2 * int(total)
+        if margin == 0.0:
+            self.pairs = 2 * int(total)
+        self.pos0[:n] = pos[:n]
+        self.h0[:n] = h[:n]
+        self.margin = margin
+        self._have_list = True
+        self._built_n = n
+        self.uses = 1
+        self.rebuilds += 1
+
+    def _filter(self, pos, h, n):
+        self.pairs = int(filter_neighbours(pos, h, n, self.support, self.periodic, self.box, self.cand, self.ncand,
+                                           self.nbr, self.nnb))
+
+    def _grow(self, largest):
+        """Widen both lists (they are each other's scratch), with head-room so that a slowly
+        densifying flow does not search twice each step."""
+        stride = int(largest * 1.25) + 8
+        self.nbr = np.zeros((self._capacity, stride), dtype=np.int32)
+        self.cand = np.zeros((self._capacity, stride), dtype=np.int32)

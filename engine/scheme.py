@@ -17,7 +17,7 @@ from engine.physics.eos_damping import damped_pressure
 from engine.physics.smoothing import asph_smoothing_length
 from engine.physics.switches import balsara_switch, mm_alpha_rate
 from engine.kernels import get_kernel
-from engine.neighbours import NeighbourList
+from engine.neighbours import DEFAULT_SKIN, NeighbourList
 from engine.physics.external import point_mass_acceleration, roche_acceleration
 from engine.variants import load_variant
 
@@ -79,6 +79,10 @@ class Physics:
         N_A rho0 s r0 / mu per unit M (from the scene's units), and the cap L of the mixing length.
     point_mass : float or None
         Mass of a central point mass at the origin, inertial frame (the Keplerian ring).
+    skin : float
+        Verlet skin of the neighbour list in units of h (``engine.neighbours.DEFAULT_SKIN``;
+        0 searches afresh every evaluation). A speed setting only: results are bit-identical
+        for every value (``engine.neighbours``).
     """
 
     dim: int = 3
@@ -120,6 +124,7 @@ class Physics:
     ns_bracket_per_m: float = 0.0
     mixing_length_max: float = 1.0
     point_mass: float | None = None
+    skin: float = DEFAULT_SKIN
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -154,6 +159,7 @@ class Physics:
         _require(0.0 < self.c_cfl <= 1.0, "c_cfl", self.c_cfl, "in (0, 1]")
         _require(0.0 < self.c_force <= 1.0, "c_force", self.c_force, "in (0, 1]")
         _require(0.0 <= self.q_min < 0.5, "q_min", self.q_min, "in [0, 0.5)")
+        _require(self.skin >= 0.0, "skin", self.skin, ">= 0")
 
     @property
     def kernel_obj(self):
@@ -239,7 +245,7 @@ class Scheme:
         ph = self.physics
         self.loops = load_variant("engine.step_loops", ph.variant_constants())
         self.neighbours = NeighbourList(ph.dim, ph.kernel_obj.support, self.capacity, ph.periodic,
-                                        np.array(ph.box_lo, float), np.array(ph.box_hi, float))
+                                        np.array(ph.box_lo, float), np.array(ph.box_hi, float), skin=ph.skin)
         self.box = np.zeros(3)
         if ph.periodic:
             self.box[: ph.dim] = np.subtract(ph.box_hi, ph.box_lo)[: ph.dim]
@@ -253,23 +259,23 @@ class Scheme:
         self._empty = np.zeros(0)
 
     def derivatives(self, p) -> None:
-        """Sort, find neighbours, then density (summation runs), EoS and forces.
+        """Neighbours (reused across steps, ``NeighbourList.update``), then density (summation
+        runs), EoS and forces.
 
         Uses the predicted velocity, energy and (continuity runs) density of ``p``; writes
         ``acc``, ``deint``, ``drho``, ``divv``, ``curlv``, ``vsig``, ``nnb``, ``pres``, ``cs``.
+        The particles may be reordered (when the memory order has lost its locality).
         """
         ph = self.physics
         n = p.n
         if n == 0:
-            self.grid_valid = False
+            self.invalidate_grid()
             return
         if ph.adaptive == "asph":
             # C.5 from the previous density; recomputed every step.
             asph_smoothing_length(p.rho if not ph.continuity else p.rhopred, p.mass, n, ph.dim,
                                   ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
-        order = self.neighbours.sort_order(p.pos, p.h, n)
-        p.permute(order)
-        nbr, nnb = self.neighbours.search(p.pos, p.h, n)
+        nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute)
         p.nnb[:n] = nnb[:n]
         missing = self.physics.effects() - p.effects
         if missing:
@@ -338,5 +344,7 @@ class Scheme:
                           p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)
 
     def invalidate_grid(self) -> None:
-        """The particle arrays changed (removal, injection): the neighbour grid no longer applies."""
+        """The particle arrays changed (removal, injection, a restored step): the neighbour list
+        and grid no longer apply; the next evaluation searches afresh."""
         self.grid_valid = False
+        self.neighbours.invalidate()

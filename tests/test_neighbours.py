@@ -1,55 +1,180 @@
-"""The cell-list neighbour search returns exactly the brute-force pairs (SPEC §3, C.7)."""
+"""The cell-list neighbour search returns exactly the brute-force pairs (SPEC §3, C.7), with or
+without a skin, in a canonical order; the memory sort follows the current state alone."""
 import numpy as np
 import pytest
 
-from engine.neighbours import NeighbourList, brute_force_pairs
+from engine.neighbours import (MAX_CELLS_PER_PARTICLE, NeighbourList, block_disorder, brute_force_pairs,
+                               plan_blocks, plan_grid)
 
 
-def _fast_pairs(pos, h, dim, support, periodic=False, lo=None, hi=None):
-    n = pos.shape[0]
-    nl = NeighbourList(dim, support, n, periodic, lo, hi, stride=4)  # tiny stride: exercises growth
-    order = nl.sort_order(pos, h, n).copy()
-    spos, sh = pos[order].copy(), h[order].copy()
-    nbr, nnb = nl.search(spos, sh, n)
-    pairs = {(int(order[i]), int(order[nbr[i, k]])) for i in range(n) for k in range(nnb[i])}
-    return pairs, nl
+class Arrays:
+    """Per-particle arrays that ``NeighbourList.update`` may reorder, with the original indices."""
+
+    def __init__(self, pos, h):
+        self.pos, self.h = pos.copy(), h.copy()
+        self.ids = np.arange(pos.shape[0])
+        self.orders = []
+
+    def permute(self, order):
+        self.orders.append(order.copy())
+        for name in ("pos", "h", "ids"):
+            arr = getattr(self, name)
+            arr[:] = arr[order]
 
 
-@pytest.mark.parametrize("dim", [1, 2, 3])
-@pytest.mark.parametrize("periodic", [False, True])
-def test_cell_list_matches_brute_force(dim, periodic):
-    rng = np.random.default_rng(10 + dim)
+def _update(nl, arrays):
+    n = arrays.pos.shape[0]
+    nbr, nnb = nl.update(arrays.pos, arrays.h, n, arrays.permute)
+    ids = arrays.ids
+    pairs = {(int(ids[i]), int(ids[nbr[i, k]])) for i in range(n) for k in range(nnb[i])}
+    cand = {(int(ids[i]), int(ids[nl.cand[i, k]])) for i in range(n) for k in range(nl.ncand[i])}
+    return pairs, cand
+
+
+def _random_set(dim, seed):
+    rng = np.random.default_rng(seed)
     n = {1: 300, 2: 800, 3: 1500}[dim]
     pos = np.zeros((n, 3))
     pos[:, :dim] = rng.random((n, dim))
     # Mixed h over a factor of 4, so the symmetric h_ij criterion matters.
     h = np.exp(rng.uniform(np.log(0.01), np.log(0.04), n)) * {1: 1.0, 2: 2.0, 3: 3.0}[dim]
-    lo, hi = np.zeros(3), np.ones(3)
-    pairs, nl = _fast_pairs(pos, h, dim, 2.0, periodic, lo, hi)
+    return pos, h
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("skin", [0.0, 0.5])
+def test_cell_list_matches_brute_force(dim, periodic, skin):
+    pos, h = _random_set(dim, 10 + dim)
+    n = pos.shape[0]
+    nl = NeighbourList(dim, 2.0, n, periodic, np.zeros(3), np.ones(3), stride=4, skin=skin)  # tiny stride: growth
+    arrays = Arrays(pos, h)
+    pairs, cand = _update(nl, arrays)
     box = np.zeros(3)
     if periodic:
         box[:dim] = 1.0
     ref = set(brute_force_pairs(pos, h, n, 2.0, periodic, box))
     assert len(ref) > 5 * n  # a meaningful number of pairs
     assert pairs == ref
-    # Symmetric: j in list(i) <=> i in list(j).
+    assert nl.margin == skin
+    if skin:
+        assert cand == set(brute_force_pairs(pos, h, n, 2.0 + skin, periodic, box)) and len(cand) > len(ref)
+    # Symmetric: j in list(i) <=> i in list(j); each row ascending (the order the pair loops sum in).
     assert all((j, i) in pairs for i, j in pairs)
+    assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(n))
     assert nl.nbr.shape[1] >= max(np.bincount([i for i, _ in ref]))
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("skin", [0.0, 0.2])
+def test_periodic_box_of_two_cells_sees_both_images(dim, skin):
+    """With two cells per axis the other cell neighbours a particle's cell on both sides."""
+    rng = np.random.default_rng(20 + dim)
+    n = {1: 40, 2: 120, 3: 300}[dim]
+    pos = np.zeros((n, 3))
+    pos[:, :dim] = rng.random((n, dim))
+    h = np.full(n, 0.2)
+    nl = NeighbourList(dim, 2.0, n, True, np.zeros(3), np.ones(3), skin=skin)
+    pairs, _ = _update(nl, Arrays(pos, h))
+    assert np.all(plan_grid(pos, n, dim, (2.0 + skin) * 0.2, True, np.zeros(3), np.ones(3)).ncell[:dim] == 2)
+    box = np.zeros(3)
+    box[:dim] = 1.0
+    assert pairs == set(brute_force_pairs(pos, h, n, 2.0, True, box)) and len(pairs) > n
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_filtered_list_equals_the_gathered_one_row_for_row(periodic):
+    """Also for pairs exactly at the support: a lattice with h = spacing puts many at r = 2h."""
+    side = 12
+    g = (np.arange(side) + 0.5) / side
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    rng = np.random.default_rng(4)
+    pos[::3] += rng.normal(scale=1e-3, size=pos[::3].shape)  # and some off the lattice
+    pos %= 1.0
+    h = np.full(pos.shape[0], 1.0 / side)
+    n = pos.shape[0]
+    lists = []
+    for skin in (0.0, 0.7):
+        nl = NeighbourList(3, 2.0, n, periodic, np.zeros(3), np.ones(3), skin=skin)
+        arrays = Arrays(pos, h)
+        nl.update(arrays.pos, arrays.h, n, arrays.permute)
+        lists.append((arrays.ids.copy(), [nl.nbr[i, : nl.nnb[i]].copy() for i in range(n)]))
+    (ids0, rows0), (ids1, rows1) = lists
+    assert np.array_equal(ids0, ids1)  # the same memory order
+    assert all(np.array_equal(a, b) for a, b in zip(rows0, rows1))
+    # Pairs exactly at the support fall either way depending on how the minimum image is rounded
+    # (the brute force rounds it differently); all others agree.
+    box = np.ones(3) if periodic else np.zeros(3)
+    inner, outer = (len(brute_force_pairs(pos, h, n, 2.0 * (1 + e), periodic, box)) for e in (-1e-12, 1e-12))
+    assert inner < outer  # there are boundary pairs
+    assert inner <= sum(len(r) for r in rows0) <= outer
 
 
 def test_particles_far_apart_have_no_neighbours():
     pos = np.zeros((3, 3))
     pos[:, 0] = [0.0, 10.0, 20.0]
-    h = np.full(3, 0.1)
-    pairs, _ = _fast_pairs(pos, h, 3, 2.0)
+    arrays = Arrays(pos, np.full(3, 0.1))
+    pairs, _ = _update(NeighbourList(3, 2.0, 3), arrays)
     assert pairs == set()
 
 
 def test_spread_out_set_caps_the_number_of_cells():
-    # Two clumps 1e4 apart would need 1e12 cells of side 2h; the grid must coarsen instead.
+    # Two clumps 1e4 apart would need 1e12 cells of side 2h; the grids must coarsen instead.
     rng = np.random.default_rng(3)
     pos = np.concatenate([rng.random((200, 3)) * 0.1, 1e4 + rng.random((200, 3)) * 0.1])
     h = np.full(400, 0.01)
-    pairs, nl = _fast_pairs(pos, h, 3, 2.0)
-    assert np.prod(nl.grid.ncell) <= 4 * 400
+    assert np.prod(plan_grid(pos, 400, 3, 2.4 * 0.01).ncell) <= MAX_CELLS_PER_PARTICLE * 400
+    blocks = plan_blocks(pos, 400, 3, 2.0 * 0.01)
+    assert np.prod(blocks.ncell * blocks.bsize) <= max(MAX_CELLS_PER_PARTICLE * 400, 27 * 64)
+    pairs, _ = _update(NeighbourList(3, 2.0, 400), Arrays(pos, h))
     assert pairs == set(brute_force_pairs(pos, h, 400, 2.0, False, np.zeros(3)))
+
+
+def _disorder(nl, pos, n):
+    g = plan_blocks(pos, n, 3, nl.support * 0.05, nl.periodic, nl.box_lo, nl.box_hi)
+    return block_disorder(pos, n, g.lo, g.cell, g.ncells, g.ncell, g.bsize, np.zeros(n, dtype=np.int64)), g
+
+
+def test_memory_is_sorted_by_blocks_and_exposed_for_injection():
+    rng = np.random.default_rng(8)
+    n = 3000
+    arrays = Arrays(rng.random((n, 3)), np.full(n, 0.05))
+    nl = NeighbourList(3, 2.0, n)
+    _update(nl, arrays)
+    assert nl.sorts == 1 and len(arrays.orders) == 1  # a random order is sorted at once
+    disorder, g = _disorder(nl, arrays.pos, n)
+    assert disorder == 0 and nl.grid is not None
+    # cell_start[b] is the first row of block b (what engine.injection.free_sites relies on).
+    grid = nl.grid
+    for b in range(int(np.prod(grid.ncell))):
+        rows = arrays.pos[nl.cell_start[b]: nl.cell_start[b + 1]]
+        cells = np.minimum(((rows - grid.lo) / grid.cell_size).astype(int), grid.ncell - 1)
+        assert np.all((cells[:, 0] * grid.ncell[1] + cells[:, 1]) * grid.ncell[2] + cells[:, 2] == b)
+    # At rest: no sort, no search; the grid stays exposed until particles are added or removed.
+    _update(nl, arrays)
+    assert nl.sorts == 1 and nl.rebuilds == 1 and nl.grid is not None
+    nl.invalidate()
+    assert nl.grid is None
+
+
+def test_sort_decision_depends_on_the_state_not_on_the_history():
+    rng = np.random.default_rng(9)
+    n = 3000
+    pos, h = rng.random((n, 3)), np.full(n, 0.05)
+    walked = Arrays(pos, h)
+    nl = NeighbourList(3, 2.0, n)
+    _update(nl, walked)
+    moves = 0.02 * rng.normal(size=(n, 3))  # per particle id
+    for k in range(1, 30):  # a random walk; the list sorts whenever it judges the order stale
+        walked.pos[:] = (pos + np.sqrt(k) * moves)[walked.ids] % 1.0
+        _update(nl, walked)
+    assert nl.sorts > 1
+    # A fresh list in the same state (same positions, same memory order) reorders exactly alike.
+    for trial in range(2):
+        fresh = Arrays(walked.pos, walked.h)
+        again = Arrays(walked.pos, walked.h)
+        _update(NeighbourList(3, 2.0, n), fresh)
+        _update(nl, again)
+        assert len(fresh.orders) == len(again.orders)
+        assert all(np.array_equal(a, b) for a, b in zip(fresh.orders, again.orders))
+        walked.pos[:] = rng.random((n, 3))  # second trial: a state that must be re-sorted

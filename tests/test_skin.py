@@ -1,0 +1,215 @@
+"""Neighbour lists reused across steps with a Verlet skin (engine.neighbours, issue 7).
+
+The candidates of a reused list must hold every pair within the kernel support, step after
+step, and the exact list filtered from them must be the one a fresh search gives. Since the
+pair loops then see the same list term for term and in the same order, a run with a skin
+must equal a run without it bit for bit (tolerance 0, not round-off), and so must a run whose
+lists are thrown away at arbitrary steps, as a restart does.
+"""
+import dataclasses
+
+import numpy as np
+import pytest
+
+import engine.neighbours as nbmod
+from engine.domain import Accounting
+from engine.injection import L1Injector
+from engine.neighbours import NeighbourList, brute_force_pairs, skin_used
+from engine.particles import Particles
+from engine.run import effects_from_scene, particles_from_scene, physics_from_scene
+from engine.scene import load_scene
+from engine.scheme import Physics
+from engine.simulation import Simulation
+
+from conftest import SCENES
+
+
+class MovingSet:
+    """Particles drifting with fixed random velocities; h constant or oscillating (as ASPH's does)."""
+
+    def __init__(self, n, periodic, varying_h, seed=5):
+        rng = np.random.default_rng(seed)
+        self.n = n
+        self.periodic = periodic
+        self.pos = np.zeros((n, 3))
+        self.pos[:] = rng.random((n, 3))
+        self.vel = 0.5 * rng.normal(size=(n, 3)) * rng.uniform(0.2, 1.0, (n, 1))
+        self.h0 = np.full(n, 0.11) if not varying_h else 0.11 * np.exp(rng.uniform(-0.3, 0.3, n))
+        self.phase = rng.uniform(0, 2 * np.pi, n)
+        self.varying_h = varying_h
+        self.h = self.h0.copy()
+        self.ids = np.arange(n)
+        self.t = 0.0
+
+    def permute(self, order):
+        for name in ("pos", "vel", "h0", "h", "phase", "ids"):
+            arr = getattr(self, name)
+            arr[:] = arr[order]
+
+    def advance(self, dt):
+        self.t += dt
+        self.pos += dt * self.vel
+        if self.periodic:
+            self.pos %= 1.0
+        if self.varying_h:
+            self.h[:] = self.h0 * (1.0 + 0.15 * np.sin(40.0 * self.t + self.phase))
+
+    def true_pairs(self):
+        box = np.ones(3) if self.periodic else np.zeros(3)
+        return {(int(self.ids[i]), int(self.ids[j]))
+                for i, j in brute_force_pairs(self.pos, self.h, self.n, 2.0, self.periodic, box)}
+
+
+def _follow(moving, nl, steps, dt):
+    """Step the set; returns (missing candidate pairs per step, closest approach of the skin's limit)."""
+    missing, closest = [], 0.0
+    for _ in range(steps):
+        moving.advance(dt)
+        reused = nl.rebuilds
+        if nl._have_list and nl.margin > 0:
+            used = skin_used(moving.pos, moving.h, nl.pos0, nl.h0, moving.n, 2.0, moving.periodic, nl.box)
+        nbr, nnb = nl.update(moving.pos, moving.h, moving.n, moving.permute)
+        ids = moving.ids
+        exact = {(int(ids[i]), int(ids[nbr[i, k]])) for i in range(moving.n) for k in range(nnb[i])}
+        ref = moving.true_pairs()
+        assert exact == ref  # the filtered list is exact at every step
+        cand = {(int(ids[i]), int(ids[nl.cand[i, k]])) for i in range(moving.n) for k in range(nl.ncand[i])}
+        missing.append(len(ref - cand) if nl.margin > 0 else 0)
+        if nl.rebuilds == reused:
+            closest = max(closest, used / nl.margin)
+    return missing, closest
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("varying_h", [False, True])
+def test_reused_candidates_hold_every_pair_while_particles_move(periodic, varying_h):
+    moving = MovingSet(700, periodic, varying_h)
+    nl = NeighbourList(3, 2.0, moving.n, periodic, np.zeros(3), np.ones(3), skin=0.4)
+    steps = 80
+    missing, closest = _follow(moving, nl, steps, dt=0.002)
+    assert sum(missing) == 0
+    # The lists were reused up to close to the limit the criterion allows, and far more often than rebuilt.
+    assert closest > 0.7
+    assert nl.rebuilds < steps / 4, nl.rebuilds
+
+
+def test_a_weaker_criterion_is_caught(monkeypatch):
+    """The checker above can fail: under-reporting the displacements lets pairs go missing."""
+    monkeypatch.setattr(nbmod, "skin_used", lambda *args: 0.25 * skin_used(*args))
+    moving = MovingSet(700, True, True)
+    nl = NeighbourList(3, 2.0, moving.n, True, np.zeros(3), np.ones(3), skin=0.4)
+    with pytest.raises(AssertionError):
+        missing, _ = _follow(moving, nl, 80, dt=0.002)
+        assert sum(missing) == 0
+
+
+# -- whole runs: with a skin = without, bit for bit ------------------------------------------------
+def _scene_simulation(path, overrides, skin):
+    scene = load_scene(path, overrides)
+    physics = dataclasses.replace(physics_from_scene(scene), skin=skin)
+    effects = effects_from_scene(scene, physics, Accounting())
+    dt_empty = next((physics.c_cfl * e.delta / e.v_inj for e in effects if isinstance(e, L1Injector)), None)
+    o = scene["output"]
+    return Simulation(physics, particles_from_scene(scene, physics), t0=scene["time"]["t_start"],
+                      dt_max=min(o["dt_snapshot"], o["dt_rates"]), effects=effects, dt_empty=dt_empty)
+
+
+SCENE_RUNS = {
+    "sod": ("sod.yaml", [("initial_conditions.n_per_length", 200), ("time.t_end", 0.1)], 0.1),
+    "sedov": ("sedov.yaml", [("initial_conditions.n_side", 14)], 0.01),
+    "werf_blob": ("blob.yaml", [("physics.kernel", "erf"), ("initial_conditions.arrangement", "lattice"),
+                                ("initial_conditions.n", 1200)], 0.5),
+    "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01)], 4.0),
+    "binary_asph": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
+                                  ("physics.adaptive", "asph")], 2.5),
+}
+
+
+@pytest.mark.parametrize("case", list(SCENE_RUNS))
+def test_run_with_skin_equals_run_without_bit_for_bit(case, monkeypatch):
+    """Every particle array (NeighbourCount included), the clock and the step count are equal
+    exactly, tolerance 0: the filtered list is the fresh list, in the same order, so not even
+    round-off differs. Three runs: skin 0 (a fresh search every evaluation), the default skin
+    (which falls back to fresh exact lists where the flow moves too fast for it), and a skin
+    of h used at every build, so that lists are reused in every scene."""
+    path, overrides, t_end = SCENE_RUNS[case]
+    runs = {}
+    for label, skin in (("none", 0.0), ("default", Physics().skin), ("forced", 1.0)):
+        with monkeypatch.context() as m:
+            if label == "forced":
+                m.setattr(nbmod, "MIN_LIFETIME", 0.0)
+            runs[label] = sim = _scene_simulation(SCENES / path, overrides, skin)
+            sim.advance_to(t_end)
+    a = runs["none"]
+    assert a.scheme.neighbours.rebuilds == a.scheme.neighbours.evaluations
+    for label in ("default", "forced"):
+        b = runs[label]
+        assert a.step_count == b.step_count and a.t == b.t and a.p.n == b.p.n and a.p.n > 0
+        for name in a.p.fields:
+            assert np.array_equal(getattr(a.p, name)[: a.p.n], getattr(b.p, name)[: b.p.n]), (label, name)
+    forced = runs["forced"].scheme.neighbours
+    assert forced.rebuilds < 0.75 * forced.evaluations, (forced.rebuilds, forced.evaluations)
+    if case.startswith("binary"):
+        acc = runs["forced"].effects[-1].accounting
+        assert acc.injected.count > 0 and acc.accreted.count + acc.lost.count > 0  # particles came and went
+
+
+def test_lists_thrown_away_at_random_steps_change_nothing():
+    """What a restart does (a fresh list at whatever step the run stopped): no effect on the run."""
+    path, overrides, t_end = SCENE_RUNS["sedov"]
+    plain = _scene_simulation(SCENES / path, overrides, Physics().skin)
+    poked = _scene_simulation(SCENES / path, overrides, Physics().skin)
+    rng = np.random.default_rng(2)
+    while plain.t < t_end:
+        plain.step()
+        poked.step()
+        if rng.random() < 0.3:
+            poked.scheme.invalidate_grid()
+    assert poked.scheme.neighbours.rebuilds > plain.scheme.neighbours.rebuilds
+    for name in plain.p.fields:
+        assert np.array_equal(getattr(plain.p, name)[: plain.p.n], getattr(poked.p, name)[: poked.p.n]), name
+
+
+# -- how often lists are rebuilt ------------------------------------------------------------------
+def _box_simulation(n, speed, skin, shear=0.0):
+    """bench_step.py's set-up: random positions in the periodic unit box, ~58 neighbours, random
+    velocities of amplitude ``speed`` and a shear flow v_x = shear sin(2 pi y)."""
+    rng = np.random.default_rng(1)
+    pos = rng.random((n, 3))
+    vel = speed * (rng.random((n, 3)) - 0.5)
+    vel[:, 0] += shear * np.sin(2 * np.pi * pos[:, 1])
+    p = Particles(n)
+    p.add(pos, vel, 1.0 / n, 1.2 / n ** (1 / 3), 1.0, 1.0)
+    ph = Physics(dim=3, kernel="cubic", periodic=True, box_lo=(0, 0, 0), box_hi=(1, 1, 1), skin=skin)
+    return Simulation(ph, p)
+
+
+def test_slow_flow_rebuilds_far_less_often_than_it_steps():
+    sim = _box_simulation(4000, 0.1, Physics().skin)  # Mach ~ 0.05, Courant steps
+    for _ in range(60):
+        sim.step()
+    nl = sim.scheme.neighbours
+    assert nl.evaluations == 61
+    assert nl.rebuilds <= nl.evaluations / 4, nl.rebuilds
+    assert nl.sorts <= 2  # the memory order is kept too
+
+
+def test_fast_flow_falls_back_to_a_fresh_exact_list():
+    """Particles crossing h every step would exhaust any skin at once: the list is then searched
+    at the support alone (cheaper), and moves back to a skin when the flow slows. (Random
+    velocities cannot do that, the Courant step shrinks with the approach speeds; a supersonic
+    shear flow, like a disc's, does.)"""
+    sim = _box_simulation(4000, 0.1, Physics().skin, shear=20.0)  # Mach ~ 20
+    for _ in range(3):
+        sim.step()
+    nl = sim.scheme.neighbours
+    assert nl.margin == 0.0
+    rebuilds, evaluations = nl.rebuilds, nl.evaluations
+    for _ in range(5):
+        sim.step()
+    assert nl.rebuilds - rebuilds == nl.evaluations - evaluations == 5
+    sim.p.vel[: sim.p.n] *= 1e-3
+    sim.p.acc[: sim.p.n] = 0.0
+    for _ in range(5):
+        sim.step(1e-4)
+    assert nl.margin == Physics().skin
