@@ -3,8 +3,9 @@
 Every claim has a metric computed from the per-case profile datasets (disc diagnostics at the
 last snapshot, their time series) and the results database (cost), a threshold stated with its
 reason, and a verdict: ``holds``, ``fails`` or ``inconclusive`` — the last when a case it needs is
-missing, did not complete, or has too few disc particles for the metric to mean anything
-(``MIN_DISC_N``). The numbers behind each verdict go with it.
+missing, did not complete, has too few disc particles for the metric to mean anything
+(``MIN_DISC_N``), or is a Werf case whose particles are too far apart to interact
+(``WERF_MIN_NEIGHBOURS``). The numbers behind each verdict go with it.
 
 A claim's verdict is about the profile that was run: at ``quick`` the runs end at t = 20 instead
 of the paper's 100, so a "holds" there says the trend is already present early in the run.
@@ -25,6 +26,24 @@ log = logging.getLogger("lmcb.claims")
 
 MIN_DISC_N = 100        # fewer disc particles than this: percentiles and fits are noise
 TIMING_SCATTER = 0.25   # shared 2-core machine: per-particle-step timings scatter by up to ~25 %
+
+
+def _werf_min_neighbours() -> float:
+    """Median neighbour count below which a Werf disc is not a fluid: (4 pi / 3) (S / 2)^3.
+
+    Werf's pair weight falls as exp(-(r/h)^2): at a spacing of 2h neighbours interact with
+    e^-4 ~ 2 % of the weight at r = h, and beyond it hardly at all, so the particles move
+    ballistically and a claim comparing Werf with another kernel compares kernels that do not
+    act. A uniform 3D distribution with spacing 2h has (4 pi / 3)(S h / 2h)^3 neighbours within
+    the support S h (S = 4: 33.5). The quick profile's Werf discs have a median of 7 (a spacing
+    of ~3.4 h: weights ~1e-5).
+    """
+    from engine.kernels import KERNELS
+
+    return 4.0 * math.pi / 3.0 * (KERNELS["erf"].support / 2.0) ** 3
+
+
+WERF_MIN_NEIGHBOURS = _werf_min_neighbours()
 
 
 @dataclass
@@ -62,8 +81,12 @@ class CaseData:
                 self._cache[case] = (ds, json.loads(record_path.read_text()))
         return self._cache[case]
 
-    def problem(self, cases) -> str | None:
-        """Why these cases cannot judge a claim (None when they can)."""
+    def problem(self, cases, resolved: bool = True) -> str | None:
+        """Why these cases cannot judge a claim (None when they can).
+
+        ``resolved``: also refuse Werf cases below ``WERF_MIN_NEIGHBOURS`` (off for the claim
+        about the neighbour counts themselves, C14).
+        """
         for case in cases:
             got = self.get(case)
             if got is None:
@@ -73,6 +96,17 @@ class CaseData:
                 return f"{case}: {record['status']} at t = {record.get('t_reached') or 0:.3g} ({record.get('error')})"
             if final(ds, "disc_n") < MIN_DISC_N:
                 return f"{case}: {final(ds, 'disc_n'):.0f} disc particles (< {MIN_DISC_N})"
+            if resolved and self.under_resolved(case):
+                return self.under_resolved(case)
+        return None
+
+    def under_resolved(self, case) -> str | None:
+        """Why a Werf case is too coarse to stand for Werf (``WERF_MIN_NEIGHBOURS``), or None."""
+        ds, record = self.get(case)
+        nn = final(ds, "nn_median")
+        if record["config"]["physics"]["kernel"] == "erf" and nn < WERF_MIN_NEIGHBOURS:
+            return (f"{case}: under-resolved, median {nn:.0f} neighbours (< {WERF_MIN_NEIGHBOURS:.1f}: "
+                    "Werf particles farther apart than 2h barely interact)")
         return None
 
     def value(self, case, name):
@@ -257,7 +291,9 @@ MIN_PARTICLE_STEPS = 1_000_000  # less work than this is timed mostly by the int
 
 def _c7(data):
     werf, w3 = "erf-const-av-g1.1-inviscid", "cubic-const-av-g1.1-inviscid"
-    problem = _completed(data, (werf, w3))  # cost needs a completed run, not a disc
+    # Cost needs a completed run, not a disc; but a Werf whose neighbours barely interact costs what
+    # its few pairs cost, not what the paper's Werf does.
+    problem = _completed(data, (werf, w3)) or data.under_resolved(werf)
     costs = {c: data.cost(c) for c in (werf, w3)} if problem is None else {}
     for c, (_, steps) in costs.items():
         if steps < MIN_PARTICLE_STEPS:
@@ -325,7 +361,7 @@ def _c14(data):
               "compact g1.1": (["cubic-const-av-g1.1-inviscid", "wendland_c2-const-av-g1.1-inviscid"], 12 * 0.7, 15 * 1.3),
               "compact g1.01": (["cubic-const-av-g1.01-inviscid", "wendland_c2-const-av-g1.01-inviscid"], 25 * 0.7, 30 * 1.3)}
     cases = [c for cs, _, _ in groups.values() for c in cs]
-    problem = data.problem(cases)
+    problem = data.problem(cases, resolved=False)  # the neighbour counts are this claim's metric
     values, ok = {}, True
     if problem is None:
         for cs, lo, hi in groups.values():
@@ -358,7 +394,8 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None) -> pd.DataFr
     df = claims_frame(verdicts)
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
-            f". Inconclusive: a case missing or not completed, or fewer than {MIN_DISC_N} disc particles.")
+            f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a Werf "
+            f"case under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f}, spacing > 2h).")
     write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note)
     parts = [f"<h1>The paper's claims, profile {html.escape(profile)}</h1><p>{html.escape(note)}</p>"]
     for v in verdicts:

@@ -11,11 +11,13 @@ from test_reduce import keplerian_ring, write_run
 
 
 def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
-              radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None):
+              radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None, neighbours=None):
     rng = rng or np.random.default_rng(abs(hash(case)) % 2**32)
     snaps = [(t, *keplerian_ring(n, radius + radius_growth * t, thickness, s, rng)) for t in times]
     run = root / "smoke" / case
-    write_run(run, snaps, case=case, status=status)
+    if neighbours is None:  # the paper's regimes (C14): Werf hundreds, compact kernels tens
+        neighbours = 200 if case.startswith("erf") else 20
+    write_run(run, snaps, case=case, status=status, neighbours=neighbours)
     rec = json.loads((run / "record.json").read_text())
     rec.update(wall_s=wall_s, particle_steps=particle_steps, compile_s=0.0)
     (run / "record.json").write_text(json.dumps(rec))
@@ -86,6 +88,28 @@ def test_c7_cost_ratio_and_c8_c9(tmp_path):
     assert verdict(tmp_path, "C9").verdict == "holds"  # Keplerian rings
     make_case(tmp_path, "wendland_c2-const-av-g1.01-inviscid", 400, radius=0.1, s=0.5)
     assert verdict(tmp_path, "C8").verdict == "fails"
+
+
+def test_werf_claims_are_inconclusive_when_werf_particles_barely_interact(tmp_path):
+    # (4 pi / 3) (4 / 2)^3: the count of a uniform distribution at a spacing of 2h
+    assert claims.WERF_MIN_NEIGHBOURS == pytest.approx(33.51, abs=0.01)
+    for g in ("g1.1", "g1.01"):
+        for k in ("cubic", "wendland_c2"):
+            make_case(tmp_path, f"{k}-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.1)
+        make_case(tmp_path, f"erf-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.05, neighbours=34)
+    assert verdict(tmp_path, "C2").verdict == "holds"
+    make_case(tmp_path, "erf-const-av-g1.01-inviscid", 600, radius=0.3, thickness=0.05, neighbours=7)
+    v = verdict(tmp_path, "C2")
+    assert v.verdict == "inconclusive" and "under-resolved, median 7 neighbours" in v.reason
+    # the cost claim too: a Werf of 7 neighbours costs what its few pairs cost
+    make_case(tmp_path, "erf-const-av-g1.1-inviscid", 400, wall_s=45.0, neighbours=7)
+    make_case(tmp_path, "cubic-const-av-g1.1-inviscid", 400, wall_s=10.0)
+    assert verdict(tmp_path, "C7").verdict == "inconclusive"
+    # C14, whose metric is the neighbour count, still judges it
+    for g in ("g1.1", "g1.01"):
+        make_case(tmp_path, f"erf-const-av-refine-{g}-inviscid", 400, neighbours=7)
+    v = verdict(tmp_path, "C14")
+    assert v.verdict == "fails" and v.value == 7
 
 
 def test_every_claim_has_a_row_and_the_table_is_written(tmp_path):

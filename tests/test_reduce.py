@@ -35,7 +35,7 @@ def keplerian_ring(n, radius, thickness, s, rng, eps_power=-1.5):
     return pos, vel, eint, rho
 
 
-def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="completed", profile="smoke"):
+def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="completed", profile="smoke", neighbours=20):
     """A run directory as `lmcb run` leaves it: record.json, rates.csv and snapshots."""
     config = Grid.load().scene(case, profile)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -43,7 +43,7 @@ def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="compl
         n = len(pos)
         fields = {"ParticleIDs": np.arange(n), "Coordinates": pos, "Velocities": vel, "Masses": np.full(n, 1e-9),
                   "Density": rho, "InternalEnergy": eint, "SmoothingLength": np.full(n, 0.01),
-                  "Pressure": np.full(n, 0.1), "NeighbourCount": np.full(n, 20, np.int32)}
+                  "Pressure": np.full(n, 0.1), "NeighbourCount": np.full(n, neighbours, np.int32)}
         write_snapshot(snapshot_path(run_dir, k), fields, time=t, step=k, dimension=3, case_id=case,
                        code_version="test", config_yaml="name: x\n", units=UNITS)
     times = np.linspace(0, snaps[-1][0], 11)
