@@ -6,6 +6,9 @@ Layout of ``DIR``::
     snapshots/snap_NNNNN.h5
     rates.csv              time,n_domain,injected,accreted,lost (cumulative counts)
     record.json            status, timings, health counters
+    .last_record.json      a copy of record.json that the pipeline does not own: Snakemake deletes
+                           the output record.json of a job that failed or was interrupted, and this
+                           keeps that run's timings and health counters (``lmcb run`` reads its status)
     checkpoint.h5          full state (and checkpoint.prev.h5, the one before)
 
 Every file is written atomically (temporary file + rename), so a killed run never leaves a
@@ -47,7 +50,8 @@ from engine.units import CODE_UNITS, UnitSystem
 log = logging.getLogger("lmcb.run")
 
 
-LAST_STATUS = ".last_status.json"
+LAST_RECORD = ".last_record.json"
+LAST_STATUS = ".last_status.json"  # the status alone, written by earlier versions (still read)
 
 
 class Interrupted(RuntimeError):
@@ -194,14 +198,16 @@ class Run:
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
         write_text_atomic(self.out / "record.json", json.dumps(self.record, indent=2, default=jsonable) + "\n")
-        # A copy of the outcome that survives the pipeline deleting record.json before a rerun.
-        write_text_atomic(self.out / LAST_STATUS, json.dumps({"status": self.record["status"]}) + "\n")
+        # A copy that survives the pipeline deleting record.json of a failed or interrupted job.
+        write_text_atomic(self.out / LAST_RECORD, json.dumps(self.record, indent=2, default=jsonable) + "\n")
 
     def _previous_status(self) -> str | None:
-        try:
-            return json.loads((self.out / LAST_STATUS).read_text())["status"]
-        except (OSError, ValueError, KeyError):
-            return None
+        for name in (LAST_RECORD, LAST_STATUS):
+            try:
+                return json.loads((self.out / name).read_text())["status"]
+            except (OSError, ValueError, KeyError):
+                continue
+        return None
 
     def write_snapshot(self, sim: Simulation, index: int) -> None:
         p = sim.p
@@ -231,7 +237,7 @@ class Run:
         """A fresh start must not mix with files of an earlier run in the same directory."""
         for path in list_snapshots(self.out):
             path.unlink()
-        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_STATUS):
+        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_RECORD, LAST_STATUS):
             (self.out / name).unlink(missing_ok=True)
 
     # -- set-up -----------------------------------------------------------------------------

@@ -45,6 +45,18 @@ def test_stop_and_resume_is_bit_identical(tmp_path):
     _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
 
 
+def test_an_interrupted_run_keeps_its_record_when_the_pipeline_deletes_record_json(tmp_path):
+    out = tmp_path / "run"
+    first = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=5)
+    (out / "record.json").unlink()  # what Snakemake does to the output of a job that failed
+    kept = json.loads((out / ".last_record.json").read_text())
+    assert kept["status"] == "interrupted" and kept["steps"] == first["steps"] == 5
+    assert kept["wall_s"] > 0 and kept["health"] == first["health"]
+    resumed = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, resume=True)
+    assert resumed["status"] == "completed" and resumed["resumed_from"] == "checkpoint.h5"
+    assert json.loads((out / ".last_record.json").read_text()) == json.loads((out / "record.json").read_text())
+
+
 def test_sigterm_interrupts_and_resume_completes(tmp_path):
     out = tmp_path / "run"
     args = [sys.executable, "-m", "engine.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
