@@ -82,7 +82,7 @@ def physics_from_scene(scene: dict) -> Physics:
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
                    gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
                    xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
-                   dt_min=t["dt_min"],
+                   dt_min=t["dt_min"], block_levels=t.get("block_levels", 0),
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],

@@ -150,6 +150,11 @@ SCHEMA = {
                               "description": "Refuse to run past this many steps (a clear error, not a hang)."},
                 "dt_min": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-10,
                            "description": "Stop with a clear error when the time step falls below this."},
+                # No default: a scene without the key resolves as before (and its checkpoints stay valid).
+                "block_levels": {"type": "integer", "minimum": 0, "maximum": 12,
+                                 "description": "Individual (block) time steps: each particle steps 2^k of the "
+                                                "smallest step, k <= this (engine/blocksteps.py); 0 or absent: "
+                                                "one global step."},
             },
         },
         "output": {

@@ -25,6 +25,7 @@ DENSITY_MODES = ("summation", "continuity", "shepard")
 DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step_loops.AV_BALSARA,
                 "av_mm": step_loops.AV_MM, "eos_damping": step_loops.EOS_DAMPING}
 ADAPTIVE_MODES = ("constant", "asph")
+MAX_BLOCK_LEVELS = 12  # a cycle of 4096 smallest steps: beyond that the smallest step is a global one's noise
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,9 @@ class Physics:
         Verlet skin of the neighbour list in units of h (``engine.neighbours.DEFAULT_SKIN``;
         0 searches afresh every evaluation). A speed setting only: results are bit-identical
         for every value (``engine.neighbours``).
+    block_levels : int
+        Individual time steps in a hierarchy of this many halvings below the cycle's step
+        (``engine.blocksteps``); 0 is the global step.
     """
 
     dim: int = 3
@@ -125,6 +129,7 @@ class Physics:
     mixing_length_max: float = 1.0
     point_mass: float | None = None
     skin: float = DEFAULT_SKIN
+    block_levels: int = 0
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -160,6 +165,13 @@ class Physics:
         _require(0.0 < self.c_force <= 1.0, "c_force", self.c_force, "in (0, 1]")
         _require(0.0 <= self.q_min < 0.5, "q_min", self.q_min, "in [0, 0.5)")
         _require(self.skin >= 0.0, "skin", self.skin, ">= 0")
+        _require(0 <= self.block_levels <= MAX_BLOCK_LEVELS, "time.block_levels", self.block_levels,
+                 f"an integer in [0, {MAX_BLOCK_LEVELS}]")
+        if self.block_levels:
+            # Each of these keeps per-particle state that the block scheme does not advance yet.
+            for key, value, off in (("dissipation", self.dissipation, ("none", "av", "av_balsara")),
+                                    ("viscosity", self.viscosity, ("none",))):
+                _require(value in off, f"physics.{key} (with time.block_levels > 0)", value, ", ".join(off))
 
     @property
     def kernel_obj(self):
@@ -213,6 +225,8 @@ class Physics:
             on.add("viscosity")
         if self.viscosity == "turbulent":
             on.add("turbulent")
+        if self.block_levels:
+            on.add("block_steps")
         return frozenset(on)
 
     @property
@@ -258,13 +272,19 @@ class Scheme:
         self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
         self._empty = np.zeros(0)
 
-    def derivatives(self, p) -> None:
+    def derivatives(self, p, tick: int | None = None) -> int:
         """Neighbours (reused across steps, ``NeighbourList.update``), then density (summation
-        runs), EoS and forces.
+        runs), EoS and forces; returns the number of particles evaluated.
 
         Uses the predicted velocity, energy and (continuity runs) density of ``p``; writes
         ``acc``, ``deint``, ``drho``, ``divv``, ``curlv``, ``vsig``, ``nnb``, ``pres``, ``cs``.
         The particles may be reordered (when the memory order has lost its locality).
+
+        With ``tick`` (block steps, ``engine.blocksteps``) only the particles whose step ends at
+        that tick are evaluated: the others enter the pair loops with no neighbours (a row of
+        no pairs costs next to nothing) and get their derived rows back afterwards, so the loops
+        are the global step's, unchanged. Their pressure is recomputed from their last density
+        and predicted energy, which is what the evaluated particles' forces see of them.
         """
         ph = self.physics
         n = p.n
@@ -282,7 +302,17 @@ class Scheme:
             raise ValueError(f"particle arrays lack the fields of effect(s) {sorted(missing)}")
         if self.physics.count_effects and self.counters.shape[0] < n:
             self.counters = np.zeros((p.capacity, 4), dtype=np.int64)
+        self._nnb = nnb
+        held = None
+        if tick is not None:
+            idle = np.flatnonzero(p.tick_end[:n] != tick)
+            if idle.size:
+                self._nnb = nnb.copy()
+                self._nnb[idle] = 0
+                held = {name: getattr(p, name)[idle].copy() for name in self._derived_rows(p)}
         self.density(p)
+        if held is not None and "rho" in held:
+            p.rho[idle] = held.pop("rho")  # before the EoS: the skipped rows hold their last density
         self.forces(p)
         if ph.dissipation == "av_mm":
             mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
@@ -291,14 +321,26 @@ class Scheme:
             roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
         if ph.point_mass is not None:
             point_mass_acceleration(p.pos, n, ph.point_mass, p.acc)
+        if held is not None:
+            for name, rows in held.items():
+                getattr(p, name)[idle] = rows
         self.grid_valid = True
+        return n if held is None else n - idle.size
+
+    def _derived_rows(self, p) -> list:
+        """The per-particle fields an evaluation writes (kept for the particles it skips)."""
+        names = ["acc", "deint", "divv", "vsig", "hdt"] + [f for f in ("drho", "curlv", "xsph_dv", "balsara")
+                                                          if f in p.fields]
+        if not self.physics.continuity:
+            names.append("rho")
+        return names
 
     def density(self, p) -> None:
         """Summation density (A.8, Shepard-normalised when asked) on the current neighbour list."""
         ph = self.physics
         if ph.continuity:
             return
-        nbr, nnb, n = self.neighbours.nbr, self.neighbours.nnb, p.n
+        nbr, nnb, n = self.neighbours.nbr, self._nnb, p.n
         if ph.shepard:
             self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rhoscratch)
             p.rho, p.rhoscratch = p.rhoscratch, p.rho
@@ -308,7 +350,7 @@ class Scheme:
     def forces(self, p) -> None:
         """EoS, the dissipation's per-particle terms, then the pair force loop."""
         ph = self.physics
-        nbr, nnb, n = self.neighbours.nbr, self.neighbours.nnb, p.n
+        nbr, nnb, n = self.neighbours.nbr, self._nnb, p.n
         rho = p.rhopred if ph.continuity else p.rho
         ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
         pressure_factor(p.pres, rho, n, p.prho2)

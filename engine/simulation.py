@@ -10,7 +10,8 @@ import numpy as np
 from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
 from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
-from engine.physics.external import add_coriolis, orbital_timestep, roche_potential_array
+from engine.blocksteps import BlockCycle
+from engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
 from engine.physics.switches import advance_alpha, kick_predict_alpha
 from engine.particles import Particles
 from engine.scheme import Physics, Scheme
@@ -58,6 +59,7 @@ class Simulation:
         self._saved = None
         self.dt_empty = dt_empty
         self.binary = physics.binary_obj
+        self.blocks = BlockCycle(physics.block_levels) if physics.block_levels else None
         p = self.p
         n = p.n
         if physics.adaptive == "constant" and n and np.ptp(p.h[:n]) > 1e-12 * p.h[:n].max():
@@ -92,6 +94,7 @@ class Simulation:
                                       ph.c_visc, self._dtc, self._dtf)
         dto = self._orbital_dt()
         dt = min(dtc, dtf, dto, self.dt_max)
+        self.dt_global = dt
         self.dt_limiter = ("courant" if dt == dtc else "force" if dt == dtf else "orbital" if dt == dto
                            else "dt_max")
         if not np.isfinite(dt) or dt < ph.dt_min:
@@ -101,7 +104,30 @@ class Simulation:
                 f"(t = {self.t:.6g}), limited by the {self.dt_limiter} condition of particle id {int(p.ids[i])} "
                 f"(v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, h = {p.h[i]:.3g})",
                 particle_id=int(p.ids[i]), step=self.step_count, quantity="dt")
+        if self.blocks is not None and self.dt_limiter != "dt_max":
+            # A cycle of 2^L of the smallest steps, no longer than the output or injection cadence.
+            cap = self.dt_max if self.dt_empty is None else min(self.dt_max, self.dt_empty)
+            dt = min(dt * 2.0 ** self.blocks.levels, max(cap, dt))
         return float(dt)
+
+    def particle_dt(self) -> np.ndarray:
+        """Each live particle's own limit min(Courant, force, orbital): what the global step is the
+        minimum of (block steps take them one by one)."""
+        p, ph = self.p, self.physics
+        n = p.n
+        if self._dtc.shape[0] < n:
+            self._dtc = np.empty(p.capacity)
+            self._dtf = np.empty(p.capacity)
+        timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, n, ph.c_cfl, ph.c_force, ph.c_visc,
+                        self._dtc, self._dtf)
+        dt = np.minimum(self._dtc[:n], self._dtf[:n])
+        if self.binary is not None or ph.point_mass is not None:
+            b = self.binary
+            m1, m2, a = (b.m1, b.m2, b.separation) if b is not None else (ph.point_mass, 0.0, 0.0)
+            dto = np.empty(n)
+            orbital_timesteps(p.pos, n, m1, m2, a, ph.c_force, dto)
+            np.minimum(dt, dto, out=dt)
+        return dt
 
     def _orbital_dt(self) -> float:
         """The external field's own limit (``engine.physics.external.orbital_timestep``), or inf."""
@@ -123,7 +149,10 @@ class Simulation:
         """
         if dt is None:
             dt = self.next_dt()
-        if self.physics.dissipation != "eos_damping":
+        evaluated = self.p.n
+        if self.blocks is not None and self.p.n:
+            evaluated = self.blocks.advance(self, dt)
+        elif self.physics.dissipation != "eos_damping":
             self._advance(dt)
         else:
             backup = self._backup()
@@ -146,7 +175,7 @@ class Simulation:
                                   "keeps stiffening", step=self.step_count, quantity="dt")
         self.t += dt
         self.step_count += 1
-        self.particle_steps += self.p.n
+        self.particle_steps += evaluated
         self.last_dt = dt
         self.min_dt = min(self.min_dt, dt)
         self.check_health()

@@ -1,0 +1,262 @@
+"""Individual (block) time steps: a power-of-two hierarchy inside one synchronised cycle.
+
+A cycle is 2^L of the shortest particle step at its start (L = ``time.block_levels``; shorter
+when an output or the injection cadence comes first), cut into 2^30 ticks (``TICK_BITS``). A
+particle of level k steps 2^k ticks, the largest its own limits allow (Courant, force, orbital:
+those of the global step, ``Simulation.particle_dt``), so it can shorten its step at any time
+down to the tick while others keep theirs. Its step is the global
+scheme's kick-drift-kick (``engine.integrate``) with its own dt (Price et al. 2018, §2.3.2):
+the first half kick when its step starts, a drift of every particle at every tick that
+something happens, the prediction v* = v^1/2 + (t - t_mid) a for everyone, an evaluation of the
+particles whose steps end, and their closing half kick. At the cycle's end every step ends
+together, so snapshots, effects (injection, removal, merging), checkpoints, energy totals and
+health checks see a synchronised state, exactly as with the global step.
+
+Two rules keep neighbours' steps close, which a stream hitting a quiet disc needs:
+
+- a particle's level is at most its neighbours' + 2 (steps within 4x: Saitoh & Makino 2009);
+- a particle whose neighbour has just taken a step more than 4x shorter is woken: its step is
+  cut to end at the next tick of level (neighbour's + 2), and its first half kick is corrected
+  to the shortened step (Durier & Dalla Vecchia 2012). Its drift so far used the longer kick,
+  an error of the order of the step's force change that the global step does not make.
+
+A step may also only start where its level's ticks fall (T a multiple of 2^k), so the hierarchy
+stays nested and the cycle ends synchronised. The cost is counted in evaluations
+(``Simulation.particle_steps`` adds the evaluated particles only), so s per particle-step stays
+comparable with the global step; the skipped particles still cost their drift, prediction and
+the neighbour-list upkeep at every tick.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from engine.health import HealthError
+
+#: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
+#: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
+#: must fall mid-cycle always can (Gadget's integer time line does the same).
+TICK_BITS = 30
+
+
+@njit(cache=True)
+def levels_from_dt(dt, idx, delta, top, level):
+    """level[i] = the largest k <= top with 2^k delta <= dt_i, at least 0, for i in ``idx``."""
+    for a in range(idx.shape[0]):
+        i = idx[a]
+        k = 0
+        while k < top and delta * 2.0 ** (k + 1) <= dt[i]:
+            k += 1
+        level[i] = k
+
+
+@njit(cache=True)
+def limit_by_neighbours(idx, level, nbr, nnb):
+    """Saitoh & Makino (2009): level_i <= level_j + 2 for every neighbour j, for i in ``idx``.
+
+    Sweeps until nothing changes (a level only falls, so it ends within top + 1 sweeps);
+    returns the sweeps made.
+    """
+    sweeps = 0
+    changed = True
+    while changed:
+        changed = False
+        sweeps += 1
+        for a in range(idx.shape[0]):
+            i = idx[a]
+            lo = level[i]
+            for k in range(nnb[i]):
+                lo = min(lo, level[nbr[i, k]] + 2)
+            if lo < level[i]:
+                level[i] = lo
+                changed = True
+    return sweeps
+
+
+@njit(cache=True)
+def align_levels(idx, level, tick):
+    """A step starting at ``tick`` may only be of a level whose ticks fall there (tick = m 2^k)."""
+    for a in range(idx.shape[0]):
+        i = idx[a]
+        while level[i] > 0 and tick % (1 << level[i]) != 0:
+            level[i] -= 1
+
+
+@njit(cache=True)
+def wake_neighbours(act, level, tick_start, tick_end, nbr, nnb, tick, delta, vel, acc, eint, deint, rho, divv,
+                    continuity):
+    """Cut the running steps of neighbours more than 4x longer than a new step (Durier & Dalla
+    Vecchia 2012); returns how many were cut.
+
+    The cut step ends at the first tick after ``tick`` of level (new + 2); its first half kick,
+    given for the old length, is corrected to the new one.
+    """
+    woken = 0
+    for a in range(act.shape[0]):
+        i = act[a]
+        cap = level[i] + 2
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            if tick_end[j] == tick or tick_start[j] == tick or level[j] <= cap:
+                continue
+            span = 1 << cap
+            end = (tick // span + 1) * span
+            old = tick_end[j] - tick_start[j]
+            if end >= tick_end[j]:
+                continue
+            dhalf = 0.5 * (end - tick_start[j] - old) * delta  # < 0: less of the first kick
+            for d in range(3):
+                vel[j, d] += dhalf * acc[j, d]
+            eint[j] += dhalf * deint[j]
+            if continuity:
+                rho[j] *= math.exp(-dhalf * divv[j])
+            tick_end[j] = end
+            level[j] = cap
+            woken += 1
+    return woken
+
+
+@njit(parallel=True, cache=True)
+def half_kick(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv, continuity):
+    """v += dt_i/2 a, eps += dt_i/2 deps/dt (and rho *= exp(-dt_i/2 div v)) for i in ``idx``."""
+    for a in prange(idx.shape[0]):
+        i = idx[a]
+        half = 0.5 * (tick_end[i] - tick_start[i]) * delta
+        for d in range(3):
+            vel[i, d] += half * acc[i, d]
+        eint[i] += half * deint[i]
+        if continuity:
+            rho[i] *= math.exp(-half * divv[i])
+
+
+@njit(parallel=True, cache=True)
+def half_kick_rotating(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv, continuity, omega):
+    """The closing half kick with the implicit Coriolis term (``engine.integrate.final_kick_rotating``)."""
+    for a in prange(idx.shape[0]):
+        i = idx[a]
+        dt = (tick_end[i] - tick_start[i]) * delta
+        half = 0.5 * dt
+        k = dt * omega
+        inv = 1.0 / (1.0 + k * k)
+        bx = vel[i, 0] + half * acc[i, 0]
+        by = vel[i, 1] + half * acc[i, 1]
+        vel[i, 0] = (bx + k * by) * inv
+        vel[i, 1] = (by - k * bx) * inv
+        vel[i, 2] += half * acc[i, 2]
+        eint[i] += half * deint[i]
+        if continuity:
+            rho[i] *= math.exp(-half * divv[i])
+
+
+@njit(cache=True)
+def add_coriolis_rows(idx, vel, omega, acc):
+    """acc_i += -2 Omega x v_i for i in ``idx`` (the explicit half of the trapezoidal rule)."""
+    for a in range(idx.shape[0]):
+        i = idx[a]
+        acc[i, 0] += 2.0 * omega * vel[i, 1]
+        acc[i, 1] -= 2.0 * omega * vel[i, 0]
+
+
+@njit(parallel=True, cache=True)
+def drift_and_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, divv, tick_start, tick_end, n, dt,
+                      tick, delta, continuity, periodic, box_lo, box, xsph, xsph_eps, xsph_dv):
+    """Every particle drifts by dt with its half-step velocity; then v*, eps* (and rho*) at ``tick``.
+
+    The prediction is the linear one of the global step, v* = v^1/2 + (t - t_mid) a about the
+    middle of each particle's own step: for a particle whose step ends now, v^1/2 + dt_i/2 a.
+    """
+    for i in prange(n):
+        lead = (tick - 0.5 * (tick_start[i] + tick_end[i])) * delta
+        for d in range(3):
+            drift = vel[i, d] + xsph_eps * xsph_dv[i, d] if xsph else vel[i, d]
+            x = pos[i, d] + dt * drift
+            if periodic and box[d] > 0.0:
+                x = box_lo[d] + (x - box_lo[d]) % box[d]
+            pos[i, d] = x
+            vpred[i, d] = vel[i, d] + lead * acc[i, d]
+        epred[i] = eint[i] + lead * deint[i]
+        if continuity:
+            rhopred[i] = rho[i] * math.exp(-lead * divv[i])
+
+
+class BlockCycle:
+    """Advance a ``Simulation`` by one cycle of individual steps (see the module docstring).
+
+    Counters (for record.json and the tests): ``evaluations`` (particles evaluated),
+    ``ticks`` (evaluation rounds), ``woken`` (steps cut by the wake-up rule).
+    """
+
+    def __init__(self, levels: int):
+        self.levels = int(levels)
+        self.evaluations = 0
+        self.ticks = 0
+        self.woken = 0
+        self.last_occupancy = np.zeros(self.levels + 1)
+
+    def advance(self, sim, cycle: float) -> int:
+        """Advance every particle by ``cycle``; returns the particles evaluated."""
+        p, ph, sc = sim.p, sim.physics, sim.scheme
+        n = p.n
+        top = TICK_BITS
+        last = 1 << top
+        delta = cycle / last
+        omega = sim.binary.omega if sim.binary is not None else 0.0
+        if not sc.grid_valid:
+            # Particles were injected or removed since the last evaluation: the limiter needs
+            # lists of the present particles (the first evaluation then reuses this one).
+            sc.neighbours.update(p.pos, p.h, n, p.permute)
+        every = np.arange(n)
+        # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.
+        levels_from_dt(sim.particle_dt(), every, delta, top, p.level)
+        limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb)
+        p.tick_start[:n] = 0
+        p.tick_end[:n] = 1 << p.level[:n]
+        # Occupancy of the levels in use, counted from the cycle's own (top) level down.
+        self.last_occupancy = np.bincount(top - p.level[:n], minlength=self.levels + 1) / max(n, 1)
+        if omega:
+            add_coriolis_rows(every, p.vel, omega, p.acc)
+        half_kick(every, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
+                  ph.continuity)
+        evaluated = 0
+        tick = 0
+        while tick < last:
+            nxt = int(p.tick_end[:n].min())
+            drift_and_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
+                              p.tick_start, p.tick_end, n, (nxt - tick) * delta, nxt, delta, ph.continuity,
+                              ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
+            tick = nxt
+            evaluated += sc.derivatives(p, tick=tick)  # may reorder the particles: indices after it
+            self.ticks += 1
+            act = np.flatnonzero(p.tick_end[:n] == tick)
+            if omega:
+                half_kick_rotating(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho,
+                                   p.divv, ph.continuity, omega)
+            else:
+                half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
+                          ph.continuity)
+            if tick == last:
+                break
+            dt = sim.particle_dt()
+            shortest = dt[act].min() if act.size else np.inf
+            if shortest < max(ph.dt_min, delta):
+                i = act[np.argmin(dt[act])]
+                raise HealthError(f"time step {shortest:.3g} of particle id {int(p.ids[i])} below "
+                                  f"{'time.dt_min' if shortest < ph.dt_min else 'the cycle resolution'} = "
+                                  f"{max(ph.dt_min, delta):.3g} at t = {sim.t + tick * delta:.6g} "
+                                  "(block steps)", particle_id=int(p.ids[i]), step=sim.step_count, quantity="dt")
+            levels_from_dt(dt, act, delta, top, p.level)
+            align_levels(act, p.level, tick)
+            nbr, nnb = sc.neighbours.nbr, sc.neighbours.nnb
+            limit_by_neighbours(act, p.level, nbr, nnb)
+            self.woken += wake_neighbours(act, p.level, p.tick_start, p.tick_end, nbr, nnb, tick, delta, p.vel,
+                                          p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity)
+            p.tick_start[act] = tick
+            p.tick_end[act] = tick + (1 << p.level[act])
+            if omega:
+                add_coriolis_rows(act, p.vel, omega, p.acc)
+            half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
+                      ph.continuity)
+        self.evaluations += evaluated
+        return evaluated
