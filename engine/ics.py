@@ -45,6 +45,11 @@ IC_SCHEMAS = {
         "h_factor": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.2, "description": "h / spacing."},
         "eint": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-8,
                  "description": "Specific thermal energy (nearly pressure-free)."},
+        "sampling": {"enum": ["grid", "equal_mass"], "default": "grid",
+                     "description": "grid: rings `spacing` apart, particles `spacing` apart on them, masses "
+                                    "m = Sigma x area (unequal); equal_mass: equal masses m = Sigma_peak spacing^2, "
+                                    "rings and particles sqrt(m / Sigma(R)) apart, h = h_factor x that local "
+                                    "spacing (for adaptive: asph)."},
         "mass_floor": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 1.0, "default": 1.0e-3,
                        "description": "Drop particles lighter than this fraction of the heaviest: very light "
                                       "tracers among heavy neighbours are pushed around and cooled violently."},
@@ -219,6 +224,8 @@ def keplerian_ring(ic: dict, dim: int, gamma: float) -> dict:
     if dim != 2:
         raise ValueError(f"initial_conditions.type keplerian_ring is 2D only (dimension: {dim})")
     d = ic["spacing"]
+    if ic["sampling"] == "equal_mass":
+        return _keplerian_ring_equal_mass(ic, gamma)
     radii = np.arange(ic["r_min"] + 0.5 * d, ic["r_max"], d)
     pos, vel, mass = [], [], []
     for r in radii:
@@ -238,6 +245,67 @@ def keplerian_ring(ic: dict, dim: int, gamma: float) -> dict:
     rho = mass[keep] / d**2  # the 2D density is the surface density
     return {"pos": pos[keep], "vel": vel[keep], "mass": mass[keep], "h": np.full(n, ic["h_factor"] * d),
             "rho": rho, "eint": np.full(n, ic["eint"])}
+
+
+def _ring_v_phi(ic: dict, r: float, gamma: float) -> float:
+    """Keplerian plus the pressure support of the ring at constant eps: v^2 = M/R + R (gamma - 1) eps dln Sigma/dR."""
+    from analysis.exact.lbp import surface_density
+
+    dr = 1e-5 * r
+    dlns = (math.log(surface_density(r + dr, ic["tau0"], 1.0, ic["r0"]))
+            - math.log(surface_density(r - dr, ic["tau0"], 1.0, ic["r0"]))) / (2 * dr)
+    return math.sqrt(max(ic["central_mass"] / r + r * (gamma - 1.0) * ic["eint"] * dlns, 0.0))
+
+
+def _keplerian_ring_equal_mass(ic: dict, gamma: float) -> dict:
+    """Equal-mass rings: annuli of width s(R) = sqrt(m / Sigma(R)) holding round(annulus mass / m) particles.
+
+    m = Sigma_peak spacing^2, so the peak is sampled at ``spacing`` and the wings more sparsely, down to
+    Sigma = mass_floor x peak. Each ring sits at its annulus's mass-weighted radius with the annulus's
+    mass shared equally (masses equal to within the rounding of the particle count, a few per cent at the
+    sparsest rings); h = h_factor s(R), rho = Sigma(R).
+    """
+    from scipy.integrate import quad
+
+    from analysis.exact.lbp import radial_velocity, surface_density
+
+    tau0, r0, nu = ic["tau0"], ic["r0"], ic["nu"]
+
+    def sigma(r):
+        return ic["ring_mass"] * surface_density(r, tau0, 1.0, r0)
+
+    grid = np.linspace(ic["r_min"], ic["r_max"], 20001)
+    sig = sigma(grid)
+    peak = sig.max()
+    inside = grid[sig >= ic["mass_floor"] * peak]
+    lo, hi = inside[0], inside[-1]
+    m_target = peak * ic["spacing"] ** 2
+    pos, vel, mass, hs, rhos = [], [], [], [], []
+    a = lo
+    while a < hi:
+        width = math.sqrt(m_target / sigma(a))
+        width = math.sqrt(m_target / sigma(min(a + 0.5 * width, hi)))  # centred estimate
+        b = min(a + width, hi)
+        if hi - b < 0.5 * width:  # no sliver at the outer edge
+            b = hi
+        m_ring = quad(lambda r: 2 * math.pi * r * sigma(r), a, b)[0]
+        r = quad(lambda r: 2 * math.pi * r * r * sigma(r), a, b)[0] / m_ring
+        k = max(int(round(m_ring / m_target)), 1)
+        phi = (np.arange(k) + 0.5 * (len(pos) % 2)) * 2 * math.pi / k
+        v_phi = _ring_v_phi(ic, r, gamma)
+        v_r = float(radial_velocity(r, tau0, nu, r0))
+        c, s_ = np.cos(phi), np.sin(phi)
+        pos.append(np.column_stack([r * c, r * s_, np.zeros(k)]))
+        vel.append(np.column_stack([v_r * c - v_phi * s_, v_r * s_ + v_phi * c, np.zeros(k)]))
+        mass.append(np.full(k, m_ring / k))
+        local = math.sqrt(m_ring / k / sigma(r))
+        hs.append(np.full(k, ic["h_factor"] * local))
+        rhos.append(np.full(k, sigma(r)))
+        a = b
+    pos, vel, mass = np.concatenate(pos), np.concatenate(vel), np.concatenate(mass)
+    n = mass.size
+    return {"pos": pos, "vel": vel, "mass": mass, "h": np.concatenate(hs), "rho": np.concatenate(rhos),
+            "eint": np.full(n, ic["eint"])}
 
 
 def empty(ic: dict, dim: int, gamma: float) -> dict:
