@@ -94,7 +94,8 @@ problems:
     inverse: true                  # spacing = 1 / resolution
     h_factor: 1.2
     metrics: [L1_sigma]
-    set: {physics.density: auto}
+    # The study's constant-h choices need the scene's grid sampling (equal masses take ASPH h).
+    set: {physics.density: auto, initial_conditions.sampling: grid}
 
 # Table A.1 (paper App. A.2): E = 1 - sum_j W(|x_j|) dx over the kernel's support (Werf: 4h).
 table_a1_spacings: [0.2, 0.1, 0.05]

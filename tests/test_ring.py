@@ -1,9 +1,12 @@
-"""The viscous Keplerian ring against Lynden-Bell & Pringle (SPEC §9, issue: physics options).
+"""The viscous Keplerian ring against Lynden-Bell & Pringle (SPEC §9, issue 5).
 
-Measured at spacing 0.01 (29 383 particles, 4 s): L1(Sigma)/M = 0.15 at tau = 0.016 and 0.30
-at tau = 0.064 — the 10 % target is not met yet: the ring first spreads ~10 % too fast, then its
-second moment stalls from tau ~ 0.04 (docs/physics.md). The test pins what holds now, so a
-regression shows, and the analytic solution itself is checked exactly.
+experiments/scenes/ring.yaml: 2D, point mass, nu = 2.5e-4, equal-mass particles with ASPH h,
+nearly isothermal gas (gamma = 1 + 1e-4, c_s^2 = 2e-4), started from the LBP profile at
+tau = 0.008. Measured at spacing 0.014 (5064 particles, ~45 s on a shared core; the numbers of
+benchmarks/ring_diag.py): L1(Sigma)/M = 0.055 at tau = 0.016 and 0.068 at tau = 0.064, second
+moment 1.02 and 0.87 of the exact one. Sigma is each particle's mass spread over its own radial
+size sqrt(m/rho): a plain histogram aliases the rings of particles against the bins (0.20 at
+tau = 0.016 for the same run). docs/physics.md has the causes of the former 0.15 / 0.30.
 """
 import numpy as np
 import pytest
@@ -15,6 +18,10 @@ from engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 
+EDGES = np.linspace(0.3, 1.9, 41)
+CENTRES = 0.5 * (EDGES[1:] + EDGES[:-1])
+NU = 2.5e-4
+
 
 @pytest.mark.parametrize("tau", [0.004, 0.016, 0.064])
 def test_lbp_solution_conserves_mass_and_spreads(tau):
@@ -24,30 +31,40 @@ def test_lbp_solution_conserves_mass_and_spreads(tau):
     assert radial_velocity(0.7, tau, 1e-3) < 0 < radial_velocity(1.5, tau, 1e-3)
 
 
+def _sigma(r, m, w):
+    """Sigma in EDGES' bins, each particle's mass spread evenly over [r - w/2, r + w/2]."""
+    lo, hi = r - 0.5 * w, r + 0.5 * w
+    frac = np.clip(np.minimum(hi[:, None], EDGES[None, 1:]) - np.maximum(lo[:, None], EDGES[None, :-1]), 0, None)
+    return (m[:, None] * frac / w[:, None]).sum(0) / (2 * np.pi * CENTRES * np.diff(EDGES))
+
+
 def _profile(path):
     snap = read_snapshot(path)
     f = snap["fields"]
-    tau = 0.008 + 12e-3 * snap["header"]["Time"]
+    tau = 0.008 + 12 * NU * snap["header"]["Time"]
     r = np.hypot(f["Coordinates"][:, 0], f["Coordinates"][:, 1])
     m = f["Masses"]
-    edges = np.linspace(0.3, 1.9, 41)
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    sigma = np.histogram(r, edges, weights=m)[0] / (2 * np.pi * centres * np.diff(edges))
-    exact = 1e-3 * surface_density(centres, tau)
+    sigma = _sigma(r, m, np.sqrt(m / f["Density"]))
+    exact = 1e-3 * surface_density(CENTRES, tau)
     return tau, float(np.sum(np.abs(sigma - exact)) / np.sum(exact)), float(np.sum(m * (r - 1) ** 2) / m.sum()), m.sum()
 
 
-def test_ring_spreads_towards_the_lbp_profile(tmp_path):
-    run = run_scene(SCENES / "ring.yaml", tmp_path, overrides=[("initial_conditions.spacing", 0.01),
-                                                               ("time.t_end", 2.0)])
+def _moment(tau):
+    return quad(lambda x: 2 * np.pi * x * surface_density(x, tau) * (x - 1) ** 2, 0.05, 3.0, limit=400)[0]
+
+
+def test_ring_spreads_as_lynden_bell_pringle(tmp_path):
+    run = run_scene(SCENES / "ring.yaml", tmp_path)
     assert run["status"] == "completed"
     rows = [_profile(p) for p in list_snapshots(tmp_path)]
-    taus, l1, var, mass = zip(*rows)
-    assert l1[0] < 0.03                              # the sampled start is the exact profile
-    k016 = int(np.argmin(np.abs(np.array(taus) - 0.016)))
-    assert l1[k016] < 0.2                            # measured 0.15
-    assert all(b > a for a, b in zip(var, var[1:]))  # it spreads
-    assert var[k016] == pytest.approx(quad(lambda x: 2 * np.pi * x * surface_density(x, 0.016) * (x - 1) ** 2,
-                                           0.3, 2.5)[0], rel=0.15)
-    assert np.allclose(mass, mass[0], rtol=1e-14)    # no particle lost
+    taus, l1, var, mass = map(np.array, zip(*rows))
+    assert l1[0] < 0.03                                  # the sampled start (measured 0.018)
+    k016 = int(np.argmin(np.abs(taus - 0.016)))
+    assert taus[k016] == pytest.approx(0.016) and taus[-1] == pytest.approx(0.064)
+    assert l1[k016] < 0.10                               # measured 0.055
+    assert l1[-1] < 0.10                                 # measured 0.068
+    assert np.all(np.diff(var) > 0)                      # it spreads
+    assert var[k016] == pytest.approx(_moment(0.016), rel=0.05)   # measured +1.9 %
+    assert var[-1] == pytest.approx(_moment(0.064), rel=0.2)      # measured -13 % (the wings are sparse)
+    assert np.allclose(mass, mass[0], rtol=1e-14)        # no particle lost
     assert run["health"]["min_internal_energy"] > 0
