@@ -95,7 +95,7 @@ problems:
     h_factor: 1.2
     metrics: [L1_sigma]
     # The study's constant-h choices need the scene's grid sampling (equal masses take ASPH h).
-    set: {physics.density: auto, initial_conditions.sampling: grid}
+    set: {physics.density: auto, initial_conditions.sampling: grid, initial_conditions.mass_floor: 1.0e-3}
 
 # Table A.1 (paper App. A.2): E = 1 - sum_j W(|x_j|) dx over the kernel's support (Werf: 4h).
 table_a1_spacings: [0.2, 0.1, 0.05]
