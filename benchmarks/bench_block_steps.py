@@ -1,0 +1,81 @@
+"""Individual (block) time steps against the global step on a grid case: cost and accuracy side by side.
+
+Runs one case of the grid (default: the quick W3 binary, gamma = 1.1, constant h) to its end once
+with the global step and once per ``--configs`` entry ``L:s`` (``time.block_levels`` = L, Courant
+and force factors scaled by s; L = 0 is the global step). Reported per run: the loop's wall time
+and particle-steps (evaluations: the work measure that machine noise does not touch), the energy
+budget error of record.json, and the disc at t_end (particles, radius, angular thickness, median
+neighbours: analysis.reduce.disc_diagnostics), with ratios to the first configuration. Runs are
+sequential, so wall-time ratios carry the machine's noise; particle-step ratios do not.
+
+    python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid] [--profile quick]
+        [--configs 0:1 3:1 3:0.5 2:0.5] [--t-end T]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+
+def run_config(case, profile, levels, scale, t_end, out):
+    from analysis.reduce import binary_of_config, disc_diagnostics
+    from engine import scene as scene_mod
+    from engine.grid import Grid
+    from engine.run import Run
+    from engine.snapshots import list_snapshots, read_snapshot
+
+    scene = scene_mod.load_yaml(Grid.load(ROOT / "experiments" / "grid.yaml").scene_yaml(case, profile))
+    if t_end is not None:
+        scene["time"]["t_end"] = t_end
+    if levels:
+        scene["time"]["block_levels"] = levels
+    scene["time"]["c_cfl"] = scene["time"].get("c_cfl", 0.3) * scale
+    scene["time"]["c_force"] = scene["time"].get("c_force", 0.25) * scale
+    scene = scene_mod.validate(scene)
+    start = time.perf_counter()
+    record = Run(scene, out).execute()
+    wall = time.perf_counter() - start
+    snap = read_snapshot(list_snapshots(out)[-1])
+    f = snap["fields"]
+    disc = disc_diagnostics(f["Coordinates"], f["Velocities"], f["Density"], f["InternalEnergy"],
+                            f["NeighbourCount"], f["Masses"], binary_of_config(record["config"]))
+    return {"status": record["status"], "wall_s": wall - record.get("compile_s", 0.0),
+            "particle_steps": record["particle_steps"], "steps": record["steps"],
+            "energy_error": record["health"]["energy_error"], **disc}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--case", default="cubic-const-av-g1.1-inviscid")
+    ap.add_argument("--profile", default="quick")
+    ap.add_argument("--configs", nargs="+", default=["0:1", "3:1", "3:0.5", "2:0.5"],
+                    help="L:s, block levels and time-step factor scale (0:1 is the global step as configured)")
+    ap.add_argument("--t-end", type=float, default=None, help="stop here instead of the case's t_end")
+    args = ap.parse_args(argv)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, spec in enumerate(args.configs):
+            levels, scale = spec.split(":")
+            row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k))
+            rows.append((spec, row))
+            print(f"{spec}: {row}", flush=True)
+    base = rows[0][1]
+    print(f"\n{args.case} at {args.profile}" + (f", t_end = {args.t_end}" if args.t_end else ""))
+    print("| L:s | wall s (loop) | particle-steps | vs first | energy error | disc N | radius | thickness | "
+          "median neighbours |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for spec, r in rows:
+        print(f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
+              f"{r['particle_steps'] / base['particle_steps']:.2f} | {r['energy_error']:.2g} | {r['disc_n']:.0f} | "
+              f"{r['disc_radius']:.3f} | {r['disc_thickness']:.3f} | {r['nn_median']:.0f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,137 @@
+"""Individual (block) time steps (engine/blocksteps.py) against the global step and exact answers."""
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from analysis.verification import sedov_shock, sod_errors
+from engine import blocksteps as bs
+from engine import scene as scene_mod
+from engine.run import particles_from_scene, physics_from_scene, run_scene
+from engine.scene import SceneError
+from engine.simulation import Simulation
+from engine.snapshots import list_snapshots
+
+from conftest import SCENES
+
+
+def _sod_simulation(levels):
+    # A weak tube (p 1 | 0.9, equal densities): every particle's limit stays within 2x of the shortest.
+    scene = scene_mod.load_scene(SCENES / "sod.yaml", [("initial_conditions.n_per_length", 200),
+                                                       ("initial_conditions.right", {"rho": 1.0, "p": 0.9, "v": 0.0})])
+    physics = dataclasses.replace(physics_from_scene(scene), block_levels=levels)
+    return Simulation(physics, particles_from_scene(scene, physics))
+
+
+def test_a_cycle_whose_particles_share_one_level_is_the_global_step_bit_for_bit():
+    """With L = 1 and every particle's limit within 2x of the shortest, all take the cycle's shortest
+    level: the cycle is then two global steps of half the cycle, exactly (the tick arithmetic is
+    powers of two). (Later cycles differ once a limit falls below half a cycle mid-cycle: that
+    particle halves its step where the global run keeps the step it was given.)"""
+    glob, block = _sod_simulation(0), _sod_simulation(1)
+    cycle = block.next_dt()
+    assert cycle == 2 * glob.next_dt()
+    block.step(cycle)
+    glob.step(cycle / 2)
+    glob.step(cycle / 2)
+    assert block.blocks.last_occupancy[1] == 1.0  # everyone one level below the cycle
+    assert block.particle_steps == glob.particle_steps == 2 * glob.p.n
+    for name in ("pos", "vel", "eint", "rho", "acc", "deint"):
+        assert np.array_equal(getattr(glob.p, name)[: glob.p.n], getattr(block.p, name)[: block.p.n]), name
+
+
+def test_limiter_keeps_neighbours_within_four_times():
+    # A chain 0-1-2-3-4: particle 0 needs the shortest step, the others could take 2^6 of it.
+    n = 5
+    nbr = np.zeros((n, 2), dtype=np.int32)
+    nnb = np.zeros(n, dtype=np.int32)
+    for i in range(n):
+        row = [j for j in (i - 1, i + 1) if 0 <= j < n]
+        nbr[i, : len(row)] = row
+        nnb[i] = len(row)
+    level = np.array([0, 6, 6, 6, 6], dtype=np.int64)
+    bs.limit_by_neighbours(np.arange(n), level, nbr, nnb)
+    assert level.tolist() == [0, 2, 4, 6, 6]
+
+
+def test_wake_up_cuts_a_long_step_and_corrects_its_first_kick():
+    """Particle 1 (level 5: ticks 0-32) is woken at tick 3 by particle 0 taking level 0: its step
+    must end at tick 4 (the first tick of level 0 + 2 after 3), and its first half kick, given for
+    32 ticks, becomes one for 4: v -= (32 - 4)/2 delta a."""
+    nbr = np.array([[1], [0]], dtype=np.int32)
+    nnb = np.array([1, 1], dtype=np.int32)
+    level = np.array([0, 5], dtype=np.int64)
+    start = np.array([3, 0], dtype=np.int64)
+    end = np.array([3, 32], dtype=np.int64)
+    delta = 0.01
+    vel = np.zeros((2, 3))
+    acc = np.array([[0.0, 0.0, 0.0], [2.0, -1.0, 0.5]])
+    vel[1] = 16 * delta * acc[1]  # the first half kick of the 32-tick step
+    eint = np.array([1.0, 1.0 + 16 * delta * 0.3])
+    deint = np.array([0.0, 0.3])
+    rho = np.ones(2)
+    divv = np.array([0.0, 0.2])
+    woken = bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint, rho,
+                               divv, True)
+    assert woken == 1 and end[1] == 4 and level[1] == 2
+    assert np.allclose(vel[1], 2 * delta * acc[1], rtol=0, atol=1e-15)  # half of 4 ticks
+    assert eint[1] == pytest.approx(1.0 + 2 * delta * 0.3, abs=1e-15)
+    assert rho[1] == pytest.approx(math.exp(14 * delta * 0.2))  # continuity: exp(-dhalf div v), dhalf < 0
+    # a neighbour already within 4x is left alone
+    assert bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint,
+                              rho, divv, True) == 0
+
+
+@pytest.mark.parametrize("levels", [3])
+def test_sod_with_block_steps_matches_the_global_step(tmp_path, levels):
+    """Sod at 400 particles/unit, t = 0.2: the density L1 error against the exact solution is the global
+    step's within 10 % (measured at L = 3: 0.00571 against 0.00587), and the energy budget holds to
+    1e-3 (measured 1.1e-4; global 4.6e-4). Sod's limits are alike everywhere, so the work saved is
+    small (151 550 particle-steps against 159 200)."""
+    runs = {}
+    for label, over in (("global", []), ("block", [("time.block_levels", levels)])):
+        record = run_scene(SCENES / "sod.yaml", tmp_path / label, overrides=over)
+        assert record["status"] == "completed"
+        runs[label] = (record, sod_errors(list_snapshots(tmp_path / label)[-1]))
+    (rg, eg), (rb, eb) = runs["global"], runs["block"]
+    assert eb["finite"] and eb["min_eint"] > 0
+    assert eb["L1_rho"] == pytest.approx(eg["L1_rho"], rel=0.10)
+    assert rb["health"]["energy_error"] < 1e-3
+    assert rb["steps"] < rg["steps"] / 4  # cycles of 8 shortest steps
+
+
+def test_sedov_blast_with_block_steps_saves_work_and_keeps_the_shock(tmp_path):
+    """Sedov at 16^3: the cold gas outside the blast steps up to 16x longer. Measured at L = 4: the
+    shock radius equals the global step's (0.3696 both), energy to 2.2e-4, particle-steps 0.25 of the
+    global step's. Bounds: radius within 1 % (a tenth of the 10 % the coarse grid's shock is off
+    the similarity solution), energy 1e-3, work below 0.4."""
+    over = [("initial_conditions.n_side", 16)]
+    glob = run_scene(SCENES / "sedov.yaml", tmp_path / "g", overrides=over)
+    block = run_scene(SCENES / "sedov.yaml", tmp_path / "b", overrides=over + [("time.block_levels", 4)])
+    sg, sb = (sedov_shock(list_snapshots(tmp_path / d)[-1]) for d in ("g", "b"))
+    assert block["status"] == "completed"
+    assert sb["r_shock"] == pytest.approx(sg["r_shock"], rel=0.01)
+    assert abs(sb["energy"] - 1.0) < 1e-3 and block["health"]["energy_error"] < 1e-3
+    assert block["particle_steps"] < 0.4 * glob["particle_steps"]
+    assert block["health"]["min_internal_energy"] > 0
+
+
+def test_binary_with_block_steps_keeps_its_budget(tmp_path):
+    """The smoke binary (injection at L1, removal at R_in and R_out) with L = 3 to t = 3: it runs to its
+    end and its energy budget error stays below 2.5 % (measured 0.25 %, against 0.011 % for the global
+    step, which over-resolves most particles, docs/design.md), with a sixth of the work (measured
+    315 493 particle-steps against 2 014 194)."""
+    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 3.0), ("time.block_levels", 3)]
+    record = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=over)
+    assert record["status"] == "completed", record["error"]
+    h = record["health"]
+    assert h["energy_error"] < 0.025
+    assert h["min_internal_energy"] > 0
+    assert record["particle_steps"] < 0.3 * 2_014_194
+
+
+@pytest.mark.parametrize("key, value", [("physics.dissipation", "eos_damping"), ("physics.dissipation", "av_mm")])
+def test_block_steps_refuse_what_they_do_not_advance(tmp_path, key, value):
+    with pytest.raises((SceneError, ValueError), match=r"block_levels"):
+        run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("time.block_levels", 2), (key, value)])
