@@ -122,6 +122,9 @@ SCENE_RUNS = {
     "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01)], 4.0),
     "binary_asph": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
                                   ("physics.adaptive", "asph")], 2.5),
+    # block steps evaluate a subset per tick on lists updated at every tick: still history-free
+    "binary_block_steps": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
+                                         ("time.block_levels", 3)], 4.0),
 }
 
 
