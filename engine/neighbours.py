@@ -52,6 +52,13 @@ SORT_DISORDER = 0.25
 MIN_LIFETIME = 3.0
 #: Relative head-room of the reuse test over floating-point error in the displacements.
 REUSE_SLACK = 1e-6
+#: Partial refresh (``NeighbourList._refresh_rows``): once the global test fails, only the rows
+#: that the per-row test cannot clear are searched afresh; the whole list is rebuilt when more
+#: than this fraction of the rows is stale.
+MAX_STALE = 0.05
+#: Whether lists are refreshed row by row before being rebuilt (False: rebuilt as soon as the
+#: fastest particle has used the skin; the benchmarks compare both).
+PARTIAL_REFRESH = True
 
 
 class NeighbourGrid:
@@ -497,6 +504,144 @@ def skin_used(pos, h, pos0, h0, n, support, periodic, box):
     return used
 
 
+@njit(parallel=True, cache=True)
+def particle_excess(pos, h, pos0, h0, n, support, limit, periodic, box, u):
+    """u_k = e_k - (limit/2) h0_k for every particle (e_k as in ``skin_used``); returns max u.
+
+    A pair (i, j) missing from a list built with a skin s can be within the support only when
+    e_i + e_j >= s h0_ij = (s/2)(h0_i + h0_j), i.e. u_i + u_j >= 0 with ``limit`` = s (less a
+    slack): ``skin_used`` < s is the case where that holds for the largest u with itself.
+    """
+    half_support = 0.5 * support
+    ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
+    iby = 1.0 / box[1] if box[1] > 0.0 else 0.0
+    ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
+    half_limit = 0.5 * limit
+    top = -np.inf
+    for i in prange(n):
+        dx = pos[i, 0] - pos0[i, 0]
+        dy = pos[i, 1] - pos0[i, 1]
+        dz = pos[i, 2] - pos0[i, 2]
+        if periodic:
+            dx -= box[0] * math.floor(dx * ibx + 0.5)
+            dy -= box[1] * math.floor(dy * iby + 0.5)
+            dz -= box[2] * math.floor(dz * ibz + 0.5)
+        grow = max(h[i] - h0[i], 0.0)
+        v = math.sqrt(dx * dx + dy * dy + dz * dz) + half_support * grow - half_limit * h0[i]
+        u[i] = v
+        top = max(top, v)
+    return top
+
+
+@njit(cache=True, inline="always")
+def _axis_cells(c, nc, periodic):
+    """The distinct cells within one of c along an axis: (first, count); cell k is (first + k) % nc."""
+    if periodic:
+        if nc <= 3:
+            return 0, nc
+        return c - 1 + nc, 3
+    first = max(c - 1, 0)
+    return first, min(c + 1, nc - 1) - first + 1
+
+
+@njit(cache=True)
+def stale_rows(u, n, cell_of, ncell, periodic, cell_max, near_max, stale):
+    """Mark row i stale when u_i + max u over the cells within one of i's cell is not below 0.
+
+    Cells are those of ``bin_particles`` at the current positions, at least support * max(h)
+    wide: every particle that can be i's neighbour now lies within one cell of i's, so a row
+    that passes holds all of i's neighbours (``particle_excess``). Stale marks are kept (a
+    stale row's candidates have been replaced by an exact row). Returns the number of stale rows.
+    """
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    ntot = nx * ny * nz
+    for c in range(ntot):
+        cell_max[c] = -np.inf
+    for i in range(n):
+        c = cell_of[i]
+        cell_max[c] = max(cell_max[c], u[i])
+    for cx in range(nx):
+        fx, kx = _axis_cells(cx, nx, periodic)
+        for cy in range(ny):
+            fy, ky = _axis_cells(cy, ny, periodic)
+            for cz in range(nz):
+                fz, kz = _axis_cells(cz, nz, periodic)
+                m = -np.inf
+                for a in range(kx):
+                    gx = (fx + a) % nx
+                    for b in range(ky):
+                        gy = (fy + b) % ny
+                        for d in range(kz):
+                            m = max(m, cell_max[(gx * ny + gy) * nz + (fz + d) % nz])
+                near_max[(cx * ny + cy) * nz + cz] = m
+    count = 0
+    for i in range(n):
+        if not stale[i] and u[i] + near_max[cell_of[i]] >= 0.0:
+            stale[i] = True
+        count += stale[i]
+    return count
+
+
+@njit(parallel=True, cache=True)
+def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell, cell_start, order, cand, ncand):
+    """Rows ``rows[:nrows]`` of ``cand`` searched afresh: every j with |r_ij| < support h_ij, ascending.
+
+    The pair test is ``filter_neighbours``'s (so the row is what the filter of a fresh list
+    gives); the cells are ``bin_particles``'s at the current positions, at least support * max(h)
+    wide. Returns the longest row (a row longer than ``cand``'s stride is not written whole:
+    the caller then rebuilds the list).
+    """
+    half_support = 0.5 * support
+    ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
+    iby = 1.0 / box[1] if box[1] > 0.0 else 0.0
+    ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    inv = 1.0 / cell_size
+    cap = cand.shape[1]
+    largest = 0
+    for r in prange(nrows):
+        i = rows[r]
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hi = h[i]
+        cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
+        cy = min(max(int((yi - lo[1]) * inv), 0), ny - 1)
+        cz = min(max(int((zi - lo[2]) * inv), 0), nz - 1)
+        fx, kx = _axis_cells(cx, nx, periodic)
+        fy, ky = _axis_cells(cy, ny, periodic)
+        fz, kz = _axis_cells(cz, nz, periodic)
+        count = 0
+        for a in range(kx):
+            gx = (fx + a) % nx
+            for b in range(ky):
+                gy = (fy + b) % ny
+                for d in range(kz):
+                    c = (gx * ny + gy) * nz + (fz + d) % nz
+                    for t in range(cell_start[c], cell_start[c + 1]):
+                        j = order[t]
+                        if j == i:
+                            continue
+                        dx = xi - pos[j, 0]
+                        dy = yi - pos[j, 1]
+                        dz = zi - pos[j, 2]
+                        if periodic:
+                            dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
+                            dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
+                            dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
+                        rmax = half_support * (hi + h[j])
+                        if dx * dx + dy * dy + dz * dz < rmax * rmax:
+                            if count < cap:
+                                # insertion into the ascending row
+                                k = count
+                                while k > 0 and cand[i, k - 1] > j:
+                                    cand[i, k] = cand[i, k - 1]
+                                    k -= 1
+                                cand[i, k] = j
+                            count += 1
+        ncand[i] = min(count, cap)
+        largest = max(largest, count)
+    return largest
+
+
 @njit(cache=True)
 def brute_force_pairs(pos, h, n, support, periodic, box):
     """All ordered pairs (i, j), i != j, with |r_ij| < support h_ij, by testing every pair.
@@ -577,6 +722,13 @@ class NeighbourList:
         self.rebuilds = 0
         self.sorts = 0
         self.evaluations = 0
+        self.partial = PARTIAL_REFRESH
+        self._served = 0              # evaluations served by the last skin list that expired
+        self._nstale = 0              # rows whose candidates were replaced by an exact row
+        self.refreshes = 0            # evaluations that searched stale rows instead of rebuilding
+        self.refreshed_rows = 0       # rows searched by them, in all
+        self._cell_max = np.zeros(27)
+        self._near_max = np.zeros(27)
 
     def ensure_capacity(self, capacity):
         if capacity > self._capacity:
@@ -591,6 +743,8 @@ class NeighbourList:
             self.pos0 = np.zeros((capacity, 3))
             self.h0 = np.zeros(capacity)
             self._ssoa = np.zeros((4, capacity))
+            self._u = np.zeros(capacity)
+            self.stale = np.zeros(capacity, dtype=np.bool_)
             self._capacity = capacity
             self._have_list = False
 
@@ -663,10 +817,49 @@ class NeighbourList:
             return False
         used = skin_used(pos, h, self.pos0, self.h0, n, self.support, self.periodic, self.box)
         self._rate = used / self.uses
-        if self.margin > 0.0 and used < self.margin * (1.0 - REUSE_SLACK):
+        if self.margin > 0.0 and used < self.margin * (1.0 - REUSE_SLACK) and self._nstale == 0:
+            self.uses += 1
+            return True
+        if self.margin > 0.0 and self.partial and self._refresh_rows(pos, h, n):
             self.uses += 1
             return True
         return False
+
+    def _refresh_rows(self, pos, h, n):
+        """Keep the list by searching afresh only the rows that the per-row test cannot clear.
+
+        Row i still holds every neighbour when u_i + u_j < 0 for every j that can be i's
+        neighbour now (``particle_excess``): those j lie within one cell of i's on a grid of
+        support * max(h) at the current positions, so the test takes the largest u over those
+        cells (``stale_rows``), not over the whole set: one fast particle spoils the rows around
+        it, not the list. A row that fails is replaced by its exact row at this evaluation
+        (``exact_rows``, ascending, the filter's pair test) and searched afresh at every
+        evaluation until the next rebuild. Returns False (rebuild) when more than ``MAX_STALE``
+        of the rows are stale or a row does not fit the stride.
+        """
+        limit = self.margin * (1.0 - REUSE_SLACK)
+        particle_excess(pos, h, self.pos0, self.h0, n, self.support, limit, self.periodic, self.box, self._u)
+        hmax = float(h[:n].max())
+        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
+        ncells = int(np.prod(g.ncell))
+        if self._list_start.shape[0] < ncells + 1:
+            self._list_start = np.zeros(ncells + 1, dtype=np.int64)
+        if self._cell_max.shape[0] < ncells:
+            self._cell_max = np.zeros(ncells)
+            self._near_max = np.zeros(ncells)
+        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        nstale = stale_rows(self._u, n, self.cell_of, g.ncell, g.periodic, self._cell_max, self._near_max, self.stale)
+        if nstale > MAX_STALE * n:
+            return False
+        rows = np.flatnonzero(self.stale[:n])
+        largest = exact_rows(pos, h, rows, rows.shape[0], self.support, g.periodic, g.box, g.lo, g.cell_size,
+                             g.ncell, self._list_start, self.order, self.cand, self.ncand)
+        if largest >= self.cand.shape[1]:
+            return False  # the rebuild grows the stride
+        self._nstale = nstale
+        self.refreshes += 1
+        self.refreshed_rows += nstale
+        return True
 
     def _choose_margin(self, hmax):
         """The skin for a new list: 0 when it would not last ``MIN_LIFETIME`` evaluations.
@@ -680,11 +873,17 @@ class NeighbourList:
         if self.periodic and np.min(self.box[: self.dim]) < 2.0 * (self.support + self.skin) * hmax:
             return 0.0
         life = self.skin / self._rate if self._rate > 0.0 else math.inf
+        if self.partial:
+            # The fastest particle's rate underestimates a list refreshed row by row: use what the
+            # last one served.
+            life = max(life, self._served)
         interval = max(self._interval, self._since_invalidation)
         return self.skin if min(life, interval) >= MIN_LIFETIME else 0.0
 
     def _build(self, pos, h, n, hmax):
         """Gather (support + margin) half lists, then complete them into ascending rows."""
+        if self._have_list and self.margin > 0.0:
+            self._served = self.uses  # the evaluations the expiring skin list served
         margin = self._choose_margin(hmax)
         support = self.support + margin
         g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi)
@@ -708,6 +907,8 @@ class NeighbourList:
             self.pairs = 2 * int(total)
         self.pos0[:n] = pos[:n]
         self.h0[:n] = h[:n]
+        self.stale[:n] = False
+        self._nstale = 0
         self.margin = margin
         self._have_list = True
         self._built_n = n

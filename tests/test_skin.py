@@ -37,6 +37,7 @@ class MovingSet:
         self.h0 = np.full(n, 0.11) if not varying_h else 0.11 * np.exp(rng.uniform(-0.3, 0.3, n))
         self.phase = rng.uniform(0, 2 * np.pi, n)
         self.varying_h = varying_h
+        self.amplitude = 0.15
         self.h = self.h0.copy()
         self.ids = np.arange(n)
         self.t = 0.0
@@ -52,7 +53,7 @@ class MovingSet:
         if self.periodic:
             self.pos %= 1.0
         if self.varying_h:
-            self.h[:] = self.h0 * (1.0 + 0.15 * np.sin(40.0 * self.t + self.phase))
+            self.h[:] = self.h0 * (1.0 + self.amplitude * np.sin(40.0 * self.t + self.phase))
 
     def true_pairs(self):
         box = np.ones(3) if self.periodic else np.zeros(3)
@@ -91,6 +92,62 @@ def test_reused_candidates_hold_every_pair_while_particles_move(periodic, varyin
     # The lists were reused up to close to the limit the criterion allows, and far more often than rebuilt.
     assert closest > 0.7
     assert nl.rebuilds < steps / 4, nl.rebuilds
+
+
+def _fast_few(periodic, varying_h, n=1500, fast=2):
+    """A slow set (lists would last ~50 steps) with ``fast`` particles that use the skin in 4."""
+    moving = MovingSet(n, periodic, varying_h, seed=7)
+    moving.h0 *= 0.07 / 0.11
+    moving.h[:] = moving.h0
+    moving.amplitude = 0.02
+    moving.vel *= 0.12
+    direction = moving.vel[:fast] / np.linalg.norm(moving.vel[:fast], axis=1)[:, None]
+    moving.vel[:fast] = 0.9 * direction  # 0.05 h per step of 0.002 (the default skin, 0.4, is 0.2 h per particle)
+    return moving
+
+
+@pytest.mark.parametrize("periodic, varying_h", [(False, True), (True, False)])
+def test_rows_around_fast_particles_are_refreshed_and_the_rest_kept(periodic, varying_h, monkeypatch):
+    """Two fast particles exhaust the skin for their surroundings only: the rows that the per-row
+    test cannot clear are searched afresh (partial refresh), the others kept, and the exact list
+    equals the brute-force one at every step; without the partial refresh the fastest particle
+    forces a rebuild of every row far more often."""
+    monkeypatch.setattr(nbmod, "MAX_STALE", 0.5)  # a small box: each fast particle spoils 27 of 343 cells
+    steps, rebuilds = 30, {}
+    for partial in (True, False):
+        moving = _fast_few(periodic, varying_h)
+        nl = NeighbourList(3, 2.0, moving.n, periodic, np.zeros(3), np.ones(3), skin=0.4)
+        nl.partial = partial
+        if partial:
+            missing, _ = _follow(moving, nl, steps, dt=0.002)
+            assert sum(missing) == 0
+            assert nl.refreshes > 5 and 0 < nl.refreshed_rows < 0.5 * moving.n * nl.refreshes
+        else:
+            for _ in range(steps):
+                moving.advance(0.002)
+                nl.update(moving.pos, moving.h, moving.n, moving.permute)
+        assert nl.margin > 0.0
+        rebuilds[partial] = nl.rebuilds
+    assert rebuilds[True] < 0.5 * rebuilds[False], rebuilds
+
+
+def test_a_weaker_row_test_is_caught(monkeypatch):
+    """The per-row test can fail the checker too: under-reporting the neighbourhood's excess
+    lets pairs go missing."""
+    real = nbmod.particle_excess
+
+    def weak(pos, h, pos0, h0, n, support, limit, periodic, box, u):
+        top = real(pos, h, pos0, h0, n, support, limit, periodic, box, u)
+        u[:n] = np.minimum(u[:n], -0.25 * limit * h0[:n])  # as if nobody had used more than half the skin
+        return top
+
+    monkeypatch.setattr(nbmod, "particle_excess", weak)
+    monkeypatch.setattr(nbmod, "MAX_STALE", 0.5)
+    moving = _fast_few(True, False, fast=20)
+    nl = NeighbourList(3, 2.0, moving.n, True, np.zeros(3), np.ones(3), skin=0.4)
+    with pytest.raises(AssertionError):
+        missing, _ = _follow(moving, nl, 30, dt=0.002)
+        assert sum(missing) == 0
 
 
 def test_a_weaker_criterion_is_caught(monkeypatch):
