@@ -11,7 +11,9 @@ run, so the machine's noise hits all alike): the default skin with the partial r
 neighbour list (``engine.neighbours.PARTIAL_REFRESH``), the default skin rebuilt whenever the
 fastest particle has used it (the list before the partial refresh), and skin 0 (a fresh search
 at every step). Reported: particle-steps/s (the mean over a round's steps, the median over
-rounds), steps per full rebuild, stale rows refreshed per step, and the ratios.
+rounds), steps per full rebuild, stale rows refreshed per step, the ratios, and the time of the
+step's parts (``profile_scaling.instrument``: timers wrapped around them from outside, on
+during the timed steps only).
 
 Velocity fields (``--field``):
 
@@ -35,6 +37,7 @@ import copy
 import dataclasses
 import sys
 import time
+from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -135,6 +138,10 @@ def main(argv=None) -> int:
         del probe
         per_step = (time.perf_counter() - t) / 2
         reps[n] = max(1, min(50, int(args.block / max(per_step * args.steps, 1e-9))))
+    from profile_scaling import PARTS, TIMING, instrument
+
+    instrument()
+    parts = {key: defaultdict(float) for key in sims}
     times = {key: [] for key in sims}
     counts = {key: [0, 0, 0, 0] for key in sims}  # evaluations, rebuilds, refreshes, refreshed rows
     for _ in range(args.rounds):
@@ -144,10 +151,16 @@ def main(argv=None) -> int:
                 run = sim if rep == reps[n] - 1 else _copy(sim)  # the last repetition advances the run
                 nl = run.scheme.neighbours
                 e0, b0, r0, w0 = nl.evaluations, nl.rebuilds, nl.refreshes, nl.refreshed_rows
+                acc = defaultdict(float)
+                TIMING["acc"] = acc
                 t = time.perf_counter()
                 for _ in range(args.steps):
                     run.step()
                 trials.append((time.perf_counter() - t) / args.steps)
+                TIMING["acc"] = None
+            for part, seconds in acc.items():  # the last repetition's
+                parts[n, label][part] += seconds / args.steps / sim.p.n
+            parts[n, label]["total"] += trials[-1] / sim.p.n
             times[n, label].append(float(np.median(trials)))
             c = counts[n, label]
             c[0] += nl.evaluations - e0
@@ -180,6 +193,16 @@ def main(argv=None) -> int:
             f"{rate[n, 'partial'] / rate[n, 'global']:.2f} | {rate[n, 'partial'] / rate[n, 'skin0']:.2f} | "
             f"{rate[n, 'partial'] / rate[last, 'partial']:.2f} | {rate[n, 'global'] / rate[last, 'global']:.2f} |"
             .replace("e+0", "e"))
+    lines += ["", "Where the time goes (us per particle-step, the timed steps of the last repetition of each round, "
+              "summed over rounds / rounds; 'other' is the step's rest):", "",
+              "| N | run | " + " | ".join(PARTS) + " | other | total |", "|---" * (len(PARTS) + 4) + "|"]
+    for n in args.sizes:
+        for label, _, _ in RUNS:
+            acc = parts[n, label]
+            other = acc["total"] - sum(acc[p] for p in PARTS)
+            lines.append(f"| {sims[n, label].p.n:.2e} | {label} | ".replace("e+0", "e")
+                         + " | ".join(f"{1e6 * acc[p] / args.rounds:.3f}" for p in PARTS)
+                         + f" | {1e6 * other / args.rounds:.3f} | {1e6 * acc['total'] / args.rounds:.3f} |")
     table = "\n".join(lines)
     print(table)
     out = Path(args.out)

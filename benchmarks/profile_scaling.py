@@ -27,9 +27,23 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 PARTS = ("sort", "reuse", "rebuild", "filter", "density", "forces", "integrate", "dt", "health")
 
 
-def instrument(sim, acc):
-    """Wrap the parts of ``sim``'s step with timers that add into ``acc`` (instance attributes only)."""
+#: Where the timers add: ``TIMING["acc"]`` (a dict part -> seconds), or None (not timing).
+TIMING = {"acc": None}
+
+
+def instrument():
+    """Wrap the parts of every simulation's step with timers (class attributes, once per process).
+
+    The wrappers add into ``TIMING["acc"]`` when it is set; deep copies of a simulation are
+    timed alike (the wrappers are on the classes, not on the objects).
+    """
     import engine.simulation as simmod
+    from engine.neighbours import NeighbourList
+    from engine.scheme import Scheme
+    from engine.simulation import Simulation
+
+    if getattr(NeighbourList, "_timed", False):
+        return
 
     def timed(name, fn):
         def wrapper(*a, **k):
@@ -37,20 +51,19 @@ def instrument(sim, acc):
             try:
                 return fn(*a, **k)
             finally:
-                acc[name] += time.perf_counter() - t
+                acc = TIMING["acc"]
+                if acc is not None:
+                    acc[name] += time.perf_counter() - t
         return wrapper
 
-    nl, sc = sim.scheme.neighbours, sim.scheme
-    nl._locality_order = timed("sort", nl._locality_order)
-    nl._reusable = timed("reuse", nl._reusable)
-    nl._build = timed("rebuild", nl._build)
-    nl._filter = timed("filter", nl._filter)
-    sc.density = timed("density", sc.density)
-    sc.forces = timed("forces", sc.forces)
-    sim.next_dt = timed("dt", sim.next_dt)
-    sim.check_health = timed("health", sim.check_health)
-    for name in ("kick_drift_predict", "final_kick"):
-        setattr(simmod, name, timed("integrate", getattr(simmod, name)))
+    for cls, attr, name in ((NeighbourList, "_locality_order", "sort"), (NeighbourList, "_reusable", "reuse"),
+                            (NeighbourList, "_build", "rebuild"), (NeighbourList, "_filter", "filter"),
+                            (Scheme, "density", "density"), (Scheme, "forces", "forces"),
+                            (Simulation, "next_dt", "dt"), (Simulation, "check_health", "health")):
+        setattr(cls, attr, timed(name, getattr(cls, attr)))
+    for attr in ("kick_drift_predict", "final_kick"):
+        setattr(simmod, attr, timed("integrate", getattr(simmod, attr)))
+    NeighbourList._timed = True
 
 
 def _load_filter(sim):
@@ -79,16 +92,11 @@ def main(argv=None) -> int:
     ap.add_argument("--warmup", type=int, default=40)
     ap.add_argument("--skin", type=float, default=None)
     ap.add_argument("--field", default="random", help="bench_scaling.py's velocity field")
+    ap.add_argument("--no-partial", action="store_true", help="rebuild the whole list when the global test fails")
     args = ap.parse_args(argv)
     import numba
 
-    try:
-        from bench_scaling import relaxed_field_simulations
-    except ImportError:  # before bench_scaling.py had velocity fields
-        from bench_skin import relaxed_simulations
-
-        def relaxed_field_simulations(n, skins, warmup, field):
-            return relaxed_simulations(n, skins, warmup)
+    from bench_scaling import relaxed_field_simulations
     from engine.neighbours import DEFAULT_SKIN
 
     skin = DEFAULT_SKIN if args.skin is None else args.skin
@@ -98,13 +106,16 @@ def main(argv=None) -> int:
         sim.step()  # dispatch
         _load_filter(sim)
         acc = defaultdict(float)
-        instrument(sim, acc)
+        instrument()
+        sim.scheme.neighbours.partial = not args.no_partial
+        TIMING["acc"] = acc
         nl = sim.scheme.neighbours
         e0, b0 = nl.evaluations, nl.rebuilds
         t = time.perf_counter()
         for _ in range(args.steps):
             sim.step()
         total = time.perf_counter() - t
+        TIMING["acc"] = None
         stats = flow_stats(sim, sim.last_dt)
         rows.append((n, (nl.evaluations - e0) / max(nl.rebuilds - b0, 1), total, dict(acc), stats,
                      nl.candidates / max(nl.pairs, 1)))
