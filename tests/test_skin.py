@@ -206,6 +206,9 @@ def test_run_with_skin_equals_run_without_bit_for_bit(case, monkeypatch):
             assert np.array_equal(getattr(a.p, name)[: a.p.n], getattr(b.p, name)[: b.p.n]), (label, name)
     forced = runs["forced"].scheme.neighbours
     assert forced.rebuilds < 0.75 * forced.evaluations, (forced.rebuilds, forced.evaluations)
+    if case in ("sod", "sedov"):
+        # Lists were kept by refreshing their stale rows (engine.neighbours, partial refresh), too.
+        assert runs["default"].scheme.neighbours.refreshes > 0
     if case.startswith("binary"):
         acc = runs["forced"].effects[-1].accounting
         assert acc.injected.count > 0 and acc.accreted.count + acc.lost.count > 0  # particles came and went
