@@ -16,7 +16,11 @@ little; ``benchmarks/bench_step.py`` measures it against the C reference.
 
 ``NeighbourList.update`` reuses the search across steps (Verlet 1967): it gathers *candidates*
 within (support + skin) h_ij and keeps them while no pair can have come within support h_ij
-from outside (``skin_used``), so most steps neither sort, permute nor gather. Every step then
+from outside (``skin_used``), so most steps neither sort, permute nor gather. When the fastest
+particles have used the skin, only the rows around them are searched afresh (partial refresh,
+``NeighbourList._refresh_rows``: a per-row test with a per-cell bound), until too many rows are
+stale and the list is rebuilt: the life of a list is set by the flow around a particle, not by
+the fastest of N (which grows with N). Every step then
 filters the candidates down to the exact list (``filter_neighbours``), in ascending index
 order. The pair loops therefore see the same list, term for term and in the same order, as a
 search rebuilt that step: results do not depend on when the list was built, which keeps a
