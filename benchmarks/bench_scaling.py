@@ -25,10 +25,13 @@ Velocity fields (``--field``):
 - ``vortex``: a cubic lattice (N rounded to a cube) with a Taylor-Green vortex of Mach
   ``--mach``, a smooth subsonic flow: the largest speed is the field's, the same at every N.
 
-    python benchmarks/bench_scaling.py [--sizes 1000 10000 100000 1000000] [--field random] [--rounds 3]
+    python benchmarks/bench_scaling.py [--sizes 1000 10000 100000 1000000] [--field random] [--rounds 2]
         [--steps 6] [--warmup 40] [--threads 1]
 
-Writes benchmarks/out/bench_scaling[_FIELD].md (the Markdown table it prints).
+The defaults step N = 1e6 78 times (40 + 2 + 2 rounds x 3 runs x 6): 32 min measured on the loaded
+machine of docs/design.md (~10 s per step of 1e6); about 4 min on the quiet one (estimated from
+its 2 s per step, not measured). Writes benchmarks/out/bench_scaling[_FIELD].md
+(the Markdown tables it prints).
 """
 from __future__ import annotations
 
@@ -108,7 +111,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", type=int, nargs="+", default=[1_000, 10_000, 100_000, 1_000_000])
     ap.add_argument("--field", choices=("random", "vortex"), default="random")
     ap.add_argument("--mach", type=float, default=0.1, help="the vortex's amplitude / c_s")
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--steps", type=int, default=6, help="timed steps per run and round (the same for every N)")
     ap.add_argument("--block", type=float, default=1.0, help="repeat a round's steps until they took this long (s)")
     ap.add_argument("--threads", type=int, default=None)

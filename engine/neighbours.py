@@ -689,7 +689,9 @@ class NeighbourList:
 
     After ``update``, ``nbr[i, :nnb[i]]`` is the exact list (ascending indices) and ``pairs``
     its length; ``cand`` / ``ncand`` hold the candidates of the current skin list.
-    ``rebuilds``, ``sorts`` and ``evaluations`` count gathers, memory sorts and updates.
+    ``rebuilds``, ``sorts`` and ``evaluations`` count gathers, memory sorts and updates;
+    ``refreshes`` and ``refreshed_rows`` the evaluations that kept the list by searching its
+    stale rows afresh, and those rows. ``partial`` (``PARTIAL_REFRESH``) switches that off.
     """
 
     def __init__(self, dim, support, capacity, periodic=False, box_lo=None, box_hi=None, stride=64,
