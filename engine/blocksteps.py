@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit, prange
 
 from engine.health import HealthError
+from engine.integrate import rotating_kick_row
 
 #: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
 #: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
@@ -137,17 +138,8 @@ def half_kick_rotating(idx, tick_start, tick_end, delta, vel, acc, eint, deint, 
     for a in prange(idx.shape[0]):
         i = idx[a]
         dt = (tick_end[i] - tick_start[i]) * delta
-        half = 0.5 * dt
         k = dt * omega
-        inv = 1.0 / (1.0 + k * k)
-        bx = vel[i, 0] + half * acc[i, 0]
-        by = vel[i, 1] + half * acc[i, 1]
-        vel[i, 0] = (bx + k * by) * inv
-        vel[i, 1] = (by - k * bx) * inv
-        vel[i, 2] += half * acc[i, 2]
-        eint[i] += half * deint[i]
-        if continuity:
-            rho[i] *= math.exp(-half * divv[i])
+        rotating_kick_row(i, vel, acc, eint, deint, rho, divv, 0.5 * dt, k, 1.0 / (1.0 + k * k), continuity)
 
 
 @njit(cache=True)

@@ -69,18 +69,23 @@ def final_kick_rotating(vel, acc, eint, deint, rho, divv, n, dt, continuity, ome
     transform that preserves |v| exactly: the Coriolis force does no work and the step
     stays time-reversible, so the Jacobi constant does not drift (tests/test_binary.py).
     """
-    half = 0.5 * dt
     k = dt * omega
     inv = 1.0 / (1.0 + k * k)
     for i in prange(n):
-        bx = vel[i, 0] + half * acc[i, 0]
-        by = vel[i, 1] + half * acc[i, 1]
-        vel[i, 0] = (bx + k * by) * inv
-        vel[i, 1] = (by - k * bx) * inv
-        vel[i, 2] += half * acc[i, 2]
-        eint[i] += half * deint[i]
-        if continuity:
-            rho[i] *= math.exp(-half * divv[i])
+        rotating_kick_row(i, vel, acc, eint, deint, rho, divv, 0.5 * dt, k, inv, continuity)
+
+
+@njit(cache=True, inline="always")
+def rotating_kick_row(i, vel, acc, eint, deint, rho, divv, half, k, inv, continuity):
+    """One particle's closing half kick with the implicit Coriolis term, k = dt Omega, inv = 1/(1 + k^2)."""
+    bx = vel[i, 0] + half * acc[i, 0]
+    by = vel[i, 1] + half * acc[i, 1]
+    vel[i, 0] = (bx + k * by) * inv
+    vel[i, 1] = (by - k * bx) * inv
+    vel[i, 2] += half * acc[i, 2]
+    eint[i] += half * deint[i]
+    if continuity:
+        rho[i] *= math.exp(-half * divv[i])
 
 
 @njit(parallel=True, cache=True)

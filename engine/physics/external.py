@@ -83,14 +83,7 @@ def orbital_timestep(pos, n, m1, m2, separation, c_force):
     """
     best = math.inf
     for i in prange(n):
-        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
-        r2 = x * x + y * y + z * z
-        dt = c_force * math.sqrt(r2 * math.sqrt(r2) / m1)
-        if m2 > 0.0:
-            dx = x - separation
-            s2 = dx * dx + y * y + z * z
-            dt = min(dt, c_force * math.sqrt(s2 * math.sqrt(s2) / m2))
-        best = min(best, dt)
+        best = min(best, _orbital_dt(pos, i, m1, m2, separation, c_force))
     return best
 
 
@@ -98,11 +91,16 @@ def orbital_timestep(pos, n, m1, m2, separation, c_force):
 def orbital_timesteps(pos, n, m1, m2, separation, c_force, out):
     """Each particle's C_f / Omega_K of ``orbital_timestep`` (block steps need them one by one)."""
     for i in prange(n):
-        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
-        r2 = x * x + y * y + z * z
-        dt = c_force * math.sqrt(r2 * math.sqrt(r2) / m1)
-        if m2 > 0.0:
-            dx = x - separation
-            s2 = dx * dx + y * y + z * z
-            dt = min(dt, c_force * math.sqrt(s2 * math.sqrt(s2) / m2))
-        out[i] = dt
+        out[i] = _orbital_dt(pos, i, m1, m2, separation, c_force)
+
+
+@njit(cache=True, inline="always")
+def _orbital_dt(pos, i, m1, m2, separation, c_force):
+    x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+    r2 = x * x + y * y + z * z
+    dt = c_force * math.sqrt(r2 * math.sqrt(r2) / m1)
+    if m2 > 0.0:
+        dx = x - separation
+        s2 = dx * dx + y * y + z * z
+        dt = min(dt, c_force * math.sqrt(s2 * math.sqrt(s2) / m2))
+    return dt
