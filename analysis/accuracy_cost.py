@@ -784,7 +784,7 @@ def markdown(study: dict, profile: str, rows: list[dict], bench: dict, a1: dict,
              "Timings of separate jobs scatter with the machine's load; the benchmark below is interleaved.", ""]
     titles = {"sod": "Sod shock tube (1D, gamma = 1.4, t = 0.2, L1 on |x| < 0.5)",
               "sedov": "Sedov-Taylor blast (3D, gamma = 5/3): |R/R_exact - 1|, |rho_peak/rho_peak_exact - 1|",
-              "ring": "Viscous Keplerian ring (2D, nu = 1e-3): L1(Sigma)/M against Lynden-Bell & Pringle"}
+              "ring": "Viscous Keplerian ring (2D, constant nu of the ring scene): L1(Sigma)/M against Lynden-Bell & Pringle"}
     for problem in PROBLEMS:
         prow = [r for r in rows if r["problem"] == problem]
         if not prow:
