@@ -1,9 +1,11 @@
 """Case ids (SPEC §10): every physics option of a scene is spelled out in its id.
 
-    {kernel}-{adaptive}-{dissipation}[-refine][-xsph]-g{gamma}-{viscosity}
+    {kernel}-{adaptive}-{dissipation}[-refine][-xsph]-g{gamma}-{viscosity}[-{conduction}]
 
 adaptive is ``const`` or ``asph``; gamma is written 1.667, 1.1, 1.01; viscosity is
-``inviscid`` (or ``ns{M}`` once the Navier-Stokes viscosity exists).
+``inviscid``, ``ns{M}`` (turbulent) or ``nu{nu}`` (constant); conduction, off in the paper's grid,
+adds ``condk{kappa}`` (constant) or ``condvisc`` (D.29) only when it is on, so the grid's ids are
+SPEC §10's.
 """
 from __future__ import annotations
 
@@ -31,4 +33,9 @@ def case_id(scene: dict) -> str:
         parts.append(f"ns{ph['viscosity']['m_shear']:.0e}")  # 2e-05, as SPEC §10 writes it
     else:
         parts.append(f"nu{ph['viscosity']['nu_shear']:g}")
+    cond = ph.get("conduction", {}).get("model", "none")
+    if cond == "constant":
+        parts.append(f"condk{ph['conduction']['kappa']:g}")
+    elif cond == "viscous":
+        parts.append("condvisc")
     return "-".join(parts)

@@ -47,6 +47,7 @@ FIELDS = {
     "mixlen": (np.float64, 1, "mixing length l_i of D.11 (turbulent viscosity only) [r0]"),
     "aux": (np.float64, 6, "|grad rho|, |grad p|, curl v of the mixing length (turbulent viscosity only)"),
     "vheat": (np.float64, 1, "viscous heating rate per unit mass (viscosity only) [eps0/t0]"),
+    "kappa": (np.float64, 1, "thermal diffusivity kappa_i of the conduction (conduction only) [r0 v0]"),
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
@@ -54,9 +55,9 @@ OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl
                    "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
                    "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
                    "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
-                   "aux": "turbulent"}
+                   "aux": "turbulent", "kappa": "conduction"}
 #: Fields every force evaluation recomputes after the sort, before any use: never permuted.
-DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux"})
+DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa"})
 
 
 class Particles:

@@ -88,7 +88,10 @@ def physics_from_scene(scene: dict) -> Physics:
                    nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
                    ns_m_shear=ph["viscosity"]["m_shear"], ns_m_bulk=ph["viscosity"]["m_bulk"],
                    ns_bracket_per_m=(units_of_scene(scene).viscosity_bracket(ph["mu"]) if "binary" in scene else 0.0),
-                   mixing_length_max=ph["viscosity"]["l_max"],
+                   mixing_length_max=ph["viscosity"]["l_max"], m97_k=ph["monaghan97"]["k"],
+                   m97_beta=ph["monaghan97"]["beta"],
+                   conduction=ph["conduction"]["model"], kappa=ph["conduction"]["kappa"],
+                   c_cond=ph["conduction"]["c_cond"],
                    point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None)
 
 

@@ -33,10 +33,11 @@ PHYSICS_SCHEMA = {
                     "description": "Density by summation (A.8), continuity (A.9) or Shepard-normalised "
                                    "summation (A.37; self excluded for Werf); auto = continuity for Werf, "
                                    "summation otherwise."},
-        "dissipation": {"enum": ["av", "av_balsara", "av_mm", "eos_damping", "none"], "default": "av",
+        "dissipation": {"enum": ["av", "av_balsara", "av_mm", "monaghan97", "eos_damping", "none"], "default": "av",
                         "description": "Dissipation (SPEC §4): Monaghan AV in pressure form (B.2-B.4), with "
-                                       "Balsara's switch (B.5-B.6), with Morris-Monaghan alpha (B.7-B.9), the "
-                                       "damped EoS (B.41-B.42), or none."},
+                                       "Balsara's switch (B.5-B.6), with Morris-Monaghan alpha (B.7-B.9), "
+                                       "Monaghan's (1997) signal-velocity viscosity (B.14-B.16), the damped EoS "
+                                       "(B.41-B.42), or none."},
         "refine": {"type": "boolean", "default": False,
                    "description": "The paper's refinements: Shepard normalisation (A.37) and the normalised "
                                   "difference pressure gradient (A.39)."},
@@ -52,6 +53,18 @@ PHYSICS_SCHEMA = {
                               "description": "Cap alpha_max."},
                 "c": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.2,
                       "description": "Decay constant C of tau = h / (C c)."},
+            },
+        },
+        "monaghan97": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Monaghan (1997) signal-velocity viscosity (B.14-B.16).",
+            "properties": {
+                "k": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
+                      "description": "K of B.14 (paper: K ~ 1; with B.16's v_sig, K = 0.5 lets colliding "
+                                     "streams interpenetrate, docs/physics.md)."},
+                "beta": {"type": "number", "minimum": 0.0, "default": 1.0,
+                         "description": "b of the signal velocity c_i + c_j - b v_ij.r_ij/r_ij (B.16 prints 1; "
+                                        "Monaghan 1997 and Price 2012 use 2, stronger for strong shocks)."},
             },
         },
         "eos_damping": {
@@ -107,6 +120,21 @@ PHYSICS_SCHEMA = {
                 "nu_bulk": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Bulk nu."},
                 "c_visc": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
                            "description": "Factor of the viscous time-step limit C_v h^2 / nu."},
+            },
+        },
+        "conduction": {
+            "type": "object", "additionalProperties": False, "default": {},
+            "description": "Thermal conduction (D.29-D.31, SPEC §6; off by default): heat diffusion "
+                           "d eps/dt = div(rho kappa grad eps) / rho in the pairwise form of Brookshaw (1985).",
+            "properties": {
+                "model": {"enum": ["none", "constant", "viscous"], "default": "none",
+                          "description": "none; constant diffusivity kappa (verification); viscous: D.29's "
+                                         "kappa = 3 (gamma - 1) nu from the shear viscosity (needs "
+                                         "physics.viscosity)."},
+                "kappa": {"type": "number", "minimum": 0.0, "default": 0.0,
+                          "description": "Thermal diffusivity of model constant [r0 v0]."},
+                "c_cond": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.1,
+                           "description": "Factor of the diffusion time-step limit C_cond h^2 / kappa."},
             },
         },
         "merge_fraction": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 1.0, "default": 0.0,
@@ -337,6 +365,13 @@ def _check_combinations(scene: dict) -> None:
                              "the D.13 coefficient)")
         if visc["m_shear"] + visc["m_bulk"] <= 0:
             raise SceneError("physics.viscosity: model 'turbulent' needs m_shear or m_bulk > 0")
+    cond = scene["physics"]["conduction"]
+    if cond["model"] == "constant" and cond["kappa"] <= 0:
+        raise SceneError("physics.conduction: model 'constant' needs kappa > 0")
+    if cond["model"] == "viscous" and visc["model"] == "none":
+        raise SceneError("physics.conduction: model 'viscous' takes kappa from the viscosity (D.29) and needs "
+                         "physics.viscosity.model 'constant' or 'turbulent'; allowed without viscosity: "
+                         "'none', 'constant'")
     if "binary" in scene and b["periodic"]:
         raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
     if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:

@@ -13,6 +13,7 @@ import numpy as np
 
 from engine import step_loops
 from engine.eos import ideal_gas, pressure_factor
+from engine.physics.conduction import d29_factor, viscous_diffusivity
 from engine.physics.eos_damping import damped_pressure
 from engine.physics.smoothing import asph_smoothing_length
 from engine.physics.switches import balsara_switch, mm_alpha_rate
@@ -23,7 +24,9 @@ from engine.variants import load_variant
 
 DENSITY_MODES = ("summation", "continuity", "shepard")
 DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step_loops.AV_BALSARA,
-                "av_mm": step_loops.AV_MM, "eos_damping": step_loops.EOS_DAMPING}
+                "av_mm": step_loops.AV_MM, "monaghan97": step_loops.MONAGHAN97,
+                "eos_damping": step_loops.EOS_DAMPING}
+CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
 
 
@@ -43,7 +46,11 @@ class Physics:
         ``summation`` (A.8) or ``continuity`` (A.9); None picks the kernel's default
         (continuity for Werf, summation otherwise, SPEC §3).
     dissipation : str
-        ``av`` (B.2-B.4) or ``none``.
+        A key of ``DISSIPATIONS``: ``av`` (B.2-B.4), ``av_balsara``, ``av_mm``, ``monaghan97``
+        (B.14-B.16), ``eos_damping`` (B.41-B.42) or ``none``.
+    m97_k, m97_beta : float
+        K of Monaghan's signal-velocity viscosity (B.14; paper K ~ 1, docs/physics.md) and the
+        factor b of w_ij in its signal velocity c_i + c_j - b w_ij (B.16: 1).
     gamma, mu : float
         Adiabatic index and mean molecular weight of the EoS (B.1).
     alpha, beta, xi_frac : float
@@ -77,6 +84,10 @@ class Physics:
     ns_m_shear, ns_m_bulk, ns_bracket_per_m, mixing_length_max : float
         D.13's M factors of the shear and bulk parts, the dimensionless bracket
         N_A rho0 s r0 / mu per unit M (from the scene's units), and the cap L of the mixing length.
+    conduction, kappa, c_cond : str, float, float
+        Thermal conduction (D.29-D.31, SPEC §6, off by default): ``none``, ``constant`` (diffusivity
+        ``kappa`` [r0 v0], the verification mode) or ``viscous`` (kappa_i = 3 (gamma - 1) nu_i, D.29 with
+        the shear viscosity of the step); the factor of the time-step limit C_cond h^2 / kappa.
     point_mass : float or None
         Mass of a central point mass at the origin, inertial frame (the Keplerian ring).
     skin : float
@@ -123,6 +134,11 @@ class Physics:
     ns_m_bulk: float = 0.0
     ns_bracket_per_m: float = 0.0
     mixing_length_max: float = 1.0
+    m97_k: float = 1.0
+    m97_beta: float = 1.0
+    conduction: str = "none"
+    kappa: float = 0.0
+    c_cond: float = 0.1
     point_mass: float | None = None
     skin: float = DEFAULT_SKIN
 
@@ -149,6 +165,15 @@ class Physics:
         if self.viscosity == "constant":
             _require(self.nu_shear >= 0 and self.nu_bulk >= 0 and self.nu_shear + self.nu_bulk > 0,
                      "viscosity.nu_shear/nu_bulk", (self.nu_shear, self.nu_bulk), ">= 0, not both 0")
+        _require(self.conduction in CONDUCTION_MODELS, "conduction", self.conduction, ", ".join(CONDUCTION_MODELS))
+        if self.conduction == "constant":
+            _require(self.kappa > 0.0, "conduction.kappa", self.kappa, "> 0 with model constant")
+        if self.conduction == "viscous":
+            _require(self.viscosity != "none", "conduction", self.conduction,
+                     "none or constant when viscosity is none (model viscous takes kappa from nu, D.29)")
+        _require(0.0 < self.c_cond <= 1.0, "c_cond", self.c_cond, "in (0, 1]")
+        _require(self.m97_k > 0.0, "m97_k", self.m97_k, "> 0")
+        _require(self.m97_beta >= 0.0, "m97_beta", self.m97_beta, ">= 0")
         if self.binary is not None and self.point_mass is not None:
             raise ValueError("external field: a binary and a point mass cannot both be set")
         _require(self.dissipation in DISSIPATIONS, "dissipation", self.dissipation, ", ".join(DISSIPATIONS))
@@ -187,6 +212,7 @@ class Physics:
             "REFINE": bool(self.refine),
             "XSPH": bool(self.xsph),
             "VISCOSITY": self.viscosity != "none",
+            "CONDUCTION": self.conduction != "none",
             "CURL": bool(self.curl),
             "COUNT_EFFECTS": bool(self.count_effects),
         }
@@ -213,6 +239,8 @@ class Physics:
             on.add("viscosity")
         if self.viscosity == "turbulent":
             on.add("turbulent")
+        if self.conduction != "none":
+            on.add("conduction")
         return frozenset(on)
 
     @property
@@ -339,9 +367,14 @@ class Scheme:
         if ph.viscosity != "none":
             self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
                                          p.nu_s, p.nu_b, p.tau, p.nu, p.vheat)
+        if ph.conduction == "constant":
+            p.kappa[:n] = ph.kappa
+        elif ph.conduction == "viscous":
+            viscous_diffusivity(p.nu_s, n, d29_factor(ph.gamma), p.kappa)
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                          nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, p.acc, p.deint, p.drho,
-                          p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt, self.counters)
+                          p.epred, p.kappa, nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, ph.m97_k,
+                          ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
+                          self.counters)
 
     def invalidate_grid(self) -> None:
         """The particle arrays changed (removal, injection, a restored step): the neighbour list

@@ -10,6 +10,7 @@ import numpy as np
 from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
 from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
+from engine.physics.conduction import conduction_timestep, length_factor
 from engine.physics.external import add_coriolis, orbital_timestep, roche_potential_array
 from engine.physics.switches import advance_alpha, kick_predict_alpha
 from engine.particles import Particles
@@ -50,6 +51,7 @@ class Simulation:
         self.scheme = Scheme(physics, capacity=particles.capacity)
         self._dtc = np.empty(particles.capacity)
         self._dtf = np.empty(particles.capacity)
+        self._cond_ell = length_factor(physics.kernel_obj.support)
         self.last_dt = np.nan
         self.dt_limiter = ""
         self.effects = list(effects)
@@ -91,9 +93,12 @@ class Simulation:
         dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
                                       ph.c_visc, self._dtc, self._dtf)
         dto = self._orbital_dt()
-        dt = min(dtc, dtf, dto, self.dt_max)
+        # Explicit heat diffusion: C_cond h^2 / kappa (engine.physics.conduction).
+        dtk = (conduction_timestep(p.hdt, p.kappa, p.n, ph.c_cond, self._cond_ell, self._dtf) if ph.conduction != "none"
+               else np.inf)
+        dt = min(dtc, dtf, dto, dtk, self.dt_max)
         self.dt_limiter = ("courant" if dt == dtc else "force" if dt == dtf else "orbital" if dt == dto
-                           else "dt_max")
+                           else "conduction" if dt == dtk else "dt_max")
         if not np.isfinite(dt) or dt < ph.dt_min:
             i = int(limiter)
             raise HealthError(

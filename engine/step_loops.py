@@ -23,7 +23,7 @@ from numba import njit, prange
 
 from engine.jitopts import FASTMATH
 from engine.kernels import erf_self_weight
-from engine.physics.dissipation import av_eta
+from engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
 # Values of the DISSIPATION constant (SPEC §4).
 NONE = 0
@@ -31,6 +31,7 @@ AV = 1
 AV_BALSARA = 2
 AV_MM = 3
 EOS_DAMPING = 4
+MONAGHAN97 = 5
 
 # <variant-header>
 from engine.kernels import cubic_f as kernel_f, cubic_df as kernel_df  # noqa: E402,F401
@@ -45,6 +46,7 @@ DISSIPATION = AV
 REFINE = False
 XSPH = False
 VISCOSITY = False
+CONDUCTION = False
 CURL = True
 COUNT_EFFECTS = False
 # </variant-header>
@@ -69,7 +71,7 @@ def _inverse_box(box):
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j):
-    """Dissipative factor eta_ij of the scene's AV form (0 for `none` and `eos_damping`).
+    """Dissipative factor eta_ij of the scene's AV form (0 for `none`, `eos_damping`, `monaghan97`).
 
     av: B.3-B.4; av_balsara: mu scaled by (f_i + f_j)/2 (B.5, SPEC §4); av_mm: the pair's
     alpha_ij = (alpha_i + alpha_j)/2 and beta_ij = 2 alpha_ij (B.7-B.9). ``dcoef`` holds f_i
@@ -91,8 +93,13 @@ SIGNAL_CAP = 1.0e12
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _pair_signal(cij, eta, vr, rinv):
-    """Signal speed of a pair: c_ij (1 + eta/2) plus the approach speed."""
+def _pair_signal(cij, eta, vr, rinv, b97):
+    """Signal speed of a pair: c_ij (1 + eta/2) plus the approach speed.
+
+    monaghan97: the pair's v_sig itself (B.16), c_i + c_j = 2 c_ij plus b97 times the approach speed.
+    """
+    if DISSIPATION == MONAGHAN97:
+        return m97_signal(cij, cij, vr, rinv, b97)
     approach = -vr * rinv if vr < 0.0 else 0.0
     return cij * (1.0 + 0.5 * eta) + approach
 
@@ -104,7 +111,7 @@ def _signal_units(v, inv_scale):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef):
+def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef, b97):
     """Plain max over the neighbours: the fallback when the integer scale saturates."""
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
@@ -121,7 +128,7 @@ def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef
         hij = h[i] if CONSTANT_H else 0.5 * (h[i] + h[j])
         cij = 0.5 * (ci + cs[j])
         eta = _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j)
-        vmax = max(vmax, _pair_signal(cij, eta, vr, rinv))
+        vmax = max(vmax, _pair_signal(cij, eta, vr, rinv, b97))
     return vmax
 
 
@@ -169,8 +176,8 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nnb, n, box, qmin, alpha, beta,
-           xi_frac, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, nbr, nnb, n, box, qmin, alpha,
+           beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
     Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure of §4,
@@ -213,6 +220,16 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
     With VISCOSITY the Navier-Stokes stress of ``velocity_gradient`` adds
     sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij (A.10) and its heating ``vheat``.
 
+    With DISSIPATION == MONAGHAN97 the dissipative term is Monaghan's (1997) Pi_ij of B.14
+    (``engine.physics.dissipation.m97_pi``; K = ``k97``, v_sig = c_i + c_j - ``b97`` w_ij) in place
+    of eta_ij (p_i/rho_i^2 + p_j/rho_j^2); the same split then gives the thermal part of B.15,
+    (1/2) sum_j m_j Pi_ij v_ij . grad_i W_ij >= 0 (docs/physics.md derives it from B.15's e*_ij term).
+    Its Courant speed is v_sig itself (``_pair_signal``).
+
+    With CONDUCTION the heat diffusion of ``engine.physics.conduction`` (Brookshaw 1985, Cleary &
+    Monaghan 1999) adds sum_j m_j (kappa_i/rho_j + kappa_j/rho_i)(eps_i - eps_j) r_ij . grad_i W_ij
+    / r_ij^2 to deps_i/dt, ``eps`` the predicted specific thermal energy and ``kappa`` the diffusivities.
+
     The signal speed of the Courant limit is the largest over the neighbours of
     c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the
     pressure p (1 + eta) (c (1 + eta/2) bounds c sqrt(1 + eta)) plus the approach speed
@@ -236,6 +253,11 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
         ci = cs[i]
         pri = prho2[i]
         rhoi = rho[i]
+        epsi = 0.0
+        kapi = 0.0
+        if CONDUCTION:
+            epsi = eps[i]
+            kapi = kappa[i]
         exi = 0.0
         if DISSIPATION == EOS_DAMPING:
             exi = exrho2[i]
@@ -292,6 +314,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
                 counters[i, 0] += 1
             prj = prho2[j]
             diss = eta * (pri + prj)
+            if DISSIPATION == MONAGHAN97:
+                diss = m97_pi(vr, rinv, ci, cs[j], 0.5 * (rhoi + rho[j]), k97, b97)
             # The damped EoS's excess acts, like the AV, between approaching particles only (the
             # pair's Riemann problem has a shock, B.37-B.38 -> B.41), and heats both evenly.
             if DISSIPATION == EOS_DAMPING and vr < 0.0:
@@ -309,6 +333,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
             else:
                 de += (pri + 0.5 * diss) * s
             dv += s
+            if CONDUCTION:
+                # r_ij . grad_i W_ij / r_ij^2 = (dW/dr)/r: heat goes down the eps difference.
+                de += mj * (kapi / rho[j] + kappa[j] / rhoi) * (epsi - eps[j]) * dwdr_r
             if NEEDS_W:
                 w = KERNEL_NORM * kernel_f(q) * hinv**DIM
             if REFINE:
@@ -348,7 +375,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
                 cz += mj * (wx * dy - wy * dx) * dwdr_r
             if not SELF_TERM:
                 rmin = min(rmin, r)
-            vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv), inv_scale))
+            vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv, b97), inv_scale))
         if REFINE:
             # grad p_i = G_i / S_i (A.39); div v_i = -D_i / S_i (A.37 applied to div v).
             inv_s = 1.0 / max(shep, 1e-300)
@@ -377,7 +404,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, nbr, nn
             xsph_dv[i, 1] = sy
             xsph_dv[i, 2] = sz
         if vunits > np.int64(SIGNAL_CAP * SIGNAL_RESOLUTION):
-            vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef)
+            vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef, b97)
         else:
             vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
         hdt[i] = max(rmin, qmin * hi)

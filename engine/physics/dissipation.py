@@ -35,3 +35,45 @@ def av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, scale):
     # The floor keeps a cold pair (c -> 0, so p -> 0) finite: p eta then tends to rho v^2 terms.
     mu = scale * hij * vr / (max(cij, 1e-30) * (r2 + xi_frac * hij * hij))
     return -alpha * mu + beta * mu * mu
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def m97_signal(ci, cj, vr, rinv, b):
+    """Monaghan's (1997) signal velocity of a pair (B.16), v_sig = c_i + c_j - b w_ij.
+
+    w_ij = v_ij.r_ij / r_ij; b = 1 is B.16 as the paper prints it, b = 2 the stronger form of
+    Monaghan (1997) and Price (2012). A receding pair's -b w < 0 is dropped, so v_sig >= c_i + c_j
+    (it is also the pair's Courant speed, which must not fall below the sound speeds).
+    """
+    w = vr * rinv
+    return ci + cj - b * w if w < 0.0 else ci + cj
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def m97_pi(vr, rinv, ci, cj, rhoij, k, b):
+    """Monaghan's (1997) signal-velocity viscosity Pi_ij (B.14), 0 for receding pairs.
+
+    Pi_ij = -K v_sig w_ij / rho_ij with w_ij = v_ij.r_ij / r_ij < 0, rho_ij = (rho_i + rho_j)/2 and
+    v_sig of ``m97_signal``.
+    B.14 calls it eta_ij, but it is not the dimensionless factor of the pressure form (B.2): it
+    has the units of p / rho^2 and enters the momentum equation beside p_i/rho_i^2 + p_j/rho_j^2
+    (Monaghan 1997, Eq. 4.1): dv_i/dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) grad_i W_ij.
+    Pi_ij >= 0, and its heating (1/2) m_j Pi_ij v_ij.grad_i W_ij >= 0 is the thermal part of B.15.
+
+    Parameters
+    ----------
+    vr : float
+        v_ij . r_ij.
+    rinv : float
+        1 / r_ij.
+    ci, cj : float
+        Sound speeds.
+    rhoij : float
+        (rho_i + rho_j) / 2.
+    k, b : float
+        K of B.14 and the factor b of w_ij in v_sig (``m97_signal``; B.16: 1).
+    """
+    if vr >= 0.0:
+        return 0.0
+    w = vr * rinv
+    return -k * m97_signal(ci, cj, vr, rinv, b) * w / rhoij
