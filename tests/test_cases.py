@@ -20,6 +20,10 @@ from conftest import SCENES
     ([("physics.kernel", "erf"), ("physics.dissipation", "eos_damping"), ("physics.refine", True),
       ("physics.gamma", 5 / 3), ("physics.viscosity", {"model": "turbulent", "m_shear": 1e-5, "m_bulk": 1e-5})],
      "erf-const-eos_damping-refine-g1.667-ns1e-05"),
+    ([("physics.dissipation", "monaghan97"), ("physics.gamma", 5 / 3)], "cubic-const-monaghan97-g1.667-inviscid"),
+    ([("physics.conduction", {"model": "constant", "kappa": 0.001})], "cubic-const-av-g1.1-inviscid-condk0.001"),
+    ([("physics.viscosity", {"model": "turbulent", "m_shear": 1e-5, "m_bulk": 1e-5}),
+      ("physics.conduction", {"model": "viscous"})], "cubic-const-av-g1.1-ns1e-05-condvisc"),
 ])
 def test_case_id_spells_out_every_option(overrides, expected):
     scene = load_scene(SCENES / "lmcb.yaml", overrides)

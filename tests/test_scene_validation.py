@@ -47,7 +47,22 @@ BAD = [
     ("missing end time", "time", {"c_cfl": 0.3}, "time: 't_end' is a required property"),
     ("negative Courant factor", "time.c_cfl", -0.1, "time.c_cfl: -0.1 is less than or equal to the minimum of 0.0"),
     ("unknown dissipation", "physics.dissipation", "magic", "physics.dissipation: invalid value 'magic'; allowed: "
-     "'av', 'av_balsara', 'av_mm', 'eos_damping', 'none'"),
+     "'av', 'av_balsara', 'av_mm', 'monaghan97', 'eos_damping', 'none'"),
+    ("Monaghan 1997 K not positive", "physics.monaghan97", {"k": 0.0},
+     "physics.monaghan97.k: 0.0 is less than or equal to the minimum of 0.0"),
+    ("Monaghan 1997 unknown key", "physics.monaghan97", {"alpha": 1.0},
+     "physics.monaghan97: unknown key(s) 'alpha'; allowed: beta, k"),
+    ("unknown conduction model", "physics.conduction", {"model": "radiative"},
+     "physics.conduction.model: invalid value 'radiative'; allowed: 'none', 'constant', 'viscous'"),
+    ("constant conduction without kappa", "physics.conduction", {"model": "constant"},
+     "physics.conduction: model 'constant' needs kappa > 0"),
+    ("negative conductivity", "physics.conduction", {"model": "constant", "kappa": -1.0},
+     "physics.conduction.kappa: -1.0 is less than the minimum of 0.0"),
+    ("viscous conduction without viscosity", "physics.conduction", {"model": "viscous"},
+     "physics.conduction: model 'viscous' takes kappa from the viscosity (D.29) and needs "
+     "physics.viscosity.model 'constant' or 'turbulent'; allowed without viscosity: 'none', 'constant'"),
+    ("conduction step factor above 1", "physics.conduction", {"model": "constant", "kappa": 1.0, "c_cond": 2.0},
+     "physics.conduction.c_cond: 2.0 is greater than the maximum of 1.0"),
     ("unknown initial conditions", "initial_conditions", {"type": "kelvin"}, "initial_conditions.type: invalid value "
      "'kelvin'; allowed: " + ", ".join(repr(k) for k in sorted(IC_SCHEMAS))),
     ("initial conditions of another dimension", "dimension", 3,
@@ -121,4 +136,25 @@ def test_defaults_are_filled_and_the_resolved_scene_validates_again():
     resolved = validate(SOD)
     assert resolved["physics"]["av"] == {"alpha": 1.0, "beta": 2.0, "xi_frac": 0.01}
     assert resolved["output"]["checkpoint_every_s"] == 600.0
+    # Off by default (SPEC §6), and Monaghan 1997's K = 1 (paper B.14: K ~ 1).
+    assert resolved["physics"]["conduction"] == {"model": "none", "kappa": 0.0, "c_cond": 0.1}
+    assert resolved["physics"]["monaghan97"] == {"k": 1.0, "beta": 1.0}
     assert validate(resolved) == resolved
+
+
+def test_engine_physics_refuses_what_the_scene_schema_refuses():
+    """engine.scheme.Physics (the API below the scene files) names the key and the allowed values too."""
+    from engine.scheme import Physics
+
+    with pytest.raises(ValueError, match=r"dissipation: invalid value 'm97'; allowed: none, av, av_balsara, av_mm, "
+                                         r"monaghan97, eos_damping"):
+        Physics(dissipation="m97")
+    with pytest.raises(ValueError, match=r"conduction: invalid value 'heat'; allowed: none, constant, viscous"):
+        Physics(conduction="heat")
+    with pytest.raises(ValueError, match=r"conduction.kappa: invalid value 0.0; allowed: > 0 with model constant"):
+        Physics(conduction="constant")
+    with pytest.raises(ValueError, match=r"conduction: invalid value 'viscous'; allowed: none or constant when "
+                                         r"viscosity is none"):
+        Physics(conduction="viscous")
+    with pytest.raises(ValueError, match=r"m97_k: invalid value -1.0; allowed: > 0"):
+        Physics(dissipation="monaghan97", m97_k=-1.0)
