@@ -121,3 +121,23 @@ def test_viscous_mode_in_2d_gives_d29_diffusivity_and_the_laplacian():
         assert abs(np.sum(p.mass[:n] * p.deint[:n])) < 1e-13 * np.sum(p.mass[:n] * np.abs(p.deint[:n]))
     print("2D conduction rate error / peak:", errors)
     assert errors[1] < 1.2e-2 and errors[0] / errors[1] > 3.0
+
+
+def test_scene_keys_reach_the_engine():
+    """physics.conduction and physics.monaghan97 of a scene file become the engine's Physics."""
+    from engine.run import physics_from_scene
+    from engine.scene import load_scene
+
+    from conftest import SCENES
+
+    scene = load_scene(SCENES / "sod.yaml", [("physics.conduction", {"model": "constant", "kappa": 2e-3,
+                                                                     "c_cond": 0.05}),
+                                             ("physics.dissipation", "monaghan97"),
+                                             ("physics.monaghan97", {"k": 0.7, "beta": 2.0})])
+    ph = physics_from_scene(scene)
+    assert (ph.conduction, ph.kappa, ph.c_cond) == ("constant", 2e-3, 0.05)
+    assert (ph.dissipation, ph.m97_k, ph.m97_beta) == ("monaghan97", 0.7, 2.0)
+    assert ph.variant_constants()["CONDUCTION"] and "conduction" in ph.effects()
+    off = physics_from_scene(load_scene(SCENES / "sod.yaml"))
+    assert off.conduction == "none" and not off.variant_constants()["CONDUCTION"]
+    assert "conduction" not in off.effects()
