@@ -43,7 +43,8 @@ def test_run_sod_writes_snapshots_rates_and_record(tmp_path):
 @pytest.mark.parametrize("override, message", [
     ("physics.kernel=quartic", "physics.kernel: invalid value 'quartic'; allowed: 'cubic'"),
     ("physics.gamma=1.0", "physics.gamma"),
-    ("physics.conduction=1", "unknown key(s) 'conduction'"),
+    ("physics.radiation=1", "unknown key(s) 'radiation'"),
+    ("physics.conduction=1", "physics.conduction: 1 is not of type 'object'"),  # a section since issue 5
     ("time.t_end=-1", "time.t_end"),
     ("physics.density=summation", None),  # valid for cubic: must run
 ])
