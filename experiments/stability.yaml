@@ -226,6 +226,13 @@ cases:
     set: &ring
       name: inviscid_ring_50_orbits
       physics.viscosity: {model: none}
+      # ring.yaml's viscous test is nearly isothermal with equal-mass ASPH particles; this case keeps
+      # the pressure-free constant-h ring it was measured with.
+      physics.adaptive: constant
+      physics.gamma: 1.6666666666666667
+      initial_conditions.eint: 1.0e-8
+      initial_conditions.sampling: grid
+      initial_conditions.mass_floor: 1.0e-3
       initial_conditions.nu: 1.0e-12
       initial_conditions.r_min: 0.8
       initial_conditions.r_max: 1.2
