@@ -34,7 +34,7 @@ import numpy as np
 from numba import njit, prange
 
 from engine.health import HealthError
-from engine.integrate import rotating_kick_row
+from engine.integrate import kick_row, rotating_kick_row
 
 #: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
 #: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
@@ -124,12 +124,7 @@ def half_kick(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv
     """v += dt_i/2 a, eps += dt_i/2 deps/dt (and rho *= exp(-dt_i/2 div v)) for i in ``idx``."""
     for a in prange(idx.shape[0]):
         i = idx[a]
-        half = 0.5 * (tick_end[i] - tick_start[i]) * delta
-        for d in range(3):
-            vel[i, d] += half * acc[i, d]
-        eint[i] += half * deint[i]
-        if continuity:
-            rho[i] *= math.exp(-half * divv[i])
+        kick_row(i, vel, acc, eint, deint, rho, divv, 0.5 * (tick_end[i] - tick_start[i]) * delta, continuity)
 
 
 @njit(parallel=True, cache=True)

@@ -52,11 +52,17 @@ def final_kick(vel, acc, eint, deint, rho, divv, n, dt, continuity):
     """Second kick with the new derivatives."""
     half = 0.5 * dt
     for i in prange(n):
-        for d in range(3):
-            vel[i, d] += half * acc[i, d]
-        eint[i] += half * deint[i]
-        if continuity:
-            rho[i] *= math.exp(-half * divv[i])
+        kick_row(i, vel, acc, eint, deint, rho, divv, half, continuity)
+
+
+@njit(cache=True, inline="always")
+def kick_row(i, vel, acc, eint, deint, rho, divv, half, continuity):
+    """One particle's half kick: v += half a, eps += half deps/dt (rho *= exp(-half div v))."""
+    for d in range(3):
+        vel[i, d] += half * acc[i, d]
+    eint[i] += half * deint[i]
+    if continuity:
+        rho[i] *= math.exp(-half * divv[i])
 
 
 @njit(parallel=True, cache=True)
