@@ -41,38 +41,54 @@ def free_sites(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid,
     """free[s] = True when no particle lies within delta of site s.
 
     With ``use_grid`` the particles are sorted by the cells of the current neighbour grid
-    and only the cells within delta are searched; otherwise every particle is tested.
+    and only the cells within delta are searched; otherwise ``_free_sites_scan``.
     """
     d2 = delta * delta
+    if not use_grid:
+        _free_sites_scan(sites, pos, n, d2, delta, free)
+        return free
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    span = int(math.ceil(delta / cell_size))
     for s in range(sites.shape[0]):
         sx, sy, sz = sites[s, 0], sites[s, 1], sites[s, 2]
         ok = True
-        if use_grid:
-            span = int(math.ceil(delta / cell_size))
-            cx = int((sx - lo[0]) / cell_size)
-            cy = int((sy - lo[1]) / cell_size)
-            cz = int((sz - lo[2]) / cell_size)
-            for gx in range(max(cx - span, 0), min(cx + span, nx - 1) + 1):
-                for gy in range(max(cy - span, 0), min(cy + span, ny - 1) + 1):
-                    for gz in range(max(cz - span, 0), min(cz + span, nz - 1) + 1):
-                        c = (gx * ny + gy) * nz + gz
-                        for j in range(cell_start[c], cell_start[c + 1]):
-                            dx = pos[j, 0] - sx
-                            dy = pos[j, 1] - sy
-                            dz = pos[j, 2] - sz
-                            if dx * dx + dy * dy + dz * dz < d2:
-                                ok = False
-        else:
-            for j in range(n):
-                dx = pos[j, 0] - sx
-                dy = pos[j, 1] - sy
-                dz = pos[j, 2] - sz
-                if dx * dx + dy * dy + dz * dz < d2:
-                    ok = False
-                    break
+        cx = int((sx - lo[0]) / cell_size)
+        cy = int((sy - lo[1]) / cell_size)
+        cz = int((sz - lo[2]) / cell_size)
+        for gx in range(max(cx - span, 0), min(cx + span, nx - 1) + 1):
+            for gy in range(max(cy - span, 0), min(cy + span, ny - 1) + 1):
+                for gz in range(max(cz - span, 0), min(cz + span, nz - 1) + 1):
+                    c = (gx * ny + gy) * nz + gz
+                    for j in range(cell_start[c], cell_start[c + 1]):
+                        dx = pos[j, 0] - sx
+                        dy = pos[j, 1] - sy
+                        dz = pos[j, 2] - sz
+                        if dx * dx + dy * dy + dz * dz < d2:
+                            ok = False
         free[s] = ok
     return free
+
+
+@njit(cache=True)
+def _free_sites_scan(sites, pos, n, d2, delta, free):
+    """``free_sites`` without a grid: one pass over the particles, testing against the sites only
+    those inside the cone's bounding box widened by delta (the stream's head, a few hundred)."""
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = sites[:, d].min() - delta
+        hi[d] = sites[:, d].max() + delta
+    free[:] = True
+    for j in range(n):
+        x, y, z = pos[j, 0], pos[j, 1], pos[j, 2]
+        if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1] or z < lo[2] or z > hi[2]:
+            continue
+        for s in range(sites.shape[0]):
+            dx = x - sites[s, 0]
+            dy = y - sites[s, 1]
+            dz = z - sites[s, 2]
+            if dx * dx + dy * dy + dz * dz < d2:
+                free[s] = False
 
 
 class L1Injector:

@@ -92,10 +92,32 @@ def _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi):
             raise ValueError("periodic boxes must be cubes in the used dimensions "
                              f"(got extents {extent[:dim].tolist()})")
     elif n:
-        p = pos[:n, :]
-        lo = p.min(axis=0).copy()
-        extent = p.max(axis=0) - lo
+        hi = np.zeros(3)
+        bounding_box(pos, n, lo, hi)
+        extent = hi - lo
     return lo, extent
+
+
+@njit(cache=True)
+def bounding_box(pos, n, lo, hi):
+    """lo, hi <- the componentwise min and max of pos[:n] (NaN when any coordinate is NaN).
+
+    One pass in numba: numpy's axis-0 reductions of an (n, 3) array took 0.2 ms at n = 2000,
+    called up to three times per step (profile of the paper-profile binary).
+    """
+    bad = False
+    for d in range(3):
+        lo[d] = pos[0, d]
+        hi[d] = pos[0, d]
+    for i in range(n):
+        for d in range(3):
+            v = pos[i, d]
+            bad |= v != v
+            lo[d] = min(lo[d], v)
+            hi[d] = max(hi[d], v)
+    if bad:
+        lo[:] = np.nan
+        hi[:] = np.nan
 
 
 def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=None):
@@ -561,26 +583,30 @@ def stale_rows(u, n, cell_of, ncell, periodic, cell_max, near_max, stale):
     ntot = nx * ny * nz
     for c in range(ntot):
         cell_max[c] = -np.inf
+        near_max[c] = np.nan  # not yet computed: only occupied cells are (up to 4 cells per particle)
     for i in range(n):
         c = cell_of[i]
         cell_max[c] = max(cell_max[c], u[i])
-    for cx in range(nx):
-        fx, kx = _axis_cells(cx, nx, periodic)
-        for cy in range(ny):
-            fy, ky = _axis_cells(cy, ny, periodic)
-            for cz in range(nz):
-                fz, kz = _axis_cells(cz, nz, periodic)
-                m = -np.inf
-                for a in range(kx):
-                    gx = (fx + a) % nx
-                    for b in range(ky):
-                        gy = (fy + b) % ny
-                        for d in range(kz):
-                            m = max(m, cell_max[(gx * ny + gy) * nz + (fz + d) % nz])
-                near_max[(cx * ny + cy) * nz + cz] = m
     count = 0
     for i in range(n):
-        if not stale[i] and u[i] + near_max[cell_of[i]] >= 0.0:
+        c = cell_of[i]
+        m = near_max[c]
+        if m != m:
+            cx = c // (ny * nz)
+            cy = (c // nz) % ny
+            cz = c % nz
+            fx, kx = _axis_cells(cx, nx, periodic)
+            fy, ky = _axis_cells(cy, ny, periodic)
+            fz, kz = _axis_cells(cz, nz, periodic)
+            m = -np.inf
+            for a in range(kx):
+                gx = (fx + a) % nx
+                for b in range(ky):
+                    gy = (fy + b) % ny
+                    for d in range(kz):
+                        m = max(m, cell_max[(gx * ny + gy) * nz + (fz + d) % nz])
+            near_max[c] = m
+        if not stale[i] and u[i] + m >= 0.0:
             stale[i] = True
         count += stale[i]
     return count
