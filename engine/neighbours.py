@@ -74,27 +74,32 @@ class NeighbourGrid:
         self.ncell = np.asarray(ncell, dtype=np.int64)
         self.periodic = bool(periodic)
         self.box = np.asarray(box, dtype=np.float64)
+        self.ntot = int(ncell[0]) * int(ncell[1]) * int(ncell[2])  # number of cells
 
 
 def _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi):
-    """Origin and extent of the region to grid: the periodic box, or the particles' bounding box."""
-    lo = np.zeros(3)
-    extent = np.zeros(3)
+    """Origin and extent of the region to grid, as lists of 3 floats: the periodic box, or the
+    particles' bounding box. (Plain floats: the grid plans run every step, and numpy's per-call
+    cost on 3-vectors was most of their time at N ~ 500.)"""
+    lo = [0.0, 0.0, 0.0]
+    extent = [0.0, 0.0, 0.0]
     if periodic:
-        lo[:dim] = box_lo[:dim]
-        extent[:dim] = np.asarray(box_hi[:dim]) - np.asarray(box_lo[:dim])
-        if np.any(extent[:dim] < 2.0 * search_radius):
+        for d in range(dim):
+            lo[d] = float(box_lo[d])
+            extent[d] = float(box_hi[d]) - float(box_lo[d])
+        if any(extent[d] < 2.0 * search_radius for d in range(dim)):
             raise ValueError(
-                f"periodic box {extent[:dim].tolist()} is smaller than twice the interaction "
+                f"periodic box {extent[:dim]} is smaller than twice the interaction "
                 f"radius {search_radius:.4g}: the minimum-image convention would miss pairs")
-        cell_side = extent[:dim] / extent[0]
-        if not np.allclose(cell_side, 1.0, rtol=1e-12):
+        if not all(abs(extent[d] / extent[0] - 1.0) <= 1e-8 + 1e-12 for d in range(dim)):  # np.allclose's test
             raise ValueError("periodic boxes must be cubes in the used dimensions "
-                             f"(got extents {extent[:dim].tolist()})")
+                             f"(got extents {extent[:dim]})")
     elif n:
-        hi = np.zeros(3)
-        bounding_box(pos, n, lo, hi)
-        extent = hi - lo
+        blo = np.zeros(3)
+        bhi = np.zeros(3)
+        bounding_box(pos, n, blo, bhi)
+        lo = blo.tolist()
+        extent = (bhi - blo).tolist()
     return lo, extent
 
 
@@ -130,19 +135,20 @@ def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=No
     if search_radius <= 0.0 or not math.isfinite(search_radius):
         raise ValueError(f"neighbour search radius must be positive and finite (got {search_radius})")
     lo, extent = _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi)
+    if not all(math.isfinite(e) for e in extent):
+        raise ValueError(f"neighbour grid: particle positions are not finite (extent {extent})")
     cell = search_radius
     budget = max(MAX_CELLS_PER_PARTICLE * max(n, 1), 27)
     while True:
-        ncell = np.ones(3, dtype=np.int64)
+        ncell = [1, 1, 1]
         for d in range(dim):
             ncell[d] = max(1, int(extent[d] / cell)) if periodic else int(extent[d] / cell) + 1
-        if int(np.prod(ncell)) <= budget:
+        if ncell[0] * ncell[1] * ncell[2] <= budget:
             break
         cell *= 1.25
+    box = [0.0, 0.0, 0.0]
     if periodic:
-        cell = float(extent[0] / ncell[0])  # cells tile the periodic box exactly; side >= search_radius
-    box = np.zeros(3)
-    if periodic:
+        cell = extent[0] / ncell[0]  # cells tile the periodic box exactly; side >= search_radius
         box[:dim] = extent[:dim]
     return NeighbourGrid(lo, cell, ncell, periodic, box)
 
@@ -156,6 +162,7 @@ class BlockGrid(NeighbourGrid):
         self.ncells = np.asarray(ncells, dtype=np.int64)
         nblock = -(-self.ncells // self.bsize)
         super().__init__(lo, cell * float(self.bsize.max()), nblock, periodic, box)
+        self.cells_per_block = int(self.bsize[0]) * int(self.bsize[1]) * int(self.bsize[2])
 
 
 def plan_blocks(pos, n, dim, cell_min, periodic=False, box_lo=None, box_hi=None, block=SORT_BLOCK):
@@ -168,24 +175,25 @@ def plan_blocks(pos, n, dim, cell_min, periodic=False, box_lo=None, box_hi=None,
     """
     cell = 2.0 ** (math.ceil(8.0 * math.log2(cell_min)) / 8.0)
     lo, extent = _extent(pos, n, dim, 0.0, periodic, box_lo, box_hi)
-    bsize = np.ones(3, dtype=np.int64)
-    bsize[:dim] = block
+    if not all(math.isfinite(e) for e in extent):
+        raise ValueError(f"neighbour grid: particle positions are not finite (extent {extent})")
+    bsize = [block if d < dim else 1 for d in range(3)]
     budget = max(MAX_CELLS_PER_PARTICLE * max(n, 1), 27 * block**dim)
     while True:
-        ncells = np.ones(3, dtype=np.int64)
-        origin = lo.copy()
+        ncells = [1, 1, 1]
+        origin = list(lo)
         if periodic:
-            ncells[:dim] = max(1, int(extent[0] / cell))
-            side = float(extent[0] / ncells[0])
+            ncells[:dim] = [max(1, int(extent[0] / cell))] * dim
+            side = extent[0] / ncells[0]
         else:
             side = cell
-            origin[:dim] = np.floor(lo[:dim] / (block * cell)) * (block * cell)
             for d in range(dim):
+                origin[d] = math.floor(lo[d] / (block * cell)) * (block * cell)
                 ncells[d] = (int((lo[d] + extent[d] - origin[d]) / (block * cell)) + 1) * block
-        if int(np.prod(-(-ncells // bsize) * bsize)) <= budget:
+        if math.prod(-(-ncells[d] // bsize[d]) * bsize[d] for d in range(3)) <= budget:
             break
         cell *= 2.0
-    box = np.zeros(3)
+    box = [0.0, 0.0, 0.0]
     if periodic:
         box[:dim] = extent[:dim]
     return BlockGrid(origin, side, bsize, ncells, periodic, box)
@@ -824,7 +832,7 @@ class NeighbourList:
     def _locality_order(self, pos, n, hmax):
         """The block sort order when more than ``SORT_DISORDER`` of the particles are out of it."""
         g = plan_blocks(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
-        nblocks = int(np.prod(g.ncell))
+        nblocks = g.ntot
         if self.cell_start.shape[0] < nblocks + 1:
             self.cell_start = np.zeros(nblocks + 1, dtype=np.int64)
         self._grid = g
@@ -834,7 +842,7 @@ class NeighbourList:
             block_starts(self._block_of, n, nblocks, self.cell_start)
         if disorder <= SORT_DISORDER * n:
             return None
-        nkeys = nblocks * int(np.prod(g.bsize))
+        nkeys = nblocks * g.cells_per_block
         if self._key_start.shape[0] < nkeys + 1:
             self._key_start = np.zeros(nkeys + 1, dtype=np.int64)
         sort_by_blocks(pos, n, g.lo, g.cell, g.ncells, g.ncell, g.bsize, self._key, self._key_start, self.order,
@@ -873,7 +881,7 @@ class NeighbourList:
         particle_excess(pos, h, self.pos0, self.h0, n, self.support, limit, self.periodic, self.box, self._u)
         hmax = float(h[:n].max())
         g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
-        ncells = int(np.prod(g.ncell))
+        ncells = g.ntot
         if self._list_start.shape[0] < ncells + 1:
             self._list_start = np.zeros(ncells + 1, dtype=np.int64)
         if self._cell_max.shape[0] < ncells:
@@ -919,7 +927,7 @@ class NeighbourList:
         margin = self._choose_margin(hmax)
         support = self.support + margin
         g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi)
-        ncells = int(np.prod(g.ncell))
+        ncells = g.ntot
         if self._list_start.shape[0] < ncells + 1:
             self._list_start = np.zeros(ncells + 1, dtype=np.int64)
         bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
