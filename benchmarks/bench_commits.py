@@ -1,0 +1,124 @@
+"""Two revisions of the engine on one grid case: CPU and wall time side by side, and bit-identity.
+
+Checks out ``--base`` (a git revision) into a temporary worktree and runs the case there and in
+this checkout (or ``--head``, another revision), each in its own process with its own numba
+cache: one warm-up run per revision (compilation), then ``--repeats`` timed runs alternating
+base and head, so that the machine's load drifts over both alike. Reported: the best wall and
+CPU time of each (the best is the run least disturbed by other jobs; CPU time counts only this
+process, so it is the steadier measure on a shared machine), the ratios head/base, the steps
+and particle-steps, and whether the final snapshots are equal bit for bit (a pure speed change
+must keep them equal).
+
+    python benchmarks/bench_commits.py --base HEAD~1 [--head WORKTREE_OR_REV] \
+        [--case wendland_c2-const-av-g1.1-inviscid] [--profile quick] [--t-end 6] [--repeats 2]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def worker(root: Path, case: str, profile: str, t_end: float) -> dict:
+    """Run the case with the engine of ``root`` (this process imports it); JSON-able summary."""
+    import hashlib
+    import time
+
+    sys.path.insert(0, str(root))
+    import numpy as np
+
+    import engine
+    from engine import scene as scene_mod
+    from engine.grid import Grid
+    from engine.run import Run
+    from engine.snapshots import list_snapshots, read_snapshot
+
+    if Path(engine.__file__).resolve().parent.parent != root.resolve():
+        raise SystemExit(f"imported {engine.__file__}, not the engine of {root}")
+    scene = scene_mod.load_yaml(Grid.load(root / "experiments" / "grid.yaml").scene_yaml(case, profile))
+    scene["time"]["t_end"] = t_end
+    scene = scene_mod.validate(scene)
+    with tempfile.TemporaryDirectory() as out:
+        wall0, cpu0 = time.perf_counter(), time.process_time()
+        record = Run(scene, Path(out)).execute()
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+        fields = read_snapshot(list_snapshots(Path(out))[-1])["fields"]
+    digest = hashlib.sha1()
+    for name in sorted(fields):
+        digest.update(np.ascontiguousarray(fields[name]).tobytes())
+    return {"status": record["status"], "wall_s": wall, "cpu_s": cpu, "steps": record["steps"],
+            "particle_steps": record["particle_steps"], "digest": digest.hexdigest()}
+
+
+def run_in(root: Path, cache: Path, args) -> dict:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(root), "--case", args.case,
+           "--profile", args.profile, "--t-end", str(args.t_end)]
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if proc.returncode:
+        raise SystemExit(f"the run in {root} failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def checkout(rev: str, where: Path) -> Path:
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), rev], check=True,
+                   capture_output=True)
+    return where
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--base", help="git revision to compare against (required)")
+    ap.add_argument("--head", default=None, help="git revision (default: this checkout as it is)")
+    ap.add_argument("--case", default="wendland_c2-const-av-g1.1-inviscid")
+    ap.add_argument("--profile", default="quick")
+    ap.add_argument("--t-end", type=float, default=6.0)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        print(json.dumps(worker(Path(args.worker), args.case, args.profile, args.t_end)))
+        return 0
+    if not args.base:
+        ap.error("--base is required: the git revision to compare against")
+
+    with tempfile.TemporaryDirectory(prefix="bench_commits_") as tmp:
+        tmp = Path(tmp)
+        roots = {"base": checkout(args.base, tmp / "base"),
+                 "head": checkout(args.head, tmp / "head") if args.head else ROOT}
+        try:
+            runs = {k: [] for k in roots}
+            for k, root in roots.items():
+                print(f"{k}: warm-up run (compiles into {tmp / ('cache_' + k)})", flush=True)
+                run_in(root, tmp / f"cache_{k}", args)
+            for r in range(args.repeats):
+                for k, root in roots.items():
+                    res = run_in(root, tmp / f"cache_{k}", args)
+                    runs[k].append(res)
+                    print(f"{k} run {r + 1}: wall {res['wall_s']:.2f} s, cpu {res['cpu_s']:.2f} s, "
+                          f"{res['steps']} steps, digest {res['digest'][:12]}", flush=True)
+        finally:
+            for k, root in roots.items():
+                if root != ROOT:
+                    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(root)],
+                                   capture_output=True)
+    best = {k: {m: min(x[m] for x in v) for m in ("wall_s", "cpu_s")} for k, v in runs.items()}
+    same = len({x["digest"] for v in runs.values() for x in v}) == 1
+    print(f"\n{args.case} ({args.profile}, t_end {args.t_end}), best of {args.repeats}:")
+    for k in roots:
+        print(f"  {k:5s} wall {best[k]['wall_s']:8.2f} s   cpu {best[k]['cpu_s']:8.2f} s   "
+              f"steps {runs[k][0]['steps']}   particle-steps {runs[k][0]['particle_steps']}")
+    print(f"  head/base: wall {best['head']['wall_s'] / best['base']['wall_s']:.3f}, "
+          f"cpu {best['head']['cpu_s'] / best['base']['cpu_s']:.3f}; final snapshots "
+          f"{'bit-identical' if same else 'DIFFER'}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
