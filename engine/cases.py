@@ -5,7 +5,11 @@
 adaptive is ``const`` or ``asph``; gamma is written 1.667, 1.1, 1.01; viscosity is
 ``inviscid``, ``ns{M}`` (turbulent) or ``nu{nu}`` (constant); conduction, off in the paper's grid,
 adds ``condk{kappa}`` (constant) or ``condvisc`` (D.29) only when it is on, so the grid's ids are
-SPEC §10's.
+SPEC §10's. The ASPH options add ``kmean`` (C.8's kernel average, ``physics.asph.symmetrisation:
+kernel_mean``) and ``gradh`` (the grad-h form C.11-C.13, ``physics.asph.grad_h: true``), last and only
+when on, for the same reason:
+
+    ...-g{gamma}-{viscosity}[-{conduction}][-kmean][-gradh]
 """
 from __future__ import annotations
 
@@ -38,4 +42,9 @@ def case_id(scene: dict) -> str:
         parts.append(f"condk{ph['conduction']['kappa']:g}")
     elif cond == "viscous":
         parts.append("condvisc")
+    asph = ph.get("asph", {})
+    if asph.get("symmetrisation", "h_mean") == "kernel_mean":
+        parts.append("kmean")
+    if asph.get("grad_h", False):
+        parts.append("gradh")
     return "-".join(parts)

@@ -48,6 +48,7 @@ FIELDS = {
     "aux": (np.float64, 6, "|grad rho|, |grad p|, curl v of the mixing length (turbulent viscosity only)"),
     "vheat": (np.float64, 1, "viscous heating rate per unit mass (viscosity only) [eps0/t0]"),
     "kappa": (np.float64, 1, "thermal diffusivity kappa_i of the conduction (conduction only) [r0 v0]"),
+    "fgradh": (np.float64, 1, "grad-h factor f_i = 1/Omega_i of C.11-C.12 (grad-h ASPH only)"),
     "tick_start": (np.int64, 1, "tick at which the particle's current step began (block steps only)"),
     "tick_end": (np.int64, 1, "tick at which the particle's current step ends (block steps only)"),
     "level": (np.int64, 1, "the particle's step is 2^level ticks (block steps only)"),
@@ -58,10 +59,10 @@ OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl
                    "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
                    "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
                    "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
-                   "aux": "turbulent", "kappa": "conduction", "tick_start": "block_steps",
+                   "aux": "turbulent", "kappa": "conduction", "fgradh": "grad_h", "tick_start": "block_steps",
                    "tick_end": "block_steps", "level": "block_steps"}
 #: Fields every force evaluation recomputes after the sort, before any use: never permuted.
-DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa"})
+DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
 
 
 class Particles:

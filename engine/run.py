@@ -88,6 +88,8 @@ def physics_from_scene(scene: dict) -> Physics:
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
                    eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
                    asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
+                   asph_symmetrisation=ph["asph"]["symmetrisation"], asph_grad_h=ph["asph"]["grad_h"],
+                   asph_tol=ph["asph"]["tol"],
                    viscosity=ph["viscosity"]["model"], nu_shear=ph["viscosity"]["nu_shear"],
                    nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
                    ns_m_shear=ph["viscosity"]["m_shear"], ns_m_bulk=ph["viscosity"]["m_bulk"],

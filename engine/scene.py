@@ -83,6 +83,18 @@ PHYSICS_SCHEMA = {
                 "n_p": {"type": "number", "exclusiveMinimum": 0.0, "default": 40.0,
                         "description": "Target neighbour number N_p."},
                 "h_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1, "description": "Cap of h."},
+                "symmetrisation": {"enum": ["h_mean", "kernel_mean"], "default": "h_mean",
+                                   "description": "Pair kernel for variable h: h_mean, W(r_ij, (h_i + h_j)/2) (C.6-C.7), "
+                                                  "or kernel_mean, (W(r_ij, h_i) + W(r_ij, h_j))/2 (C.8; pairs within "
+                                                  "support * max(h_i, h_j)). Needs adaptive: asph for kernel_mean."},
+                "grad_h": {"type": "boolean", "default": False,
+                           "description": "Conservative grad-h form (C.11-C.13): h_i = eta (m_i/rho_i)^(1/d) (C.5) and "
+                                          "rho_i = sum_j m_j W(r_ij, h_i) solved together by Newton-Raphson, forces "
+                                          "f_i p_i/rho_i^2 grad W(h_i) + f_j p_j/rho_j^2 grad W(h_j). Needs adaptive: "
+                                          "asph, summation density; not with refine or block steps."},
+                "tol": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 0.1, "default": 1.0e-6,
+                        "description": "grad_h only: the h-rho iteration stops when every |h_i - eta (m_i/rho_i)^(1/d)| "
+                                       "/ h_i is below this."},
             },
         },
         "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,
@@ -345,6 +357,7 @@ def _check_combinations(scene: dict) -> None:
     if ph["density"] == "summation" and not kernel.finite_self_term:
         raise SceneError(f"physics.density: summation is not available with kernel {ph['kernel']!r} "
                          "(no finite self term, SPEC §2); allowed: continuity, shepard, auto")
+    _check_asph(ph, scene["time"])
     if ph["av_mm"]["alpha0"] > ph["av_mm"]["alpha_max"]:
         raise SceneError(f"physics.av_mm.alpha0: {ph['av_mm']['alpha0']!r} exceeds physics.av_mm.alpha_max "
                          f"({ph['av_mm']['alpha_max']!r})")
@@ -390,6 +403,29 @@ def _check_combinations(scene: dict) -> None:
                 raise SceneError(f"boundaries.{key}: needs {dim} entries for a {dim}D scene (got {b[key]!r})")
         if any(hi <= lo for lo, hi in zip(b["box_lo"][:dim], b["box_hi"][:dim])):
             raise SceneError("boundaries: box_hi must exceed box_lo in every used dimension")
+
+
+def _check_asph(ph: dict, t: dict) -> None:
+    """The ASPH options C.8 and grad-h (C.11-C.13) need ASPH, and grad-h its own density and full steps."""
+    asph = ph["asph"]
+    if ph["adaptive"] != "asph":
+        if asph["symmetrisation"] != "h_mean":
+            raise SceneError(f"physics.asph.symmetrisation: {asph['symmetrisation']!r} needs physics.adaptive: 'asph' "
+                             "(with one constant h, C.8 is C.7); allowed with adaptive 'constant': 'h_mean'")
+        if asph["grad_h"]:
+            raise SceneError("physics.asph.grad_h: true needs physics.adaptive: 'asph' (a constant h has no grad-h "
+                             "terms); allowed with adaptive 'constant': false")
+    if not asph["grad_h"]:
+        return
+    if ph["density"] not in ("summation", "auto"):
+        raise SceneError(f"physics.density: {ph['density']!r} cannot be used with physics.asph.grad_h: true (the "
+                         "grad-h form solves h with rho_i = sum_j m_j W(r_ij, h_i)); allowed: 'summation', 'auto'")
+    if ph["refine"]:
+        raise SceneError("physics.refine: true cannot be used with physics.asph.grad_h: true (A.39's difference "
+                         "form replaces the pressure term that C.11 corrects); allowed: false")
+    if t["block_levels"]:
+        raise SceneError(f"time.block_levels: {t['block_levels']!r} cannot be used with physics.asph.grad_h: true "
+                         "(the h-rho solve needs every particle at each evaluation); allowed: 0")
 
 
 def set_key(scene: dict, dotted: str, value) -> None:

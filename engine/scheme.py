@@ -15,7 +15,8 @@ from engine import step_loops
 from engine.eos import ideal_gas, pressure_factor
 from engine.physics.conduction import d29_factor, viscous_diffusivity
 from engine.physics.eos_damping import damped_pressure
-from engine.physics.smoothing import asph_smoothing_length
+from engine import neighbours as neighbours_default
+from engine.physics.smoothing import asph_eta, asph_smoothing_length, gradh_newton_step
 from engine.physics.switches import balsara_switch, mm_alpha_rate
 from engine.kernels import get_kernel
 from engine.neighbours import DEFAULT_SKIN, NeighbourList
@@ -28,6 +29,10 @@ DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step
                 "eos_damping": step_loops.EOS_DAMPING}
 CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
+#: ASPH's kernel symmetrisation for variable h: C.7 (mean h, the default) or C.8 (mean kernel).
+SYMMETRISATIONS = {"h_mean": step_loops.H_MEAN, "kernel_mean": step_loops.KERNEL_MEAN}
+#: Iterations of the grad-h h-rho solve before it gives up (Newton converges in 2-4 from the last h).
+GRADH_MAX_ITERATIONS = 50
 MAX_BLOCK_LEVELS = 12  # a cycle of 4096 smallest steps: beyond that the smallest step is a global one's noise
 
 
@@ -78,6 +83,13 @@ class Physics:
         K and R of the damped EoS (B.41: K = 2e3 paper §3.1; R = 1e3 SPEC [decision]).
     asph_n_p, asph_h_max : float
         ASPH neighbour target N_p and cap h_max (C.5: 40, 0.1).
+    asph_symmetrisation : str
+        ``h_mean`` (C.6-C.7, W(r_ij, (h_i + h_j)/2), the default) or ``kernel_mean`` (C.8,
+        (W(r_ij, h_i) + W(r_ij, h_j))/2); ASPH only.
+    asph_grad_h, asph_tol : bool, float
+        The conservative grad-h form (C.11-C.13): h_i and rho_i solved together,
+        h_i = eta (m_i / rho_i)^(1/d) (C.5's relation) with rho_i = sum_j m_j W(r_ij, h_i), to a
+        relative residual below ``asph_tol``; ASPH with summation density only.
     viscosity, nu_shear, nu_bulk, c_visc : str, float
         ``none``, ``constant`` (constant kinematic shear and bulk viscosities, the verification
         mode of SPEC §6) or ``turbulent`` (D.13 with the mixing length D.11); the factor of the
@@ -130,6 +142,9 @@ class Physics:
     eos_r: float = 1.0e3
     asph_n_p: float = 40.0
     asph_h_max: float = 0.1
+    asph_symmetrisation: str = "h_mean"
+    asph_grad_h: bool = False
+    asph_tol: float = 1e-6
     viscosity: str = "none"
     nu_shear: float = 0.0
     nu_bulk: float = 0.0
@@ -162,6 +177,21 @@ class Physics:
             raise ValueError(f"adaptive: asph is not allowed with kernel {self.kernel!r} (constant h only)")
         if self.dissipation == "av_balsara":
             object.__setattr__(self, "curl", True)  # the switch needs curl v
+        _require(self.asph_symmetrisation in SYMMETRISATIONS, "asph.symmetrisation", self.asph_symmetrisation,
+                 ", ".join(SYMMETRISATIONS))
+        if self.adaptive != "asph":
+            _require(self.asph_symmetrisation == "h_mean", "asph.symmetrisation (with adaptive: constant)",
+                     self.asph_symmetrisation, "h_mean (one h for all: C.8 is C.7)")
+            _require(not self.asph_grad_h, "asph.grad_h (with adaptive: constant)", self.asph_grad_h,
+                     "false (a constant h has no grad-h terms)")
+        if self.asph_grad_h:
+            _require(self.density == "summation", "density (with asph.grad_h)", self.density,
+                     "summation (grad-h solves h with rho_i = sum_j m_j W(r_ij, h_i))")
+            _require(not self.refine, "refine (with asph.grad_h)", self.refine,
+                     "false (A.39's difference form replaces the pressure term that C.11 corrects)")
+            _require(self.block_levels == 0, "time.block_levels (with asph.grad_h)", self.block_levels,
+                     "0 (the h-rho solve needs every particle at each evaluation)")
+            _require(0.0 < self.asph_tol < 0.1, "asph.tol", self.asph_tol, "in (0, 0.1)")
         _require(self.viscosity in ("none", "constant", "turbulent"), "viscosity", self.viscosity,
                  "none, constant, turbulent")
         if self.viscosity == "turbulent":
@@ -228,7 +258,14 @@ class Physics:
             "CONDUCTION": self.conduction != "none",
             "CURL": bool(self.curl),
             "COUNT_EFFECTS": bool(self.count_effects),
+            "PAIR_KERNEL": SYMMETRISATIONS[self.asph_symmetrisation],
+            "GRAD_H": bool(self.asph_grad_h),
         }
+
+    @property
+    def pair_h_max(self) -> bool:
+        """Whether pairs are |r_ij| < support max(h_i, h_j) (C.8, grad-h) rather than support h_ij (C.7)."""
+        return self.asph_symmetrisation == "kernel_mean" or self.asph_grad_h
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -256,6 +293,8 @@ class Physics:
             on.add("conduction")
         if self.block_levels:
             on.add("block_steps")
+        if self.asph_grad_h:
+            on.add("grad_h")
         return frozenset(on)
 
     @property
@@ -287,8 +326,12 @@ class Scheme:
     def __post_init__(self):
         ph = self.physics
         self.loops = load_variant("engine.step_loops", ph.variant_constants())
-        self.neighbours = NeighbourList(ph.dim, ph.kernel_obj.support, self.capacity, ph.periodic,
-                                        np.array(ph.box_lo, float), np.array(ph.box_hi, float), skin=ph.skin)
+        # C.7's pair test is this module's own; C.8 and grad-h use the support * max(h_i, h_j) variant.
+        self.neighbour_module = (load_variant("engine.neighbours", {"PAIR_H_MAX": True}) if ph.pair_h_max
+                                 else neighbours_default)
+        self.neighbours = self.neighbour_module.NeighbourList(
+            ph.dim, ph.kernel_obj.support, self.capacity, ph.periodic, np.array(ph.box_lo, float),
+            np.array(ph.box_hi, float), skin=ph.skin)
         self.box = np.zeros(3)
         if ph.periodic:
             self.box[: ph.dim] = np.subtract(ph.box_hi, ph.box_lo)[: ph.dim]
@@ -300,6 +343,12 @@ class Scheme:
         # Instrumentation exists only in builds that count effects (tests).
         self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
         self._empty = np.zeros(0)
+        # grad-h scratch: d rho/dh and the bracket of each particle's root (reset every evaluation).
+        self._drhodh = self._empty
+        self._hlo = self._empty
+        self._hhi = self._empty
+        self.gradh_iterations = 0   # h-rho iterations of the last evaluation
+        self.gradh_residual = 0.0   # its largest relative residual |h - eta (m/rho)^(1/d)| / h
 
     def derivatives(self, p, tick: int | None = None) -> int:
         """Neighbours (reused across steps, ``NeighbourList.update``), then density (summation
@@ -320,11 +369,14 @@ class Scheme:
         if n == 0:
             self.invalidate_grid()
             return
-        if ph.adaptive == "asph":
-            # C.5 from the previous density; recomputed every step.
-            asph_smoothing_length(p.rho if not ph.continuity else p.rhopred, p.mass, n, ph.dim,
-                                  ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
-        nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute)
+        if ph.asph_grad_h:
+            nbr, nnb = self._solve_h(p)  # h and rho together (C.11-C.12); the density is done
+        else:
+            if ph.adaptive == "asph":
+                # C.5 from the previous density; recomputed every step.
+                asph_smoothing_length(p.rho if not ph.continuity else p.rhopred, p.mass, n, ph.dim,
+                                      ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
+            nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute)
         p.nnb[:n] = nnb[:n]
         missing = self.physics.effects() - p.effects
         if missing:
@@ -356,6 +408,45 @@ class Scheme:
         self.grid_valid = True
         return n if held is None else n - idle.size
 
+    def _solve_h(self, p):
+        """h_i = min(eta (m_i/rho_i)^(1/d), h_max) with rho_i = sum_j m_j W(r_ij, h_i), for every particle.
+
+        Newton-Raphson with a bisection fallback (``gradh_newton_step``) from C.5 of the last density;
+        each iteration updates the neighbour list for the current h (pairs within support
+        max(h_i, h_j)) and sums rho_i(h_i) and d rho_i/dh_i (``gradh_density``). It stops when every
+        residual |h_i - eta (m_i/rho_i)^(1/d)| / h_i is below ``Physics.asph_tol`` *before* an update,
+        so the h, rho and f = 1/Omega it leaves belong together exactly. Returns (nbr, nnb).
+        """
+        ph = self.physics
+        n = p.n
+        if self._drhodh.shape[0] < p.capacity:
+            self._drhodh = np.zeros(p.capacity)
+            self._hlo = np.zeros(p.capacity)
+            self._hhi = np.zeros(p.capacity)
+        self._hlo[:n] = 0.0
+        self._hhi[:n] = np.inf
+        eta = asph_eta(ph.dim, ph.kernel_obj.support, ph.asph_n_p)
+        # First guess: C.5 from the last density, i.e. the last h wherever the last solve converged (a rule of
+        # the state alone, so a resumed run solves as the uninterrupted one did); the initial conditions' rho
+        # at the first evaluation.
+        asph_smoothing_length(p.rho, p.mass, n, ph.dim, ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
+        sorts = self.neighbours.sorts
+        for iteration in range(1, GRADH_MAX_ITERATIONS + 1):
+            nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute)
+            if self.neighbours.sorts != sorts:  # the particles were reordered: the brackets with them
+                sorts = self.neighbours.sorts
+                self._hlo[:n] = 0.0
+                self._hhi[:n] = np.inf
+            self.loops.gradh_density(p.pos, p.mass, p.h, nbr, nnb, n, self.box, p.rho, self._drhodh)
+            worst = gradh_newton_step(p.h, p.rho, self._drhodh, p.mass, n, ph.dim, eta, ph.asph_h_max, ph.asph_tol,
+                                      self._hlo, self._hhi, p.fgradh)
+            if worst < ph.asph_tol:
+                self.gradh_iterations = iteration
+                self.gradh_residual = worst
+                return nbr, nnb
+        raise RuntimeError(f"physics.asph.grad_h: the h-rho iteration did not converge in {GRADH_MAX_ITERATIONS} "
+                           f"iterations (largest residual {worst:.3g}, physics.asph.tol = {ph.asph_tol:g})")
+
     def _derived_rows(self, p) -> list:
         """The per-particle fields an evaluation writes (kept for the particles it skips)."""
         names = ["acc", "deint", "divv", "vsig", "hdt"] + [f for f in ("drho", "curlv", "xsph_dv", "balsara")
@@ -367,8 +458,8 @@ class Scheme:
     def density(self, p) -> None:
         """Summation density (A.8, Shepard-normalised when asked) on the current neighbour list."""
         ph = self.physics
-        if ph.continuity:
-            return
+        if ph.continuity or ph.asph_grad_h:
+            return  # grad-h: rho came with h (``_solve_h``)
         nbr, nnb, n = self.neighbours.nbr, self._nnb, p.n
         if ph.shepard:
             self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rhoscratch)
@@ -414,9 +505,10 @@ class Scheme:
             p.kappa[:n] = ph.kappa
         elif ph.conduction == "viscous":
             viscous_diffusivity(p.nu_s, n, d29_factor(ph.gamma), p.kappa)
+        fgradh = p.fgradh if ph.asph_grad_h else self._empty
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                          p.epred, p.kappa, nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, ph.m97_k,
-                          ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
+                          p.epred, p.kappa, fgradh, nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
+                          ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
 
     def invalidate_grid(self) -> None:

@@ -12,6 +12,14 @@ docs/design.md). The header below is the default variant (3D cubic, summation de
 Sign conventions (SPEC §3): r_ij = r_i - r_j, v_ij = v_i - v_j,
 grad_i W_ij = (dW/dr)(r_ij, h_ij) r_ij / r_ij, h_ij = (h_i + h_j)/2 (C.7).
 
+Two ASPH options change the pair kernel (``engine.physics.smoothing``, docs/physics.md):
+PAIR_KERNEL == KERNEL_MEAN averages the kernels instead of the h's (C.8),
+W_ij = (W(r_ij, h_i) + W(r_ij, h_j))/2 and likewise grad W; GRAD_H is the conservative
+grad-h form (C.11-C.13), whose reversible terms use each particle's own kernel W(r_ij, h_i)
+and whose density is ``gradh_density``. Both need the neighbour variant that pairs within
+support * max(h_i, h_j) (``engine.neighbours``); a kernel is zero beyond its support, so the
+extra pairs contribute nothing to a C.7 term.
+
 References
 ----------
 Lanzafame (2024), Eqs. A.8-A.10, B.1-B.4; SPEC §3-4.
@@ -33,6 +41,10 @@ AV_MM = 3
 EOS_DAMPING = 4
 MONAGHAN97 = 5
 
+# Values of the PAIR_KERNEL constant: the symmetrisation of the kernel for variable h.
+H_MEAN = 0       # C.6-C.7: W_ij = W(r_ij, (h_i + h_j)/2)
+KERNEL_MEAN = 1  # C.8: W_ij = (W(r_ij, h_i) + W(r_ij, h_j))/2
+
 # <variant-header>
 from engine.kernels import cubic_f as kernel_f, cubic_df as kernel_df  # noqa: E402,F401
 DIM = 3
@@ -49,9 +61,13 @@ VISCOSITY = False
 CONDUCTION = False
 CURL = True
 COUNT_EFFECTS = False
+PAIR_KERNEL = H_MEAN
+GRAD_H = False
 # </variant-header>
 
 NEEDS_W = REFINE or XSPH
+#: The kernels of both particles' own h are needed (C.8's average, or grad-h's W(r, h_i)).
+OWN_H = PAIR_KERNEL == KERNEL_MEAN or GRAD_H
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -67,6 +83,18 @@ def _inverse_box(box):
     """1/L per axis, 0 for an axis without period (so the wrap leaves it alone)."""
     return (1.0 / box[0] if box[0] > 0.0 else 0.0, 1.0 / box[1] if box[1] > 0.0 else 0.0,
             1.0 / box[2] if box[2] > 0.0 else 0.0)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _kernel_mean(r, hi, hj, qmin):
+    """C.8: ((dW/dr)/r, W) of W_ij = (W(r, h_i) + W(r, h_j))/2, off the hot loops' spelled-out path."""
+    ai = 1.0 / hi
+    aj = 1.0 / hj
+    qi = max(r * ai, qmin)
+    qj = max(r * aj, qmin)
+    dw = 0.5 * KERNEL_NORM * (kernel_df(qi) * ai ** (DIM + 1) + kernel_df(qj) * aj ** (DIM + 1)) / max(r, 1e-300)
+    w = 0.5 * KERNEL_NORM * (kernel_f(qi) * ai**DIM + kernel_f(qj) * aj**DIM)
+    return dw, w
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -141,6 +169,9 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
     sum_j (m_j / rho_j) W_ij (A.37) with the previous densities ``rho_old`` (a separate
     array: every i reads its neighbours' old values while others are being written). It is
     exact for a uniform density and, for Werf, free of the missing self term (SPEC §2).
+
+    With PAIR_KERNEL == KERNEL_MEAN, W_ij = (W(r_ij, h_i) + W(r_ij, h_j))/2 (C.8); the self term
+    is W(0, h_i) either way.
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
@@ -160,12 +191,17 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
             dy = _wrap(yi - pos[j, 1], by, iby)
             dz = _wrap(zi - pos[j, 2], bz, ibz)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if CONSTANT_H:
-                hinv = 1.0 / hi
+            if PAIR_KERNEL == KERNEL_MEAN:
+                hinv_i = 1.0 / hi
+                hinv_j = 1.0 / h[j]
+                w = 0.5 * (kernel_f(max(r * hinv_i, qmin)) * hinv_i**DIM + kernel_f(max(r * hinv_j, qmin)) * hinv_j**DIM)
             else:
-                hinv = 2.0 / (hi + h[j])
-            q = max(r * hinv, qmin)
-            w = kernel_f(q) * hinv**DIM
+                if CONSTANT_H:
+                    hinv = 1.0 / hi
+                else:
+                    hinv = 2.0 / (hi + h[j])
+                q = max(r * hinv, qmin)
+                w = kernel_f(q) * hinv**DIM
             acc += mass[j] * w
             if SHEPARD:
                 norm += mass[j] / rho_old[j] * w
@@ -176,8 +212,42 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, nbr, nnb, n, box, qmin, alpha,
-           beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
+def gradh_density(pos, mass, h, nbr, nnb, n, box, rho, drhodh):
+    """Density with each particle's own h and its h-derivative, for the grad-h form (C.11-C.12).
+
+        rho_i = sum_j m_j W(r_ij, h_i)                                       (A.8 with h_i)
+        d rho_i / d h_i = sum_j m_j dW(r_ij, h_i)/dh_i                       (C.12)
+        dW(r, h)/dh = -(C_d / h^(d+1)) (d F(q) + q F'(q)),   W = C_d F(q) / h^d, q = r/h,
+
+    self term included (j = i: q = 0). The h of each particle is the root of
+    h_i = eta (m_i / rho_i(h_i))^(1/d) (``engine.physics.smoothing.gradh_newton_step``); the
+    neighbour list must hold every j within support * h_i (the PAIR_H_MAX neighbour variant).
+    Compact kernels only (q_min plays no part: there is no divergence to floor).
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    f0 = kernel_f(0.0)
+    for i in prange(n):
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hinv = 1.0 / h[i]
+        acc = mass[i] * f0
+        dacc = -DIM * mass[i] * f0
+        for k in range(nnb[i]):
+            j = nbr[i, k]
+            dx = _wrap(xi - pos[j, 0], bx, ibx)
+            dy = _wrap(yi - pos[j, 1], by, iby)
+            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            q = math.sqrt(dx * dx + dy * dy + dz * dz) * hinv
+            fq = kernel_f(q)
+            acc += mass[j] * fq
+            dacc -= mass[j] * (DIM * fq + q * kernel_df(q))
+        rho[i] = KERNEL_NORM * acc * hinv**DIM
+        drhodh[i] = KERNEL_NORM * dacc * hinv ** (DIM + 1)
+
+
+@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, nbr, nnb, n, box, qmin,
+           alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
     Momentum (A.10) and thermal energy (SPEC §3) with the dissipative pressure of §4,
@@ -230,6 +300,20 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     Monaghan 1999) adds sum_j m_j (kappa_i/rho_j + kappa_j/rho_i)(eps_i - eps_j) r_ij . grad_i W_ij
     / r_ij^2 to deps_i/dt, ``eps`` the predicted specific thermal energy and ``kappa`` the diffusivities.
 
+    With PAIR_KERNEL == KERNEL_MEAN every grad W_ij above is the kernel average (C.8),
+    (grad_i W(r_ij, h_i) + grad_i W(r_ij, h_j))/2 (the AV's mu_ij keeps h_ij = (h_i + h_j)/2 as its
+    length). With GRAD_H (C.11-C.13; Springel & Hernquist 2002, Price 2012) the reversible terms use
+    each particle's own kernel and the grad-h factor f_i = ``fgradh`` = 1/Omega_i,
+    Omega_i = 1 + (h_i/(d rho_i)) d rho_i/d h_i (C.12; the paper's f_i):
+
+        dv_i/dt   = - sum_j m_j [f_i pr_i grad_i W(h_i) + f_j pr_j grad_i W(h_j) + Pi_ij grad_i W_ij]
+        deps_i/dt = f_i pr_i sum_j m_j v_ij . grad_i W(h_i) + (1/2) sum_j m_j Pi_ij v_ij . grad_i W_ij
+
+    with Pi_ij the dissipative term of the scene (eta_ij (pr_i + pr_j), m97's Pi_ij, the damped EoS's
+    excess) and W_ij the symmetric kernel of PAIR_KERNEL; C.13 is the total-energy form of the same
+    equations (the engine evolves eps, SPEC §3). div v, curl v, XSPH, viscosity and conduction keep
+    the symmetric kernel. REFINE and CONTINUITY are refused with GRAD_H (``engine.scheme.Physics``).
+
     The signal speed of the Courant limit is the largest over the neighbours of
     c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the
     pressure p (1 + eta) (c (1 + eta/2) bounds c sqrt(1 + eta)) plus the approach speed
@@ -261,6 +345,10 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         exi = 0.0
         if DISSIPATION == EOS_DAMPING:
             exi = exrho2[i]
+        hinv_i = 1.0 / hi
+        pgi = 0.0
+        if GRAD_H:
+            pgi = fgradh[i] * pri  # f_i p_i / rho_i^2
         ax = 0.0
         ay = 0.0
         az = 0.0
@@ -302,7 +390,14 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             q = max(r * hinv, qmin)
             # Coincident particles (r = 0) get no force, not 0/0.
             rinv = 1.0 / max(r, 1e-300)
-            dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) * rinv  # (dW/dr) / r
+            if OWN_H:
+                hinv_j = 1.0 / h[j]
+                dwi = KERNEL_NORM * kernel_df(max(r * hinv_i, qmin)) * hinv_i ** (DIM + 1) * rinv
+                dwj = KERNEL_NORM * kernel_df(max(r * hinv_j, qmin)) * hinv_j ** (DIM + 1) * rinv
+            if PAIR_KERNEL == KERNEL_MEAN:
+                dwdr_r = 0.5 * (dwi + dwj)  # C.8
+            else:
+                dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) * rinv  # (dW/dr) / r
             wx = vxi - vel[j, 0]
             wy = vyi - vel[j, 1]
             wz = vzi - vel[j, 2]
@@ -320,7 +415,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             # pair's Riemann problem has a shock, B.37-B.38 -> B.41), and heats both evenly.
             if DISSIPATION == EOS_DAMPING and vr < 0.0:
                 diss += exi + exrho2[j]
-            if REFINE:
+            if GRAD_H:
+                f = mj * (pgi * dwi + fgradh[j] * prj * dwj + diss * dwdr_r)  # C.11
+            elif REFINE:
                 f = mj * diss * dwdr_r
             else:
                 f = mj * (pri + prj + diss) * dwdr_r
@@ -328,7 +425,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             ay -= f * dy
             az -= f * dz
             s = mj * vr * dwdr_r
-            if REFINE:
+            if GRAD_H:
+                de += pgi * mj * vr * dwi + 0.5 * diss * s
+            elif REFINE:
                 de += 0.5 * diss * s
             else:
                 de += (pri + 0.5 * diss) * s
@@ -337,7 +436,11 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
                 # r_ij . grad_i W_ij / r_ij^2 = (dW/dr)/r: heat goes down the eps difference.
                 de += mj * (kapi / rho[j] + kappa[j] / rhoi) * (epsi - eps[j]) * dwdr_r
             if NEEDS_W:
-                w = KERNEL_NORM * kernel_f(q) * hinv**DIM
+                if PAIR_KERNEL == KERNEL_MEAN:
+                    w = 0.5 * KERNEL_NORM * (kernel_f(max(r * hinv_i, qmin)) * hinv_i**DIM
+                                             + kernel_f(max(r * hinv_j, qmin)) * hinv_j**DIM)
+                else:
+                    w = KERNEL_NORM * kernel_f(q) * hinv**DIM
             if REFINE:
                 vj = mj / rho[j]
                 shep += vj * w
@@ -442,13 +545,19 @@ def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, divv):
             dy = _wrap(yi - pos[j, 1], by, iby)
             dz = _wrap(zi - pos[j, 2], bz, ibz)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
-            q = max(r * hinv, qmin)
-            dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
+            if PAIR_KERNEL == KERNEL_MEAN:
+                dwdr_r, wij = _kernel_mean(r, hi, h[j], qmin)
+            else:
+                hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
+                q = max(r * hinv, qmin)
+                dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)
             vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy + (vzi - vel[j, 2]) * dz
             if REFINE:
                 vj = mass[j] / rho[j]
-                shep += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
+                if PAIR_KERNEL == KERNEL_MEAN:
+                    shep += vj * wij
+                else:
+                    shep += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
                 dvol += vj * vr * dwdr_r
             else:
                 dv += mass[j] * vr * dwdr_r
@@ -469,6 +578,8 @@ def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
     dy = _wrap(yi - pos[j, 1], box[1], inv_box[1])
     dz = _wrap(zi - pos[j, 2], box[2], inv_box[2])
     r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if PAIR_KERNEL == KERNEL_MEAN:
+        return dx, dy, dz, mass[j] * _kernel_mean(r, hi, h[j], qmin)[0]
     hinv = 1.0 / hi if CONSTANT_H else 2.0 / (hi + h[j])
     q = max(r * hinv, qmin)
     g = mass[j] * KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) / max(r, 1e-300)

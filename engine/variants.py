@@ -39,8 +39,8 @@ def variant_dir() -> Path:
     return Path.home() / ".cache" / "lmcb" / "variants"
 
 
-#: What a generated variant compiles: the template and everything its header imports.
-COMPILED_SOURCES = ("jitopts.py", "kernels.py", "step_loops.py", "physics")
+#: What a generated variant compiles: the templates (step loops, neighbour search) and what their headers import.
+COMPILED_SOURCES = ("jitopts.py", "kernels.py", "step_loops.py", "neighbours.py", "physics")
 
 
 def engine_source_hash() -> str:
