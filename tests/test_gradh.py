@@ -346,3 +346,46 @@ def test_physics_refuses_what_the_scene_refuses():
         Physics(adaptive="asph", asph_grad_h=True, refine=True)
     with pytest.raises(ValueError, match="asph.symmetrisation"):
         Physics(adaptive="asph", asph_symmetrisation="mean")
+
+
+# -- bit-identity: skins and restarts -------------------------------------------------------------
+GRADH_SEDOV = [("initial_conditions.n_side", 12), ("physics.adaptive", "asph"), ("physics.asph.grad_h", True),
+               ("physics.asph.symmetrisation", "kernel_mean")]
+
+
+def test_max_h_lists_with_a_skin_change_nothing(monkeypatch):
+    """Sedov with C.8 + grad-h: skin 0, the default skin and a skin forced at every build give the same
+    run bit for bit (the max-h variant's filtered list is the fresh list, as the default's is)."""
+    from test_skin import _scene_simulation
+
+    nbv = load_variant("engine.neighbours", {"PAIR_H_MAX": True})
+    runs = {}
+    for label, skin in (("none", 0.0), ("default", Physics().skin), ("forced", 1.0)):
+        with monkeypatch.context() as m:
+            if label == "forced":
+                m.setattr(nbv, "MIN_LIFETIME", 0.0)
+            runs[label] = sim = _scene_simulation(SCENES / "sedov.yaml", GRADH_SEDOV, skin)
+            assert sim.scheme.neighbour_module is nbv
+            sim.advance_to(0.01)
+    a = runs["none"]
+    assert a.scheme.neighbours.rebuilds == a.scheme.neighbours.evaluations
+    for label in ("default", "forced"):
+        b = runs[label]
+        assert a.step_count == b.step_count and a.t == b.t
+        for name in a.p.fields:
+            assert np.array_equal(getattr(a.p, name)[: a.p.n], getattr(b.p, name)[: b.p.n]), (label, name)
+    forced = runs["forced"].scheme.neighbours
+    assert forced.rebuilds < 0.75 * forced.evaluations, (forced.rebuilds, forced.evaluations)
+
+
+def test_gradh_stop_and_resume_is_bit_identical(tmp_path):
+    from test_restart import _assert_same_snapshots
+
+    over = GRADH_SEDOV + [("time.t_end", 0.01), ("output.dt_snapshot", 0.0025), ("output.dt_rates", 0.0025)]
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole", overrides=over)
+    assert whole["status"] == "completed"
+    first = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=over, stop_after_steps=5)
+    assert first["status"] == "interrupted"
+    second = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=over, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
