@@ -337,7 +337,8 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
                                 dx = xs - sx[t]
                                 dy = ys - sy[t]
                                 dz = zs - sz[t]
-                                rmax = 2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX else half_support * (hi + sh[t])
+                                rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
+                                        else half_support * (hi + sh[t]))
                                 # Branch-free compaction: always store, advance only for a neighbour.
                                 row[count] = order[t]
                                 count += dx * dx + dy * dy + dz * dz < rmax * rmax
@@ -346,7 +347,8 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
                                 dx = xs - sx[t]
                                 dy = ys - sy[t]
                                 dz = zs - sz[t]
-                                rmax = 2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX else half_support * (hi + sh[t])
+                                rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
+                                        else half_support * (hi + sh[t]))
                                 row[min(count, last)] = order[t]  # past the row, overwrite the last slot
                                 count += dx * dx + dy * dy + dz * dz < rmax * rmax
     return count

@@ -84,17 +84,18 @@ PHYSICS_SCHEMA = {
                         "description": "Target neighbour number N_p."},
                 "h_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.1, "description": "Cap of h."},
                 "symmetrisation": {"enum": ["h_mean", "kernel_mean"], "default": "h_mean",
-                                   "description": "Pair kernel for variable h: h_mean, W(r_ij, (h_i + h_j)/2) (C.6-C.7), "
-                                                  "or kernel_mean, (W(r_ij, h_i) + W(r_ij, h_j))/2 (C.8; pairs within "
-                                                  "support * max(h_i, h_j)). Needs adaptive: asph for kernel_mean."},
+                                   "description": "Pair kernel for variable h: h_mean, W(r_ij, (h_i + h_j)/2) "
+                                                  "(C.6-C.7), or kernel_mean, (W(r_ij, h_i) + W(r_ij, h_j))/2 (C.8; "
+                                                  "pairs within support * max(h_i, h_j)); kernel_mean needs adaptive: "
+                                                  "asph."},
                 "grad_h": {"type": "boolean", "default": False,
                            "description": "Conservative grad-h form (C.11-C.13): h_i = eta (m_i/rho_i)^(1/d) (C.5) and "
                                           "rho_i = sum_j m_j W(r_ij, h_i) solved together by Newton-Raphson, forces "
                                           "f_i p_i/rho_i^2 grad W(h_i) + f_j p_j/rho_j^2 grad W(h_j). Needs adaptive: "
                                           "asph, summation density; not with refine or block steps."},
                 "tol": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 0.1, "default": 1.0e-6,
-                        "description": "grad_h only: the h-rho iteration stops when every |h_i - eta (m_i/rho_i)^(1/d)| "
-                                       "/ h_i is below this."},
+                        "description": "grad_h only: the h-rho iteration stops when every "
+                                       "|h_i - eta (m_i/rho_i)^(1/d)| / h_i is below this."},
             },
         },
         "gamma": {"type": "number", "exclusiveMinimum": 1.0, "default": 1.6666666666666667,

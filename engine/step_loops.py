@@ -194,7 +194,8 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
             if PAIR_KERNEL == KERNEL_MEAN:
                 hinv_i = 1.0 / hi
                 hinv_j = 1.0 / h[j]
-                w = 0.5 * (kernel_f(max(r * hinv_i, qmin)) * hinv_i**DIM + kernel_f(max(r * hinv_j, qmin)) * hinv_j**DIM)
+                w = 0.5 * (kernel_f(max(r * hinv_i, qmin)) * hinv_i**DIM
+                           + kernel_f(max(r * hinv_j, qmin)) * hinv_j**DIM)
             else:
                 if CONSTANT_H:
                     hinv = 1.0 / hi
