@@ -16,6 +16,8 @@
 import numpy as np
 import pytest
 
+import engine.kernels as kmod
+import engine.neighbours as nbdef
 from analysis.verification import sod_errors
 from engine.cases import case_id
 from engine.ics import blob
@@ -23,7 +25,7 @@ from engine.kernels import get_kernel
 from engine.particles import Particles
 from engine.physics.smoothing import asph_eta
 from engine.run import run_scene
-from engine.scene import SceneError, dump, load_scene, validate
+from engine.scene import SceneError, dump, validate
 from engine.scheme import Physics, Scheme
 from engine.simulation import Simulation
 from engine.snapshots import list_snapshots
@@ -74,8 +76,6 @@ def _brute_density(p, rows, dim=3, kernel="cubic"):
     """rho_i = sum_j m_j W(r_ij, h_i) over every particle (self included), for the given rows."""
     k = get_kernel(kernel)
     f, _ = k.profiles[dim]
-    import engine.kernels as kmod
-
     fvec = np.vectorize(getattr(kmod, f))
     n = p.n
     out = np.empty(len(rows))
@@ -119,7 +119,6 @@ def test_max_h_neighbour_variant_matches_brute_force_while_h_changes():
         default_pairs.append(len(ref))
     assert nl.rebuilds < 60 / 4, nl.rebuilds  # the skin list was reused
     # The criterion is the wider one: more pairs than support * h_ij gives.
-    import engine.neighbours as nbdef
     assert len(nbdef.brute_force_pairs(pos, h, n, 2.0, False, np.zeros(3))) < default_pairs[-1]
 
 
@@ -333,7 +332,7 @@ def test_defaults_and_case_ids():
     ({"adaptive": "asph", "asph": {"symmetrisation": "mean"}}, {}, "physics.asph.symmetrisation: invalid value"),
 ])
 def test_refusals(physics, time, message):
-    with pytest.raises(SceneError, match=None) as err:
+    with pytest.raises(SceneError) as err:
         validate({"name": "t", "dimension": 3, "physics": physics, "initial_conditions": {"type": "blob", "n": 10},
                   "time": {"t_end": 1.0, **time}})
     assert message in str(err.value), str(err.value)
