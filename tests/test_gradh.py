@@ -205,6 +205,28 @@ def test_gradh_h_and_rho_are_consistent(where):
         assert np.abs(omega - 1.0).max() < LATTICE_OMEGA, np.abs(omega - 1.0).max()
 
 
+@pytest.mark.parametrize("dim, n_side", [(1, 200), (2, 40)])
+def test_gradh_constraint_in_1d_and_2d(dim, n_side):
+    """C.5's eta in 1D (N_p/(2l)) and 2D ((N_p/pi)^(1/2)/l): a jittered periodic lattice solves to the
+    tolerance, and h is C.5's h of the solved density (h/dx = N_p/(2l) = 10 in 1D; 1.78 in 2D)."""
+    g = (np.arange(n_side) + 0.5) / n_side
+    if dim == 2:
+        X, Y = np.meshgrid(g, g, indexing="ij")
+        pos = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    else:
+        pos = np.column_stack([g, np.zeros_like(g), np.zeros_like(g)])
+    rng = np.random.default_rng(1)
+    pos[:, :dim] = (pos[:, :dim] + rng.uniform(-0.1, 0.1, (pos.shape[0], dim)) / n_side) % 1.0
+    n = pos.shape[0]
+    ph = Physics(dim=dim, adaptive="asph", asph_grad_h=True, dissipation="none", periodic=True)
+    p = _particles(ph, pos, h=0.05, mass=1.0 / n)
+    sc = _evaluate(ph, p)
+    eta = asph_eta(dim, 2.0, 40.0)
+    resid = np.abs(p.h[:n] - eta * (p.mass[:n] / p.rho[:n]) ** (1 / dim)) / p.h[:n]
+    assert resid.max() < TOL and sc.gradh_iterations < 10
+    assert np.median(p.h[:n]) * n_side == pytest.approx(10.0 if dim == 1 else 1.7841, rel=0.01)
+
+
 #: |Omega - 1| of a simple cubic lattice at the grad-h h (1.06 spacings for N_p = 40, cubic kernel): the
 #: lattice sum's d rho/dh, measured 1.3e-2 (the continuum value is 0).
 LATTICE_OMEGA = 0.02
