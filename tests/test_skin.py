@@ -176,12 +176,13 @@ SCENE_RUNS = {
     "sedov": ("sedov.yaml", [("initial_conditions.n_side", 14)], 0.01),
     "werf_blob": ("blob.yaml", [("physics.kernel", "erf"), ("initial_conditions.arrangement", "lattice"),
                                 ("initial_conditions.n", 1200)], 0.5),
-    "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01)], 4.0),
+    # t_end 2.5: the stream has reached R_in (particles came and went), the CI's budget
+    "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01)], 2.5),
     "binary_asph": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
                                   ("physics.adaptive", "asph")], 2.5),
     # block steps evaluate a subset per tick on lists updated at every tick: still history-free
     "binary_block_steps": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
-                                         ("time.block_levels", 3)], 4.0),
+                                         ("time.block_levels", 3)], 2.5),
 }
 
 

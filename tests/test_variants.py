@@ -1,7 +1,10 @@
 """Compile-time specialisation: each scene's effects give their own generated, cached module,
 and an effect that is off is absent from it (SPEC §9, user demand 3)."""
+import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -86,7 +89,13 @@ def test_second_process_loads_the_variant_from_cache(tmp_path):
             "import sys; sys.path.insert(0, 'tests'); from test_variants import _lattice_particles;"
             "p = _lattice_particles(); Scheme(Physics(dim=3, kernel='wendland_c2'), capacity=p.capacity).derivatives(p);"
             "print(time.perf_counter() - t)")
-    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PATH": "/usr/bin:/bin"}
+    cache = tmp_path / "cache"
+    warm = os.environ.get("NUMBA_CACHE_DIR")
+    if warm and Path(warm).is_dir():
+        # The engine's other functions from the suite's cache (they are not what is tested, and
+        # compiling them cold took ~60 s); every variant removed, so the first process compiles its own.
+        shutil.copytree(warm, cache, ignore=lambda d, names: [x for x in names if x.startswith("lmcb_variants")])
+    env = {"NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"}
     first = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
                                  check=True).stdout)
     second = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
