@@ -4,8 +4,9 @@ Every claim has a metric computed from the per-case profile datasets (disc diagn
 last snapshot, their time series) and the results database (cost), a threshold stated with its
 reason, and a verdict: ``holds``, ``fails`` or ``inconclusive`` — the last when a case it needs is
 missing, did not complete, has too few disc particles for the metric to mean anything
-(``MIN_DISC_N``), or is a Werf case whose particles are too far apart to interact
-(``WERF_MIN_NEIGHBOURS``). The numbers behind each verdict go with it.
+(``MIN_DISC_N``), or has a disc too coarse for its kernel: a Werf case whose particles are too
+far apart to interact (``WERF_MIN_NEIGHBOURS``), a compact-kernel case with under half the
+paper's neighbour count (``COMPACT_MIN_NEIGHBOURS``). The numbers behind each verdict go with it.
 
 A claim's verdict is about the profile that was run: at ``quick`` the runs end at t = 20 instead
 of the paper's 100, so a "holds" there says the trend is already present early in the run.
@@ -44,6 +45,11 @@ def _werf_min_neighbours() -> float:
 
 
 WERF_MIN_NEIGHBOURS = _werf_min_neighbours()
+#: Median disc neighbour count below which a compact-kernel case is not in the regime the paper
+#: describes: half its lowest figure for the compact kernels' discs (12-15 at gamma = 1.1, claim
+#: C14) [decision]. Below it the disc's pressure and viscous forces act on a few pairs per particle;
+#: the quick profile's constant-h discs have a median of 1.
+COMPACT_MIN_NEIGHBOURS = 6.0
 
 
 @dataclass
@@ -101,12 +107,17 @@ class CaseData:
         return None
 
     def under_resolved(self, case) -> str | None:
-        """Why a Werf case is too coarse to stand for Werf (``WERF_MIN_NEIGHBOURS``), or None."""
+        """Why a case's disc is too coarse to stand for its kernel, or None: a Werf disc below
+        ``WERF_MIN_NEIGHBOURS``, a compact kernel's below ``COMPACT_MIN_NEIGHBOURS`` (median)."""
         ds, record = self.get(case)
         nn = final(ds, "nn_median")
-        if record["config"]["physics"]["kernel"] == "erf" and nn < WERF_MIN_NEIGHBOURS:
-            return (f"{case}: under-resolved, median {nn:.0f} neighbours (< {WERF_MIN_NEIGHBOURS:.1f}: "
-                    "Werf particles farther apart than 2h barely interact)")
+        if record["config"]["physics"]["kernel"] == "erf":
+            if nn < WERF_MIN_NEIGHBOURS:
+                return (f"{case}: under-resolved, median {nn:.0f} neighbours (< {WERF_MIN_NEIGHBOURS:.1f}: "
+                        "Werf particles farther apart than 2h barely interact)")
+        elif nn < COMPACT_MIN_NEIGHBOURS:
+            return (f"{case}: under-resolved, median {nn:.0f} neighbours (< {COMPACT_MIN_NEIGHBOURS:.0f}, half "
+                    "the paper's 12 for compact kernels: the disc's forces act on a few pairs)")
         return None
 
     def value(self, case, name):

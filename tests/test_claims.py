@@ -112,6 +112,20 @@ def test_werf_claims_are_inconclusive_when_werf_particles_barely_interact(tmp_pa
     assert v.verdict == "fails" and v.value == 7
 
 
+def test_claims_on_compact_discs_of_a_few_neighbours_are_inconclusive(tmp_path):
+    # C2 compares Werf's disc thickness with W3's and W2's: it stands with compact discs at the
+    # paper's tens of neighbours, not with one that has under half its 12
+    for g in ("g1.1", "g1.01"):
+        for k in ("cubic", "wendland_c2"):
+            make_case(tmp_path, f"{k}-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.1, neighbours=6)
+        make_case(tmp_path, f"erf-const-av-{g}-inviscid", 600, radius=0.3, thickness=0.05)
+    assert claims.COMPACT_MIN_NEIGHBOURS == 6.0
+    assert verdict(tmp_path, "C2").verdict == "holds"  # 6 is enough
+    make_case(tmp_path, "wendland_c2-const-av-g1.1-inviscid", 600, radius=0.3, thickness=0.1, neighbours=1)
+    v = verdict(tmp_path, "C2")
+    assert v.verdict == "inconclusive" and "wendland_c2-const-av-g1.1-inviscid: under-resolved, median 1" in v.reason
+
+
 def test_every_claim_has_a_row_and_the_table_is_written(tmp_path):
     verdicts = claims.evaluate(claims.CaseData(tmp_path, "smoke"))
     assert [v.claim_id for v in verdicts] == [f"C{k}" for k in range(1, 15)]
