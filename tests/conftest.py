@@ -6,3 +6,18 @@ ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".numba_cache"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 SCENES = ROOT / "experiments" / "scenes"
+
+
+def make_particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None):
+    """Particles at ``pos`` carrying ``physics``'s per-particle fields, predictors set (a first
+    evaluation without a step); mass ``rho / n`` unless given."""
+    import numpy as np
+
+    from engine.particles import Particles
+
+    n = pos.shape[0]
+    p = Particles(n, effects=physics.effects())
+    p.add(pos, np.zeros((n, 3)) if vel is None else vel, (rho / n) if mass is None else mass, h, rho, eint)
+    p.vpred[:n] = p.vel[:n]
+    p.epred[:n] = p.eint[:n]
+    return p

@@ -32,6 +32,7 @@ from engine.snapshots import list_snapshots
 from engine.variants import load_variant
 
 from conftest import SCENES
+from conftest import make_particles as _particles
 
 TOL = 1e-6  # physics.asph.tol, the default
 
@@ -54,15 +55,6 @@ def _plummer(n_side=24, seed=8):
     # Its density for unit total mass (the truncation at r = 0.9 keeps 0.729 of the Plummer mass).
     rho = 3.0 / (4.0 * np.pi * 0.9**3) * (1.0 + np.sum(pos**2, axis=1)) ** -2.5
     return pos, rho
-
-
-def _particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None):
-    n = pos.shape[0]
-    p = Particles(n, effects=physics.effects())
-    p.add(pos, np.zeros((n, 3)) if vel is None else vel, (rho / n) if mass is None else mass, h, rho, eint)
-    p.vpred[:n] = p.vel[:n]
-    p.epred[:n] = p.eint[:n]
-    return p
 
 
 def _evaluate(physics, p, times=1):

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from analysis.verification import sod_errors
-from engine.particles import Particles
 from engine.physics.eos_damping import damped_pressure, damping_factor
 from engine.physics.switches import balsara_switch
 from engine.run import run_scene
@@ -15,21 +14,13 @@ from engine.simulation import Simulation
 from engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
+from conftest import make_particles as _particles
 
 
 def _lattice(n_side, box=1.0, centred=True):
     g = (np.arange(n_side) + 0.5) / n_side * box - (0.5 * box if centred else 0.0)
     X, Y, Z = np.meshgrid(g, g, g, indexing="ij")
     return np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
-
-
-def _particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None):
-    n = pos.shape[0]
-    p = Particles(n, effects=physics.effects())
-    p.add(pos, np.zeros((n, 3)) if vel is None else vel, (rho / n) if mass is None else mass, h, rho, eint)
-    p.vpred[:n] = p.vel[:n]
-    p.epred[:n] = p.eint[:n]
-    return p
 
 
 # -- ASPH (C.5) ---------------------------------------------------------------------------------
