@@ -6,6 +6,10 @@ ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".numba_cache"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 SCENES = ROOT / "experiments" / "scenes"
+#: What a fixture of this session produced that another test module may reuse instead of
+#: computing it again (name -> path): the smoke pipeline's results (tests/test_pipeline.py),
+#: whose stability suite tests/test_stability.py then judges instead of running its own.
+SESSION_OUTPUTS = {}
 
 
 def make_particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None):

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
-from conftest import ROOT
+from conftest import ROOT, SESSION_OUTPUTS
 from engine.grid import Grid
 
 PROFILE = "smoke"
@@ -37,6 +37,7 @@ def smoke_results(tmp_path_factory):
     results = tmp_path_factory.mktemp("results")
     res = snakemake("reproduce_all", "--cores", "2", "--config", f"profile={PROFILE}", f"results={results}")
     assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    SESSION_OUTPUTS["smoke_results"] = results
     return results
 
 

@@ -8,9 +8,12 @@ Sedov radius, ballistic drift, ...). The suite's table lists every case.
 """
 import json
 
+import pandas as pd
 import pytest
 
 from analysis import stability
+
+from conftest import SESSION_OUTPUTS
 
 CASES = stability.load_suite()
 SHORT = [name for name, case in CASES.items() if not case.long]
@@ -23,6 +26,12 @@ pytestmark = pytest.mark.hard
 
 @pytest.fixture(scope="module")
 def suite(tmp_path_factory):
+    """The suite's results: those of the smoke pipeline when this session ran it (its `stability`
+    rule runs the same short cases with the same code: CI runs them once), else a run of our own."""
+    piped = SESSION_OUTPUTS.get("smoke_results")
+    if piped is not None and (piped / "stability" / "stability.csv").is_file():
+        out = piped / "stability"
+        return out, pd.read_csv(out / "stability.csv").set_index("case")
     out = tmp_path_factory.mktemp("stability")
     table = stability.run_suite(out)
     return out, table.set_index("case")
