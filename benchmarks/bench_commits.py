@@ -9,8 +9,9 @@ process, so it is the steadier measure on a shared machine), the ratios head/bas
 and particle-steps, and whether the final snapshots are equal bit for bit (a pure speed change
 must keep them equal).
 
-    python benchmarks/bench_commits.py --base HEAD~1 [--head WORKTREE_OR_REV] \
-        [--case wendland_c2-const-av-g1.1-inviscid] [--profile quick] [--t-end 6] [--repeats 2]
+    python benchmarks/bench_commits.py --base HEAD~1 [--head REV] \
+        [--case wendland_c2-const-av-g1.1-inviscid] [--profile quick] [--t-end 6] [--repeats 2] \
+        [--set time.block_levels=4 ...]
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def worker(root: Path, case: str, profile: str, t_end: float) -> dict:
+def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> dict:
     """Run the case with the engine of ``root`` (this process imports it); JSON-able summary."""
     import hashlib
     import time
@@ -43,6 +44,10 @@ def worker(root: Path, case: str, profile: str, t_end: float) -> dict:
         raise SystemExit(f"imported {engine.__file__}, not the engine of {root}")
     scene = scene_mod.load_yaml(Grid.load(root / "experiments" / "grid.yaml").scene_yaml(case, profile))
     scene["time"]["t_end"] = t_end
+    for item in overrides:  # section.key=value, the value read as YAML
+        key, value = item.split("=", 1)
+        section, name = key.split(".", 1)
+        scene.setdefault(section, {})[name] = scene_mod.load_yaml(value)
     scene = scene_mod.validate(scene)
     with tempfile.TemporaryDirectory() as out:
         wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -59,7 +64,7 @@ def worker(root: Path, case: str, profile: str, t_end: float) -> dict:
 def run_in(root: Path, cache: Path, args) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(root), "--case", args.case,
-           "--profile", args.profile, "--t-end", str(args.t_end)]
+           "--profile", args.profile, "--t-end", str(args.t_end), *[f"--set={x}" for x in args.set]]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if proc.returncode:
         raise SystemExit(f"the run in {root} failed:\n{proc.stderr[-3000:]}")
@@ -80,10 +85,12 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", default="quick")
     ap.add_argument("--t-end", type=float, default=6.0)
     ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="override a scene value (YAML), e.g. --set time.block_levels=4")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(Path(args.worker), args.case, args.profile, args.t_end)))
+        print(json.dumps(worker(Path(args.worker), args.case, args.profile, args.t_end, args.set)))
         return 0
     if not args.base:
         ap.error("--base is required: the git revision to compare against")
@@ -110,7 +117,8 @@ def main(argv=None) -> int:
                                    capture_output=True)
     best = {k: {m: min(x[m] for x in v) for m in ("wall_s", "cpu_s")} for k, v in runs.items()}
     same = len({x["digest"] for v in runs.values() for x in v}) == 1
-    print(f"\n{args.case} ({args.profile}, t_end {args.t_end}), best of {args.repeats}:")
+    print(f"\n{args.case} ({args.profile}, t_end {args.t_end}{', ' + ' '.join(args.set) if args.set else ''}), "
+          f"best of {args.repeats}:")
     for k in roots:
         print(f"  {k:5s} wall {best[k]['wall_s']:8.2f} s   cpu {best[k]['cpu_s']:8.2f} s   "
               f"steps {runs[k][0]['steps']}   particle-steps {runs[k][0]['particle_steps']}")

@@ -66,6 +66,10 @@ REUSE_SLACK = 1e-6
 #: that the per-row test cannot clear are searched afresh; the whole list is rebuilt when more
 #: than this fraction of the rows is stale.
 MAX_STALE = 0.05
+#: Block steps: an evaluation of at most this fraction of the rows brings only those rows up to
+#: date (``NeighbourList.update``'s ``active``), from the candidates or by a fresh search of them,
+#: and leaves the candidate list as it is; above it the whole list is updated.
+ACTIVE_ROWS_MAX = 0.25
 #: Whether lists are refreshed row by row before being rebuilt (False: rebuilt as soon as the
 #: fastest particle has used the skin; the benchmarks compare both).
 PARTIAL_REFRESH = True
@@ -486,15 +490,42 @@ def complete_rows(half, nhalf, n, out, nout):
     return True
 
 
+@njit(cache=True, inline="always")
+def _filter_row(pos, h, i, half_support, periodic, box, ibx, iby, ibz, cand, ncand, nbr, nnb):
+    """Row i of the exact list from its candidates (``filter_neighbours``); returns its length."""
+    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+    hi = h[i]
+    m = ncand[i]
+    for k in range(m):
+        j = cand[i, k]
+        dx = xi - pos[j, 0]
+        dy = yi - pos[j, 1]
+        dz = zi - pos[j, 2]
+        if periodic:
+            dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
+            dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
+            dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
+        rmax = 2.0 * half_support * max(hi, h[j]) if PAIR_H_MAX else half_support * (hi + h[j])
+        nbr[i, k] = j if dx * dx + dy * dy + dz * dz < rmax * rmax else -1
+    slot = 0
+    for k in range(m):
+        v = nbr[i, k]
+        nbr[i, slot] = v
+        slot += v >= 0
+    nnb[i] = slot
+    return slot
+
+
 @njit(parallel=True, cache=True)
 def filter_neighbours(pos, h, n, support, periodic, box, cand, ncand, nbr, nnb):
     """The exact list from a candidate list: j of ``cand[i]`` with |r_ij| < support h_ij, in order.
 
     Minimum image (x_i - L round(x_ij / L)) - x_j when periodic: for a pair within the support
     the same operations on the same values as the gather's (x_i + shift) - x_j, so the result
-    equals a fresh ``gather_neighbours`` at ``support`` bit for bit. Two passes per row, the test (vectorised: no loop-carried dependence) writing j
-    or -1, then the compaction; measured twice as fast as one branch-free pass. ``nbr`` must be
-    as wide as ``cand``. Returns the total number of pairs.
+    equals a fresh ``gather_neighbours`` at ``support`` bit for bit. Two passes per row, the test
+    (vectorised: no loop-carried dependence) writing j or -1, then the compaction; measured twice
+    as fast as one branch-free pass. ``nbr`` must be as wide as ``cand``. Returns the total
+    number of pairs.
     """
     half_support = 0.5 * support
     ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
@@ -502,27 +533,20 @@ def filter_neighbours(pos, h, n, support, periodic, box, cand, ncand, nbr, nnb):
     ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
     total = 0
     for i in prange(n):
-        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        hi = h[i]
-        m = ncand[i]
-        for k in range(m):
-            j = cand[i, k]
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            dz = zi - pos[j, 2]
-            if periodic:
-                dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
-                dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
-                dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
-            rmax = 2.0 * half_support * max(hi, h[j]) if PAIR_H_MAX else half_support * (hi + h[j])
-            nbr[i, k] = j if dx * dx + dy * dy + dz * dz < rmax * rmax else -1
-        slot = 0
-        for k in range(m):
-            v = nbr[i, k]
-            nbr[i, slot] = v
-            slot += v >= 0
-        nnb[i] = slot
-        total += slot
+        total += _filter_row(pos, h, i, half_support, periodic, box, ibx, iby, ibz, cand, ncand, nbr, nnb)
+    return total
+
+
+@njit(parallel=True, cache=True)
+def filter_rows(pos, h, rows, nrows, support, periodic, box, cand, ncand, nbr, nnb):
+    """``filter_neighbours`` for rows ``rows[:nrows]`` only (block steps' active particles)."""
+    half_support = 0.5 * support
+    ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
+    iby = 1.0 / box[1] if box[1] > 0.0 else 0.0
+    ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
+    total = 0
+    for r in prange(nrows):
+        total += _filter_row(pos, h, rows[r], half_support, periodic, box, ibx, iby, ibz, cand, ncand, nbr, nnb)
     return total
 
 
@@ -750,7 +774,9 @@ class NeighbourList:
     its length; ``cand`` / ``ncand`` hold the candidates of the current skin list.
     ``rebuilds``, ``sorts`` and ``evaluations`` count gathers, memory sorts and updates;
     ``refreshes`` and ``refreshed_rows`` the evaluations that kept the list by searching its
-    stale rows afresh, and those rows. ``partial`` (``PARTIAL_REFRESH``) switches that off.
+    stale rows afresh, and those rows; ``row_filters`` and ``row_searches`` the block-step
+    evaluations that brought only their active rows up to date (``_update_rows``). ``partial``
+    (``PARTIAL_REFRESH``) switches the refresh off.
     """
 
     def __init__(self, dim, support, capacity, periodic=False, box_lo=None, box_hi=None, stride=64,
@@ -792,6 +818,8 @@ class NeighbourList:
         self._nstale = 0              # rows whose candidates were replaced by an exact row
         self.refreshes = 0            # evaluations that searched stale rows instead of rebuilding
         self.refreshed_rows = 0       # rows searched by them, in all
+        self.row_filters = 0          # block-step evaluations that filtered only their active rows
+        self.row_searches = 0         # ... that searched only their active rows afresh
         self._cell_max = np.zeros(27)
         self._near_max = np.zeros(27)
 
@@ -814,13 +842,17 @@ class NeighbourList:
             self._have_list = False
 
     # -- the step's entry point --------------------------------------------------------------
-    def update(self, pos, h, n, permute):
+    def update(self, pos, h, n, permute, active=None):
         """The exact list of the current state; returns (nbr, nnb).
 
         ``permute(order)`` must reorder every per-particle array of the caller in place (new
         row k = old row ``order[k]``), ``pos`` and ``h`` included; it is called when the
         memory order has lost its locality (``block_disorder``), a rule of the current state
         alone, so that two runs in the same state reorder alike whatever their lists' history.
+
+        ``active`` (block steps): a function returning, after any reordering, the rows the
+        caller will read. When they are at most ``ACTIVE_ROWS_MAX`` of the rows only they are
+        made exact (``_update_rows``); the other rows then hold whatever they held.
         """
         self.evaluations += 1
         self._since_invalidation += 1
@@ -830,6 +862,11 @@ class NeighbourList:
         if order is not None:
             permute(order)
             self._have_list = False  # its indices are stale
+        if active is not None:
+            rows = active()
+            if rows.shape[0] <= ACTIVE_ROWS_MAX * n:
+                self._update_rows(pos, h, n, rows, hmax)
+                return self.nbr, self.nnb
         if not self._reusable(pos, h, n):
             self._build(pos, h, n, hmax)
         if self.margin > 0.0:
@@ -979,6 +1016,33 @@ class NeighbourList:
         self._built_n = n
         self.uses = 1
         self.rebuilds += 1
+
+    def _update_rows(self, pos, h, n, rows, hmax):
+        """Rows ``rows`` of the exact list, ascending, the others untouched: filtered from the
+        candidates while these hold every pair (the reuse test of ``_reusable`` without its
+        bookkeeping), else searched afresh on a grid of the current positions (``exact_rows``,
+        the filter's pair test). The candidates are neither rebuilt nor refreshed, so a tick of
+        a few active particles costs a few O(n) passes and their own pairs, not a rebuild."""
+        nrows = rows.shape[0]
+        if (self._have_list and n == self._built_n and self.margin > 0.0 and self._nstale == 0
+                and skin_used(pos, h, self.pos0, self.h0, n, self.support, self.periodic, self.box)
+                < self.margin * (1.0 - REUSE_SLACK)):
+            filter_rows(pos, h, rows, nrows, self.support, self.periodic, self.box, self.cand, self.ncand,
+                        self.nbr, self.nnb)
+            self.row_filters += 1
+            return
+        self.row_searches += 1
+        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
+        if self._list_start.shape[0] < g.ntot + 1:
+            self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
+        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        while True:
+            largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
+                                 self._list_start, self.order, self.nbr, self.nnb)
+            if largest < self.nbr.shape[1]:
+                return
+            self._grow(largest)        # both lists: the candidates are gone
+            self._have_list = False
 
     def _filter(self, pos, h, n):
         self.pairs = int(filter_neighbours(pos, h, n, self.support, self.periodic, self.box, self.cand, self.ncand,

@@ -376,8 +376,14 @@ class Scheme:
                 # C.5 from the previous density; recomputed every step.
                 asph_smoothing_length(p.rho if not ph.continuity else p.rhopred, p.mass, n, ph.dim,
                                       ph.kernel_obj.support, ph.asph_n_p, ph.asph_h_max, p.h)
-            nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute)
-        p.nnb[:n] = nnb[:n]
+            # Block steps: only the rows of the particles whose step ends at this tick are read.
+            active = None if tick is None else (lambda: np.flatnonzero(p.tick_end[:n] == tick))
+            nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute, active=active)
+        if tick is None:
+            p.nnb[:n] = nnb[:n]
+        else:
+            act = p.tick_end[:n] == tick
+            p.nnb[:n][act] = nnb[:n][act]  # the others keep the count of their last evaluation
         missing = self.physics.effects() - p.effects
         if missing:
             raise ValueError(f"particle arrays lack the fields of effect(s) {sorted(missing)}")

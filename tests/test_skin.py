@@ -182,7 +182,7 @@ SCENE_RUNS = {
                                   ("physics.adaptive", "asph")], 2.5),
     # block steps evaluate a subset per tick on lists updated at every tick: still history-free
     "binary_block_steps": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
-                                         ("time.block_levels", 3)], 2.5),
+                                         ("time.block_levels", 3)], 3.0),
 }
 
 
@@ -202,7 +202,8 @@ def test_run_with_skin_equals_run_without_bit_for_bit(case, monkeypatch):
             runs[label] = sim = _scene_simulation(SCENES / path, overrides, skin)
             sim.advance_to(t_end)
     a = runs["none"]
-    assert a.scheme.neighbours.rebuilds == a.scheme.neighbours.evaluations
+    # skin 0: every evaluation searched afresh (block steps: often only the active rows)
+    assert a.scheme.neighbours.rebuilds + a.scheme.neighbours.row_searches == a.scheme.neighbours.evaluations
     for label in ("default", "forced"):
         b = runs[label]
         assert a.step_count == b.step_count and a.t == b.t and a.p.n == b.p.n and a.p.n > 0
