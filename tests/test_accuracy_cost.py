@@ -192,6 +192,7 @@ def test_collect_refuses_a_corrupt_job_file(tmp_path, study):
 
 
 # --- real (tiny) runs -------------------------------------------------------------------------------------------
+@pytest.mark.slow  # 67 s in CI; the smoke pipeline runs the accuracy-cost jobs end to end
 def test_run_job_measures_a_small_sod(tmp_path, study):
     out = tmp_path / "cubic-const-av" / "sod-100.json"
     r = ac.run_job(study, "cubic-const-av", "sod", 100, "smoke", out)

@@ -78,6 +78,7 @@ def _brute_density(p, rows, dim=3, kernel="cubic"):
 
 
 # -- the neighbour variant ------------------------------------------------------------------------
+@pytest.mark.slow  # 68 s in CI (cold cache); the variant's lists are also checked across skins by test_max_h_lists_with_a_skin_change_nothing
 def test_max_h_neighbour_variant_matches_brute_force_while_h_changes():
     """Pairs |r_ij| < 2 max(h_i, h_j), h varying by ±30 % per particle and oscillating by ±15 % in
     time, particles drifting: the filtered list equals brute force at every step with the skin reused
