@@ -29,9 +29,8 @@ reproduce: $(STAMP)
 smoke: $(STAMP)
 	$(BIN)/snakemake reproduce_all --cores $(CORES) --config profile=smoke
 
-# Two workers, whole files each (a module's fixtures, e.g. the smoke pipeline, run once).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected
