@@ -491,6 +491,22 @@ def complete_rows(half, nhalf, n, out, nout):
 
 
 @njit(cache=True, inline="always")
+def _within(pos, h, xi, yi, zi, hi, j, half_support, periodic, box, ibx, iby, ibz):
+    """Whether j lies within the pair's support of i (at xi, yi, zi with hi): minimum image
+    (x_i - L round(x_ij / L)) - x_j when periodic; the one pair test of the filter and the
+    exact rows, so both give the list a fresh gather gives."""
+    dx = xi - pos[j, 0]
+    dy = yi - pos[j, 1]
+    dz = zi - pos[j, 2]
+    if periodic:
+        dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
+        dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
+        dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
+    rmax = 2.0 * half_support * max(hi, h[j]) if PAIR_H_MAX else half_support * (hi + h[j])
+    return dx * dx + dy * dy + dz * dz < rmax * rmax
+
+
+@njit(cache=True, inline="always")
 def _filter_row(pos, h, i, half_support, periodic, box, ibx, iby, ibz, cand, ncand, nbr, nnb):
     """Row i of the exact list from its candidates (``filter_neighbours``); returns its length."""
     xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
@@ -498,15 +514,7 @@ def _filter_row(pos, h, i, half_support, periodic, box, ibx, iby, ibz, cand, nca
     m = ncand[i]
     for k in range(m):
         j = cand[i, k]
-        dx = xi - pos[j, 0]
-        dy = yi - pos[j, 1]
-        dz = zi - pos[j, 2]
-        if periodic:
-            dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
-            dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
-            dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
-        rmax = 2.0 * half_support * max(hi, h[j]) if PAIR_H_MAX else half_support * (hi + h[j])
-        nbr[i, k] = j if dx * dx + dy * dy + dz * dz < rmax * rmax else -1
+        nbr[i, k] = j if _within(pos, h, xi, yi, zi, hi, j, half_support, periodic, box, ibx, iby, ibz) else -1
     slot = 0
     for k in range(m):
         v = nbr[i, k]
@@ -706,15 +714,7 @@ def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell
                         j = order[t]
                         if j == i:
                             continue
-                        dx = xi - pos[j, 0]
-                        dy = yi - pos[j, 1]
-                        dz = zi - pos[j, 2]
-                        if periodic:
-                            dx = (xi - box[0] * np.floor(dx * ibx + 0.5)) - pos[j, 0]
-                            dy = (yi - box[1] * np.floor(dy * iby + 0.5)) - pos[j, 1]
-                            dz = (zi - box[2] * np.floor(dz * ibz + 0.5)) - pos[j, 2]
-                        rmax = 2.0 * half_support * max(hi, h[j]) if PAIR_H_MAX else half_support * (hi + h[j])
-                        if dx * dx + dy * dy + dz * dz < rmax * rmax:
+                        if _within(pos, h, xi, yi, zi, hi, j, half_support, periodic, box, ibx, iby, ibz):
                             if count < cap:
                                 # insertion into the ascending row
                                 k = count
