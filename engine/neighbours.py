@@ -47,6 +47,8 @@ from numba import njit, prange
 
 #: Most cells a grid may have, relative to the particle number (keeps empty cells cheap).
 MAX_CELLS_PER_PARTICLE = 4
+#: Largest cell count of a sparse grid (``plan_grid``): cell indices must fit 64-bit integers.
+SPARSE_MAX_CELLS = 2**62
 #: Default skin, in units of the pair's h_ij: candidates lie within (support + skin) h_ij.
 #: Measured by benchmarks/bench_skin.py (docs/design.md): on the benchmark scene (N = 1e5,
 #: cubic kernel, Courant steps) 0.3-0.6 are within noise of each other, 1.3x (1 thread) and
@@ -86,13 +88,14 @@ PAIR_H_MAX = False
 class NeighbourGrid:
     """Cell geometry for one build: origin, cell size, cells per dimension, periodicity."""
 
-    def __init__(self, lo, cell_size, ncell, periodic, box):
+    def __init__(self, lo, cell_size, ncell, periodic, box, sparse=False):
         self.lo = np.asarray(lo, dtype=np.float64)
         self.cell_size = float(cell_size)
         self.ncell = np.asarray(ncell, dtype=np.int64)
         self.periodic = bool(periodic)
         self.box = np.asarray(box, dtype=np.float64)
         self.ntot = int(ncell[0]) * int(ncell[1]) * int(ncell[2])  # number of cells
+        self.sparse = bool(sparse)  # only the occupied cells are stored (``bin_occupied``)
 
 
 def _extent(pos, n, dim, search_radius, periodic, box_lo, box_hi):
@@ -143,12 +146,16 @@ def bounding_box(pos, n, lo, hi):
         hi[:] = np.nan
 
 
-def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=None):
+def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=None, sparse_ok=False):
     """Choose the cell grid for ``n`` particles whose largest interaction radius is given.
 
     The cell side is at least ``search_radius`` (so that neighbouring cells hold every
     partner) and grows when the particles' bounding box would need more than
-    ``MAX_CELLS_PER_PARTICLE * n`` cells (sparse, spread-out sets).
+    ``MAX_CELLS_PER_PARTICLE * n`` cells (sparse, spread-out sets). With ``sparse_ok`` an open
+    grid keeps the side at ``search_radius`` instead and is marked ``sparse``: its particles are
+    binned by ``bin_occupied``, which stores the occupied cells only. (A disc and its stream fill
+    a small part of their bounding box: at the paper profile the dense grid's cells grew to 3.8
+    search radii, and the gather tested ~1000 candidates per particle for ~5 neighbours.)
     """
     if search_radius <= 0.0 or not math.isfinite(search_radius):
         raise ValueError(f"neighbour search radius must be positive and finite (got {search_radius})")
@@ -157,14 +164,16 @@ def plan_grid(pos, n, dim, search_radius, periodic=False, box_lo=None, box_hi=No
         raise ValueError(f"neighbour grid: particle positions are not finite (extent {extent})")
     cell = search_radius
     budget = max(MAX_CELLS_PER_PARTICLE * max(n, 1), 27)
+    box = [0.0, 0.0, 0.0]
     while True:
         ncell = [1, 1, 1]
         for d in range(dim):
             ncell[d] = max(1, int(extent[d] / cell)) if periodic else int(extent[d] / cell) + 1
         if ncell[0] * ncell[1] * ncell[2] <= budget:
             break
+        if sparse_ok and not periodic and ncell[0] * ncell[1] * ncell[2] < SPARSE_MAX_CELLS:
+            return NeighbourGrid(lo, cell, ncell, False, box, sparse=True)
         cell *= 1.25
-    box = [0.0, 0.0, 0.0]
     if periodic:
         cell = extent[0] / ncell[0]  # cells tile the periodic box exactly; side >= search_radius
         box[:dim] = extent[:dim]
@@ -332,6 +341,34 @@ def _axis_runs(c, nc, periodic):
     return 1, c - 1, c + 1, 0, 0, 0, 0
 
 
+@njit(cache=True, inline="always")
+def _scan_run(first, end, xs, ys, zs, hi, sx, sy, sz, sh, half_support, order, row, count):
+    """Append to ``row`` (from ``count``) the particles of slots first..end-1 within the pair's support of
+    (xs, ys, zs) with h ``hi``; returns the new count (beyond the row, the last entry is overwritten)."""
+    last = row.shape[0] - 1
+    if count + (end - first) <= last:
+        # Room for the whole run: the compaction's dependence chain is one add.
+        for t in range(first, end):
+            dx = xs - sx[t]
+            dy = ys - sy[t]
+            dz = zs - sz[t]
+            rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
+                    else half_support * (hi + sh[t]))
+            # Branch-free compaction: always store, advance only for a neighbour.
+            row[count] = order[t]
+            count += dx * dx + dy * dy + dz * dz < rmax * rmax
+    else:
+        for t in range(first, end):
+            dx = xs - sx[t]
+            dy = ys - sy[t]
+            dz = zs - sz[t]
+            rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
+                    else half_support * (hi + sh[t]))
+            row[min(count, last)] = order[t]  # past the row, overwrite the last slot
+            count += dx * dx + dy * dy + dz * dz < rmax * rmax
+    return count
+
+
 @njit(cache=True)
 def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order, row):
     """The partners t > s of slot s (cell order), as particle indices: each pair is found once.
@@ -341,7 +378,6 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
     Returns the count (beyond ``row``'s length the last entry is overwritten).
     """
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    last = row.shape[0] - 1
     xi, yi, zi = sx[s], sy[s], sz[s]
     hi = sh[s]
     cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
@@ -364,27 +400,8 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
                         z0, z1, zsh = (az0, az1, azsh) if rc == 0 else (bz0, bz1, bzsh)
                         zs = zi + zsh * box[2]
                         first = max(cell_start[col + z0], s + 1)
-                        end = cell_start[col + z1 + 1]
-                        if count + (end - first) <= last:
-                            # Room for the whole run: the compaction's dependence chain is one add.
-                            for t in range(first, end):
-                                dx = xs - sx[t]
-                                dy = ys - sy[t]
-                                dz = zs - sz[t]
-                                rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
-                                        else half_support * (hi + sh[t]))
-                                # Branch-free compaction: always store, advance only for a neighbour.
-                                row[count] = order[t]
-                                count += dx * dx + dy * dy + dz * dz < rmax * rmax
-                        else:
-                            for t in range(first, end):
-                                dx = xs - sx[t]
-                                dy = ys - sy[t]
-                                dz = zs - sz[t]
-                                rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
-                                        else half_support * (hi + sh[t]))
-                                row[min(count, last)] = order[t]  # past the row, overwrite the last slot
-                                count += dx * dx + dy * dy + dz * dz < rmax * rmax
+                        count = _scan_run(first, cell_start[col + z1 + 1], xs, ys, zs, hi, sx, sy, sz, sh,
+                                          half_support, order, row, count)
     return count
 
 
@@ -408,6 +425,179 @@ def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_star
     for s in prange(n):
         i = order[s]
         count = _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order, nbr[i])
+        nnb[i] = min(count, cap)
+        total += count
+        largest = max(largest, count)
+    return total, largest
+
+
+#: Bits of the cell index sorted per pass of ``radix_order``.
+RADIX_BITS = 11
+
+
+@njit(cache=True)
+def radix_order(keys, n, order, scratch):
+    """order[:n] <- the indices that sort keys[:n] (non-negative) ascending, stably.
+
+    Least-significant-digit radix sort, ``RADIX_BITS`` a pass: O(n) per pass and as many passes
+    as the largest key has digits (2 for 4 million cells), against O(n log n) for a merge sort
+    (``np.argsort(kind="mergesort")`` took 1 ms at n = 1e4, the passes ~0.1 ms).
+    """
+    radix = 1 << RADIX_BITS
+    mask = radix - 1
+    largest = 0
+    for i in range(n):
+        order[i] = i
+        largest = max(largest, keys[i])
+    count = np.zeros(radix + 1, dtype=np.int64)
+    src, dst = order, scratch
+    shift = 0
+    while shift == 0 or (largest >> shift) > 0:
+        count[:] = 0
+        for i in range(n):
+            count[((keys[src[i]] >> shift) & mask) + 1] += 1
+        for d in range(radix):
+            count[d + 1] += count[d]
+        for i in range(n):
+            d = (keys[src[i]] >> shift) & mask
+            dst[count[d]] = src[i]
+            count[d] += 1
+        src, dst = dst, src
+        shift += RADIX_BITS
+    if src is not order:
+        order[:n] = src[:n]
+
+
+@njit(cache=True)
+def bin_occupied(pos, n, lo, cell_size, ncell, cell_of, order, scratch, cell_key, cell_start, slot_cell):
+    """Sort of the particles by cell of a grid that is never enumerated; returns the occupied cells.
+
+    The sparse counterpart of ``bin_particles``, for a grid too large to hold a start offset per
+    cell: ``order`` is the particles sorted by cell (stable: ascending index within a cell, as the
+    counting sort gives), ``cell_key[:nocc]`` the occupied cells' indices ascending, their slots
+    ``cell_start[c]:cell_start[c + 1]``, and ``slot_cell[s]`` the occupied cell of slot s.
+    O(n) whatever the bounding box (``radix_order``).
+    """
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    inv = 1.0 / cell_size
+    for i in range(n):
+        cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), nx - 1)
+        cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ny - 1)
+        cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), nz - 1)
+        cell_of[i] = (cx * ny + cy) * nz + cz
+    radix_order(cell_of, n, order, scratch)
+    nocc = 0
+    previous = -1
+    for s in range(n):
+        key = cell_of[order[s]]
+        if key != previous:
+            previous = key
+            cell_key[nocc] = key
+            cell_start[nocc] = s
+            nocc += 1
+        slot_cell[s] = nocc - 1
+    cell_start[nocc] = n
+    return nocc
+
+
+#: The columns (dx, dy) a sparse half row searches, in ``_half_row``'s order: the cell's own and
+#: those after it in cell order. The other four hold only earlier slots, which a half row skips.
+FORWARD_COLUMNS = ((0, 0), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+@njit(cache=True)
+def _column_offsets(ny, nz):
+    """FORWARD_COLUMNS as arrays (dx, dy) and their cell-index offsets (a parallel function cannot
+    read a global tuple and still be cached)."""
+    ncol = len(FORWARD_COLUMNS)
+    cdx = np.empty(ncol, dtype=np.int64)
+    cdy = np.empty(ncol, dtype=np.int64)
+    offset = np.empty(ncol, dtype=np.int64)
+    for k in range(ncol):
+        cdx[k], cdy[k] = FORWARD_COLUMNS[k]
+        offset[k] = (cdx[k] * ny + cdy[k]) * nz
+    return cdx, cdy, offset
+
+
+@njit(parallel=True, cache=True)
+def column_runs(cell_key, cell_start, nocc, ncell, runs, parts):
+    """runs[c, k] = (first, end) slots of column FORWARD_COLUMNS[k] around occupied cell c.
+
+    A column's run is its occupied cells with z within one of c's: one contiguous run of slots,
+    as cells are sorted by x, then y, then z (open grids only). For a fixed column offset the
+    bounds key_c + offset are ascending in c, so one forward sweep per column finds them all (no
+    hash); each of ``parts`` threads sweeps a share of the cells from pointers found by binary search.
+    """
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    cdx, cdy, offset = _column_offsets(ny, nz)
+    ncol = offset.shape[0]
+    keys = cell_key[:nocc]
+    for part in prange(parts):
+        c0 = part * nocc // parts
+        c1 = (part + 1) * nocc // parts
+        p = np.zeros(ncol, dtype=np.int64)  # first occupied cell at or above the column's lowest key
+        q = np.zeros(ncol, dtype=np.int64)  # first above its highest
+        if c0 < c1:
+            for k in range(ncol):
+                p[k] = np.searchsorted(keys, keys[c0] + offset[k] - 1)
+                q[k] = p[k]
+        for c in range(c0, c1):
+            key = keys[c]
+            cz = key % nz
+            cy = (key // nz) % ny
+            cx = key // (nz * ny)
+            below = 1 if cz > 0 else 0
+            above = 1 if cz < nz - 1 else 0
+            for k in range(ncol):
+                low = key + offset[k] - below
+                high = key + offset[k] + above
+                pk = p[k]
+                while pk < nocc and keys[pk] < low:
+                    pk += 1
+                qk = max(q[k], pk)
+                while qk < nocc and keys[qk] <= high:
+                    qk += 1
+                p[k] = pk
+                q[k] = qk
+                inside = cx + cdx[k] < nx and 0 <= cy + cdy[k] < ny
+                runs[c, k, 0] = cell_start[pk] if inside else 0
+                runs[c, k, 1] = cell_start[qk] if inside else 0
+
+
+@njit(cache=True)
+def _half_row_runs(s, sx, sy, sz, sh, half_support, runs, order, row):
+    """``_half_row`` on a sparse grid: the partners t > s of slot s in the column ``runs`` of its cell.
+
+    Touching runs (the columns of a thin layer, with no occupied cell between them) are scanned
+    as one: the same slots in the same order."""
+    xi, yi, zi, hi = sx[s], sy[s], sz[s], sh[s]
+    count = 0
+    first = max(runs[0, 0], s + 1)
+    end = runs[0, 1]
+    for k in range(1, runs.shape[0]):
+        if runs[k, 0] == runs[k, 1]:
+            continue
+        if runs[k, 0] == end:
+            end = runs[k, 1]
+            continue
+        count = _scan_run(first, end, xi, yi, zi, hi, sx, sy, sz, sh, half_support, order, row, count)
+        first = runs[k, 0]
+        end = runs[k, 1]
+    return _scan_run(first, end, xi, yi, zi, hi, sx, sy, sz, sh, half_support, order, row, count)
+
+
+@njit(parallel=True, cache=True)
+def gather_half_runs(ssoa, n, support, slot_cell, runs, order, nbr, nnb):
+    """``gather_half`` on the occupied cells of ``bin_occupied`` and ``column_runs`` (open grids):
+    the same rows, in the same order, as a dense grid of the same cells gives."""
+    half_support = 0.5 * support
+    sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
+    total = 0
+    largest = 0
+    cap = nbr.shape[1]
+    for s in prange(n):
+        i = order[s]
+        count = _half_row_runs(s, sx, sy, sz, sh, half_support, runs[slot_cell[s]], order, nbr[i])
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)
@@ -822,6 +1012,10 @@ class NeighbourList:
         self.row_searches = 0         # ... that searched only their active rows afresh
         self._cell_max = np.zeros(27)
         self._near_max = np.zeros(27)
+        self.sparse_gathers = 0       # builds binned on the occupied cells of a sparse grid
+        self._cell_key = np.zeros(0, dtype=np.int64)
+        self._slot_cell = np.zeros(0, dtype=np.int64)
+        self._runs = np.zeros((0, len(FORWARD_COLUMNS), 2), dtype=np.int64)
 
     def ensure_capacity(self, capacity):
         if capacity > self._capacity:
@@ -988,18 +1182,24 @@ class NeighbourList:
             self._served = self.uses  # the evaluations the expiring skin list served
         margin = self._choose_margin(hmax)
         support = self.support + margin
-        g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi)
-        ncells = g.ntot
-        if self._list_start.shape[0] < ncells + 1:
-            self._list_start = np.zeros(ncells + 1, dtype=np.int64)
-        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
+        if g.sparse:
+            self._bin_occupied(pos, n, g)
+        else:
+            if self._list_start.shape[0] < g.ntot + 1:
+                self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
+            bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         sorted_copies(pos, h, n, self.order, self._ssoa)
         while True:
             # The exact list is the scratch of a skin list's search, and the reverse.
             scratch, count = (self.nbr, self.nnb) if margin > 0.0 else (self.cand, self.ncand)
             out, out_count = (self.cand, self.ncand) if margin > 0.0 else (self.nbr, self.nnb)
-            total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
-                                         self._list_start, self.order, scratch, count)
+            if g.sparse:
+                total, largest = gather_half_runs(self._ssoa, n, support, self._slot_cell, self._runs, self.order,
+                                                  scratch, count)
+            else:
+                total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
+                                             self._list_start, self.order, scratch, count)
             # The last slot of a row is the compaction's scratch; rows must also hold both halves.
             if largest < scratch.shape[1] and complete_rows(scratch, count, n, out, out_count):
                 break
@@ -1016,6 +1216,20 @@ class NeighbourList:
         self._built_n = n
         self.uses = 1
         self.rebuilds += 1
+
+    def _bin_occupied(self, pos, n, g):
+        """Bin for a sparse grid: the occupied cells and their 3 x 3 column runs (``column_runs``)."""
+        if self._list_start.shape[0] < n + 1:
+            self._list_start = np.zeros(n + 1, dtype=np.int64)
+        if self._cell_key.shape[0] < n:
+            self._cell_key = np.zeros(self._capacity, dtype=np.int64)
+            self._slot_cell = np.zeros(self._capacity, dtype=np.int64)
+        nocc = bin_occupied(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self.order, self._key, self._cell_key,
+                            self._list_start, self._slot_cell)
+        if self._runs.shape[0] < nocc:
+            self._runs = np.zeros((int(1.25 * nocc) + 8, len(FORWARD_COLUMNS), 2), dtype=np.int64)
+        column_runs(self._cell_key, self._list_start, nocc, g.ncell, self._runs, numba.get_num_threads())
+        self.sparse_gathers += 1
 
     def _update_rows(self, pos, h, n, rows, hmax):
         """Rows ``rows`` of the exact list, ascending, the others untouched: filtered from the

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from engine.neighbours import (MAX_CELLS_PER_PARTICLE, NeighbourList, block_disorder, brute_force_pairs,
-                               plan_blocks, plan_grid)
+                               plan_blocks, plan_grid, radix_order)
 
 
 class Arrays:
@@ -128,6 +128,61 @@ def test_spread_out_set_caps_the_number_of_cells():
     assert np.prod(blocks.ncell * blocks.bsize) <= max(MAX_CELLS_PER_PARTICLE * 400, 27 * 64)
     pairs, _ = _update(NeighbourList(3, 2.0, 400), Arrays(pos, h))
     assert pairs == set(brute_force_pairs(pos, h, 400, 2.0, False, np.zeros(3)))
+
+
+def _thin_disc(n, dim, seed):
+    """A thin ring with a few particles far above and beside it: its bounding box needs far more
+    cells of side 2h than the dense grid's budget (the binary's disc and stream)."""
+    rng = np.random.default_rng(seed)
+    pos = np.zeros((n, 3))
+    r = rng.uniform(0.3, 0.5, n)
+    phi = rng.uniform(0.0, 2.0 * np.pi, n)
+    pos[:, 0] = r * np.cos(phi) if dim > 1 else rng.uniform(-0.5, 0.5, n)
+    if dim > 1:
+        pos[:, 1] = r * np.sin(phi)
+    if dim > 2:
+        pos[:, 2] = rng.normal(scale=0.004, size=n)
+    stray = rng.choice(n, 12, replace=False)
+    spread = {1: 100.0, 2: 3.0, 3: 1.0}[dim]
+    pos[stray, :dim] += rng.uniform(-spread, spread, (12, dim))
+    h = np.exp(rng.uniform(np.log(0.003), np.log(0.006), n)) * {1: 1.0, 2: 3.0, 3: 2.0}[dim]
+    return pos, h
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("skin", [0.0, 0.4])
+def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
+    """A set too spread out for the dense budget is binned on its occupied cells (cells stay 2h
+    wide instead of growing): the list is the brute force's and, row for row, the one the dense
+    grid with grown cells gives (``SPARSE_MAX_CELLS = 0`` forces that fallback)."""
+    import engine.neighbours as neighbours
+
+    pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 40 + dim)
+    n = pos.shape[0]
+    g = plan_grid(pos, n, dim, (2.0 + skin) * h.max(), sparse_ok=True)
+    assert g.sparse and g.cell_size == (2.0 + skin) * h.max() and g.ntot > MAX_CELLS_PER_PARTICLE * n
+    results = []
+    for sparse_max in (neighbours.SPARSE_MAX_CELLS, 0):
+        monkeypatch.setattr(neighbours, "SPARSE_MAX_CELLS", sparse_max)
+        nl = NeighbourList(dim, 2.0, n, stride=4, skin=skin)
+        arrays = Arrays(pos, h)
+        pairs, _ = _update(nl, arrays)
+        assert nl.sparse_gathers == (1 if sparse_max else 0)
+        results.append((arrays.ids.copy(), [nl.nbr[i, : nl.nnb[i]].tolist() for i in range(n)], pairs))
+    (ids_s, rows_s, pairs_s), (ids_d, rows_d, pairs_d) = results
+    ref = set(brute_force_pairs(pos, h, n, 2.0, False, np.zeros(3)))
+    assert len(ref) > 2 * n and pairs_s == ref == pairs_d
+    assert np.array_equal(ids_s, ids_d) and rows_s == rows_d
+
+
+def test_radix_order_is_a_stable_argsort():
+    """Against numpy's stable sort, with keys beyond 2^40 (several passes) and many repeats."""
+    rng = np.random.default_rng(5)
+    for high in (1, 50, 2**11, 2**41):
+        keys = rng.integers(0, high, 5000).astype(np.int64)
+        order = np.zeros(5000, dtype=np.int64)
+        radix_order(keys, 5000, order, np.zeros(5000, dtype=np.int64))
+        assert np.array_equal(order, np.argsort(keys, kind="stable")), high
 
 
 def _disorder(nl, pos, n):
