@@ -29,8 +29,10 @@ reproduce: $(STAMP)
 smoke: $(STAMP)
 	$(BIN)/snakemake reproduce_all --cores $(CORES) --config profile=smoke
 
+# Two workers with one numba thread each (two threads each oversubscribed the two cores and ran
+# slower than one process); whole modules per worker, the smoke pipeline's first (tests/conftest.py).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected

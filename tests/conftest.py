@@ -25,3 +25,22 @@ def make_particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None)
     p.vpred[:n] = p.vel[:n]
     p.epred[:n] = p.eint[:n]
     return p
+
+
+#: Modules whose tests must share one pytest-xdist worker (``make test`` runs two): the stability
+#: suite judges the smoke pipeline's run through SESSION_OUTPUTS, which lives in one process.
+SHARED_WORKER = {"test_pipeline": "pipeline", "test_stability": "pipeline"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under xdist (``--dist loadgroup``) each module is one group, so that a module's fixtures run
+    once, and the pipeline's group (the longest, ~11 min) comes first, so that it does not start
+    last and leave the other worker idle at the end. Without xdist nothing changes."""
+    import pytest
+
+    if not (hasattr(config, "workerinput") or config.getoption("numprocesses", default=None)):
+        return
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1]
+        item.add_marker(pytest.mark.xdist_group(SHARED_WORKER.get(module, module)))
+    items.sort(key=lambda item: item.module.__name__.rsplit(".", 1)[-1] not in SHARED_WORKER)

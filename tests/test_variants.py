@@ -94,7 +94,10 @@ def test_second_process_loads_the_variant_from_cache(tmp_path):
     if warm and Path(warm).is_dir():
         # The engine's other functions from the suite's cache (they are not what is tested, and
         # compiling them cold took ~60 s); every variant removed, so the first process compiles its own.
-        shutil.copytree(warm, cache, ignore=lambda d, names: [x for x in names if x.startswith("lmcb_variants")])
+        try:
+            shutil.copytree(warm, cache, ignore=lambda d, names: [x for x in names if x.startswith("lmcb_variants")])
+        except shutil.Error:
+            pass  # a file another test process was replacing: it is compiled afresh instead
     env = {"NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"}
     first = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
                                  check=True).stdout)
