@@ -3,8 +3,8 @@ without a skin, in a canonical order; the memory sort follows the current state 
 import numpy as np
 import pytest
 
-from engine.neighbours import (MAX_CELLS_PER_PARTICLE, NeighbourList, block_disorder, brute_force_pairs,
-                               plan_blocks, plan_grid, radix_order)
+from engine.neighbours import (FORWARD_COLUMNS, MAX_CELLS_PER_PARTICLE, NeighbourList, bin_occupied, block_disorder,
+                               brute_force_pairs, column_runs, plan_blocks, plan_grid, radix_order)
 
 
 class Arrays:
@@ -173,6 +173,32 @@ def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
     ref = set(brute_force_pairs(pos, h, n, 2.0, False, np.zeros(3)))
     assert len(ref) > 2 * n and pairs_s == ref == pairs_d
     assert np.array_equal(ids_s, ids_d) and rows_s == rows_d
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+def test_column_runs_do_not_depend_on_how_the_cells_are_shared_out(dim):
+    """Each thread's share of the cells starts from pointers found by binary search: any number of
+    shares gives the runs of one sweep (CI runs one numba thread, so the shares are set here), and
+    every run holds exactly the slots of its column's cells within one z cell."""
+    pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 60 + dim)
+    n = pos.shape[0]
+    g = plan_grid(pos, n, dim, 2.0 * h.max(), sparse_ok=True)
+    cell_of, order, scratch, cell_key, slot_cell = (np.zeros(n, dtype=np.int64) for _ in range(5))
+    cell_start = np.zeros(n + 1, dtype=np.int64)
+    nocc = bin_occupied(pos, n, g.lo, g.cell_size, g.ncell, cell_of, order, scratch, cell_key, cell_start, slot_cell)
+    runs = [np.zeros((nocc, len(FORWARD_COLUMNS), 2), dtype=np.int64) for _ in range(3)]
+    for r, parts in zip(runs, (1, 3, 8)):
+        column_runs(cell_key, cell_start, nocc, g.ncell, r, parts)
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
+    nx, ny, nz = g.ncell
+    cx, cy, cz = cell_key // (ny * nz), (cell_key // nz) % ny, cell_key % nz
+    for c in range(0, nocc, 7):
+        for k, (dx, dy) in enumerate(FORWARD_COLUMNS):
+            near = np.flatnonzero((cx[:nocc] == cx[c] + dx) & (cy[:nocc] == cy[c] + dy)
+                                  & (np.abs(cz[:nocc] - cz[c]) <= 1))
+            slots = np.concatenate([np.arange(cell_start[d], cell_start[d + 1]) for d in near] + [[]]).astype(int)
+            first, end = runs[0][c, k]
+            assert slots.tolist() == list(range(first, end)), (c, k)
 
 
 def test_radix_order_is_a_stable_argsort():
