@@ -342,6 +342,16 @@ def _axis_runs(c, nc, periodic):
 
 
 @njit(cache=True, inline="always")
+def _pairs(xs, ys, zs, hi, sx, sy, sz, sh, t, half_support):
+    """Whether slot t lies within the pair's support of (xs, ys, zs) with h ``hi`` (the gather's test)."""
+    dx = xs - sx[t]
+    dy = ys - sy[t]
+    dz = zs - sz[t]
+    rmax = 2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX else half_support * (hi + sh[t])
+    return dx * dx + dy * dy + dz * dz < rmax * rmax
+
+
+@njit(cache=True, inline="always")
 def _scan_run(first, end, xs, ys, zs, hi, sx, sy, sz, sh, half_support, order, row, count):
     """Append to ``row`` (from ``count``) the particles of slots first..end-1 within the pair's support of
     (xs, ys, zs) with h ``hi``; returns the new count (beyond the row, the last entry is overwritten)."""
@@ -349,23 +359,13 @@ def _scan_run(first, end, xs, ys, zs, hi, sx, sy, sz, sh, half_support, order, r
     if count + (end - first) <= last:
         # Room for the whole run: the compaction's dependence chain is one add.
         for t in range(first, end):
-            dx = xs - sx[t]
-            dy = ys - sy[t]
-            dz = zs - sz[t]
-            rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
-                    else half_support * (hi + sh[t]))
             # Branch-free compaction: always store, advance only for a neighbour.
             row[count] = order[t]
-            count += dx * dx + dy * dy + dz * dz < rmax * rmax
+            count += _pairs(xs, ys, zs, hi, sx, sy, sz, sh, t, half_support)
     else:
         for t in range(first, end):
-            dx = xs - sx[t]
-            dy = ys - sy[t]
-            dz = zs - sz[t]
-            rmax = (2.0 * half_support * max(hi, sh[t]) if PAIR_H_MAX
-                    else half_support * (hi + sh[t]))
             row[min(count, last)] = order[t]  # past the row, overwrite the last slot
-            count += dx * dx + dy * dy + dz * dz < rmax * rmax
+            count += _pairs(xs, ys, zs, hi, sx, sy, sz, sh, t, half_support)
     return count
 
 
