@@ -4,7 +4,7 @@ A binary's disc and stream fill a small part of their bounding box: the dense gr
 (``MAX_CELLS_PER_PARTICLE`` cells per particle) then makes its cells several search radii wide,
 and the gather tests hundreds of candidates per neighbour. ``plan_grid(..., sparse_ok=True)``
 keeps the cells at the search radius and stores the occupied ones only (``bin_occupied``,
-``column_runs``, ``gather_half_runs``). This times one exact list build (skin 0, what the
+``column_runs``, ``gather_half``). This times one exact list build (skin 0, what the
 binary does at nearly every step) both ways in one process, alternating, best of ``--repeats``,
 and checks that both give the same list row for row.
 

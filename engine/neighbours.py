@@ -406,7 +406,7 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
 
 
 @njit(parallel=True, cache=True)
-def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_start, order, nbr, nnb):
+def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_start, order, slot_cell, runs, nbr, nnb):
     """Half of the pairs |r_ij| < support (h_i + h_j)/2: row i holds the partners found from i's slot.
 
     ``ssoa`` holds x, y, z and h in cell order (``bin_particles`` at the current positions; slot
@@ -415,16 +415,25 @@ def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_star
     ``complete_rows`` makes the full, ascending list. The pair test, (x_i + shift) - x_j, is
     the floating-point expression ``filter_neighbours`` evaluates too. Returns the number of
     pairs and the largest row (larger than the stride: grow it and search again).
+
+    On a sparse grid (``runs`` not empty: ``bin_occupied`` and ``column_runs``) slot s's partners
+    come from the column runs of its cell ``slot_cell[s]``: the same rows, in the same order, as a
+    dense grid of the same cells gives.
     """
     half_support = 0.5 * support
     inv = 1.0 / cell_size
     sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
+    sparse = runs.shape[0] > 0
     total = 0
     largest = 0
     cap = nbr.shape[1]
     for s in prange(n):
         i = order[s]
-        count = _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order, nbr[i])
+        if sparse:
+            count = _half_row_runs(s, sx, sy, sz, sh, half_support, runs[slot_cell[s]], order, nbr[i])
+        else:
+            count = _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order,
+                              nbr[i])
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)
@@ -584,24 +593,6 @@ def _half_row_runs(s, sx, sy, sz, sh, half_support, runs, order, row):
         first = runs[k, 0]
         end = runs[k, 1]
     return _scan_run(first, end, xi, yi, zi, hi, sx, sy, sz, sh, half_support, order, row, count)
-
-
-@njit(parallel=True, cache=True)
-def gather_half_runs(ssoa, n, support, slot_cell, runs, order, nbr, nnb):
-    """``gather_half`` on the occupied cells of ``bin_occupied`` and ``column_runs`` (open grids):
-    the same rows, in the same order, as a dense grid of the same cells gives."""
-    half_support = 0.5 * support
-    sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
-    total = 0
-    largest = 0
-    cap = nbr.shape[1]
-    for s in prange(n):
-        i = order[s]
-        count = _half_row_runs(s, sx, sy, sz, sh, half_support, runs[slot_cell[s]], order, nbr[i])
-        nnb[i] = min(count, cap)
-        total += count
-        largest = max(largest, count)
-    return total, largest
 
 
 @njit(parallel=True, cache=True)
@@ -1194,12 +1185,9 @@ class NeighbourList:
             # The exact list is the scratch of a skin list's search, and the reverse.
             scratch, count = (self.nbr, self.nnb) if margin > 0.0 else (self.cand, self.ncand)
             out, out_count = (self.cand, self.ncand) if margin > 0.0 else (self.nbr, self.nnb)
-            if g.sparse:
-                total, largest = gather_half_runs(self._ssoa, n, support, self._slot_cell, self._runs, self.order,
-                                                  scratch, count)
-            else:
-                total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
-                                             self._list_start, self.order, scratch, count)
+            total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
+                                         self._list_start, self.order, self._slot_cell,
+                                         self._runs if g.sparse else self._runs[:0], scratch, count)
             # The last slot of a row is the compaction's scratch; rows must also hold both halves.
             if largest < scratch.shape[1] and complete_rows(scratch, count, n, out, out_count):
                 break
