@@ -226,6 +226,15 @@ def plan_blocks(pos, n, dim, cell_min, periodic=False, box_lo=None, box_hi=None,
     return BlockGrid(origin, side, bsize, ncells, periodic, box)
 
 
+@njit(cache=True, inline="always")
+def _cell_index(pos, i, lo, inv, ncell):
+    """Index (x, then y, then z) of particle i's cell; positions beyond the grid go to its edge cells."""
+    cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), ncell[0] - 1)
+    cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ncell[1] - 1)
+    cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), ncell[2] - 1)
+    return (cx * ncell[1] + cy) * ncell[2] + cz
+
+
 @njit(cache=True)
 def bin_particles(pos, n, lo, cell_size, ncell, cell_of, cell_start, order):
     """Counting sort of particles into cells: cell index, cell start offsets and order.
@@ -239,10 +248,7 @@ def bin_particles(pos, n, lo, cell_size, ncell, cell_of, cell_start, order):
         cell_start[c] = 0
     inv = 1.0 / cell_size
     for i in range(n):
-        cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), nx - 1)
-        cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ny - 1)
-        cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), nz - 1)
-        c = (cx * ny + cy) * nz + cz
+        c = _cell_index(pos, i, lo, inv, ncell)
         cell_of[i] = c
         cell_start[c + 1] += 1
     for c in range(ntot):
@@ -487,13 +493,9 @@ def bin_occupied(pos, n, lo, cell_size, ncell, cell_of, order, scratch, cell_key
     ``cell_start[c]:cell_start[c + 1]``, and ``slot_cell[s]`` the occupied cell of slot s.
     O(n) whatever the bounding box (``radix_order``).
     """
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
     inv = 1.0 / cell_size
     for i in range(n):
-        cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), nx - 1)
-        cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ny - 1)
-        cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), nz - 1)
-        cell_of[i] = (cx * ny + cy) * nz + cz
+        cell_of[i] = _cell_index(pos, i, lo, inv, ncell)
     radix_order(cell_of, n, order, scratch)
     nocc = 0
     previous = -1
