@@ -32,7 +32,7 @@ smoke: $(STAMP)
 # Two workers with one numba thread each (two threads each oversubscribed the two cores and ran
 # slower than one process); whole modules per worker, the smoke pipeline's first (tests/conftest.py).
 test: $(STAMP)
-	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder
+	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder --durations=30
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected
