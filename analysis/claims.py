@@ -48,7 +48,11 @@ WERF_MIN_NEIGHBOURS = _werf_min_neighbours()
 #: Median disc neighbour count below which a compact-kernel case is not in the regime the paper
 #: describes: half its lowest figure for the compact kernels' discs (12-15 at gamma = 1.1, claim
 #: C14) [decision]. Below it the disc's pressure and viscous forces act on a few pairs per particle;
-#: the quick profile's constant-h discs have a median of 1.
+#: the quick profile's constant-h discs have a median of 1, and the paper profile's W3 disc
+#: (cubic-const-av-g1.1-inviscid, SPEC's h = delta = 5e-3) a flat 4 from t = 18 to 43: a spacing
+#: of ~2h, not the paper's ~1.3h, so its compact-kernel rows read inconclusive and C14 fails on
+#: the compact count. Kept at 6 on purpose: lowering it would judge the paper's claims about its
+#: discs on discs three times sparser than the paper's.
 COMPACT_MIN_NEIGHBOURS = 6.0
 
 
