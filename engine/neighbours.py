@@ -859,6 +859,27 @@ def stale_rows(u, n, cell_of, ncell, periodic, cell_max, near_max, stale):
     return count
 
 
+@njit(cache=True, inline="always")
+def _insert_within(pos, h, i, xi, yi, zi, hi, first, end, order, half_support, periodic, box, ibx, iby, ibz,
+                   cand, count):
+    """Insert the j = order[first:end] within the pair's support of i into i's ascending row
+    (``_within``: the filter's pair test); returns the row's length, counting those past the stride."""
+    cap = cand.shape[1]
+    for t in range(first, end):
+        j = order[t]
+        if j == i:
+            continue
+        if _within(pos, h, xi, yi, zi, hi, j, half_support, periodic, box, ibx, iby, ibz):
+            if count < cap:
+                k = count
+                while k > 0 and cand[i, k - 1] > j:
+                    cand[i, k] = cand[i, k - 1]
+                    k -= 1
+                cand[i, k] = j
+            count += 1
+    return count
+
+
 @njit(parallel=True, cache=True)
 def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell, cell_start, order, cand, ncand):
     """Rows ``rows[:nrows]`` of ``cand`` searched afresh: every j with |r_ij| < support h_ij, ascending.
@@ -880,32 +901,54 @@ def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell
         i = rows[r]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
-        cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
-        cy = min(max(int((yi - lo[1]) * inv), 0), ny - 1)
-        cz = min(max(int((zi - lo[2]) * inv), 0), nz - 1)
-        fx, kx = _axis_cells(cx, nx, periodic)
-        fy, ky = _axis_cells(cy, ny, periodic)
-        fz, kz = _axis_cells(cz, nz, periodic)
+        c = _cell_index(pos, i, lo, inv, ncell)
+        fx, kx = _axis_cells(c // (ny * nz), nx, periodic)
+        fy, ky = _axis_cells((c // nz) % ny, ny, periodic)
+        fz, kz = _axis_cells(c % nz, nz, periodic)
         count = 0
         for a in range(kx):
             gx = (fx + a) % nx
             for b in range(ky):
                 gy = (fy + b) % ny
                 for d in range(kz):
-                    c = (gx * ny + gy) * nz + (fz + d) % nz
-                    for t in range(cell_start[c], cell_start[c + 1]):
-                        j = order[t]
-                        if j == i:
-                            continue
-                        if _within(pos, h, xi, yi, zi, hi, j, half_support, periodic, box, ibx, iby, ibz):
-                            if count < cap:
-                                # insertion into the ascending row
-                                k = count
-                                while k > 0 and cand[i, k - 1] > j:
-                                    cand[i, k] = cand[i, k - 1]
-                                    k -= 1
-                                cand[i, k] = j
-                            count += 1
+                    g = (gx * ny + gy) * nz + (fz + d) % nz
+                    count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[g], cell_start[g + 1], order,
+                                           half_support, periodic, box, ibx, iby, ibz, cand, count)
+        ncand[i] = min(count, cap)
+        largest = max(largest, count)
+    return largest
+
+
+@njit(parallel=True, cache=True)
+def exact_rows_sparse(pos, h, rows, nrows, support, lo, cell_size, ncell, cell_key, nocc, cell_start, order, cand,
+                      ncand):
+    """``exact_rows`` on a sparse grid (``bin_occupied``, open grids): the same rows.
+
+    Around i's cell, each of the 9 columns (dx, dy) holds its cells with z within one of i's as
+    one run of occupied cells, found by binary search in the ascending ``cell_key``; a row costs
+    its candidates and 18 searches, not the candidates of cells grown to fit a dense budget.
+    """
+    half_support = 0.5 * support
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    inv = 1.0 / cell_size
+    keys = cell_key[:nocc]
+    no_box = np.zeros(3)
+    cap = cand.shape[1]
+    largest = 0
+    for r in prange(nrows):
+        i = rows[r]
+        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+        hi = h[i]
+        c = _cell_index(pos, i, lo, inv, ncell)
+        cx, cy, cz = c // (ny * nz), (c // nz) % ny, c % nz
+        count = 0
+        for gx in range(max(cx - 1, 0), min(cx + 1, nx - 1) + 1):
+            for gy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+                column = (gx * ny + gy) * nz
+                first = np.searchsorted(keys, column + max(cz - 1, 0))
+                end = np.searchsorted(keys, column + min(cz + 1, nz - 1) + 1)
+                count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[first], cell_start[end], order,
+                                       half_support, False, no_box, 0.0, 0.0, 0.0, cand, count)
         ncand[i] = min(count, cap)
         largest = max(largest, count)
     return largest
@@ -1207,8 +1250,9 @@ class NeighbourList:
         self.uses = 1
         self.rebuilds += 1
 
-    def _bin_occupied(self, pos, n, g):
-        """Bin for a sparse grid: the occupied cells and their 3 x 3 column runs (``column_runs``)."""
+    def _bin_occupied(self, pos, n, g, runs=True):
+        """Bin for a sparse grid: the occupied cells (returns how many) and, for a gather
+        (``runs``), their forward column runs (``column_runs``)."""
         if self._list_start.shape[0] < n + 1:
             self._list_start = np.zeros(n + 1, dtype=np.int64)
         if self._cell_key.shape[0] < n:
@@ -1216,10 +1260,13 @@ class NeighbourList:
             self._slot_cell = np.zeros(self._capacity, dtype=np.int64)
         nocc = bin_occupied(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self.order, self._key, self._cell_key,
                             self._list_start, self._slot_cell)
+        if not runs:
+            return nocc
         if self._runs.shape[0] < nocc:
             self._runs = np.zeros((int(1.25 * nocc) + 8, len(FORWARD_COLUMNS), 2), dtype=np.int64)
         column_runs(self._cell_key, self._list_start, nocc, g.ncell, self._runs, numba.get_num_threads())
         self.sparse_gathers += 1
+        return nocc
 
     def _update_rows(self, pos, h, n, rows, hmax):
         """Rows ``rows`` of the exact list, ascending, the others untouched: filtered from the
@@ -1236,13 +1283,20 @@ class NeighbourList:
             self.row_filters += 1
             return
         self.row_searches += 1
-        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi)
-        if self._list_start.shape[0] < g.ntot + 1:
-            self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
-        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
+        if g.sparse:
+            nocc = self._bin_occupied(pos, n, g, runs=False)
+        else:
+            if self._list_start.shape[0] < g.ntot + 1:
+                self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
+            bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         while True:
-            largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
-                                 self._list_start, self.order, self.nbr, self.nnb)
+            if g.sparse:
+                largest = exact_rows_sparse(pos, h, rows, nrows, self.support, g.lo, g.cell_size, g.ncell,
+                                            self._cell_key, nocc, self._list_start, self.order, self.nbr, self.nnb)
+            else:
+                largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size,
+                                     g.ncell, self._list_start, self.order, self.nbr, self.nnb)
             if largest < self.nbr.shape[1]:
                 return
             self._grow(largest)        # both lists: the candidates are gone

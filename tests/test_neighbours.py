@@ -176,6 +176,39 @@ def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
 
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
+def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch):
+    """Block steps' active rows (``update(..., active=)``) searched afresh on the occupied cells
+    (``exact_rows_sparse``) are, row for row, the brute force's and the dense fallback's; the
+    other rows keep what they held."""
+    import engine.neighbours as neighbours
+
+    pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 50 + dim)
+    n = pos.shape[0]
+    arrays = Arrays(pos, h)
+    NeighbourList(dim, 2.0, n, skin=0.0).update(arrays.pos, arrays.h, n, arrays.permute)  # the memory sort
+    pos, h = arrays.pos, arrays.h
+    assert plan_grid(pos, n, dim, 2.0 * h.max(), sparse_ok=True).sparse
+    ref = set(brute_force_pairs(pos, h, n, 2.0, False, np.zeros(3)))
+    rows = np.arange(0, n, 7)  # under ACTIVE_ROWS_MAX of the rows, strays among them
+    rows = np.union1d(rows, np.flatnonzero(np.abs(pos[:, 0]) > 0.6))
+    assert rows.size <= neighbours.ACTIVE_ROWS_MAX * n
+    results = []
+    for sparse_max in (neighbours.SPARSE_MAX_CELLS, 0):
+        monkeypatch.setattr(neighbours, "SPARSE_MAX_CELLS", sparse_max)
+        nl = NeighbourList(dim, 2.0, n, stride=4, skin=0.0)  # tiny stride: the rows grow it
+        nl.nnb[:] = 0
+        nl.nbr[:] = -7  # what an inactive row held
+        nbr, nnb = nl.update(pos.copy(), h, n, lambda order: pytest.fail("no reorder expected"), active=lambda: rows)
+        assert nl.row_searches == 1
+        results.append([nbr[i, : nnb[i]].tolist() for i in rows])
+        inactive = np.setdiff1d(np.arange(n), rows)
+        assert np.all(nnb[inactive] == 0)
+    want = [sorted(j for (a, j) in ref if a == i) for i in rows]
+    assert results[0] == want == results[1]
+    assert sum(map(len, want)) > 2 * rows.size
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
 def test_column_runs_do_not_depend_on_how_the_cells_are_shared_out(dim):
     """Each thread's share of the cells starts from pointers found by binary search: any number of
     shares gives the runs of one sweep (CI runs one numba thread, so the shares are set here), and
