@@ -192,7 +192,7 @@ def test_collect_refuses_a_corrupt_job_file(tmp_path, study):
 
 
 # --- real (tiny) runs -------------------------------------------------------------------------------------------
-@pytest.mark.slow  # 67 s in CI; the smoke pipeline runs the accuracy-cost jobs end to end
+@pytest.mark.slow  # 67 s in CI; CI checks the study's plan (dry run) and collection, make test-slow the runs
 def test_run_job_measures_a_small_sod(tmp_path, study):
     out = tmp_path / "cubic-const-av" / "sod-100.json"
     r = ac.run_job(study, "cubic-const-av", "sod", 100, "smoke", out)
@@ -203,6 +203,7 @@ def test_run_job_measures_a_small_sod(tmp_path, study):
     assert not (out.with_suffix("") / "checkpoint.h5").exists()
 
 
+@pytest.mark.slow  # ~125 s in CI (cold cache: the bench compiles its own variants); see test_run_job_measures_a_small_sod
 def test_cost_bench_times_every_choice_on_the_same_particles(study):
     s = copy.deepcopy(study)
     s["profiles"]["tiny"] = {"bench": {"n_side": 8, "rounds": 2, "steps": 1}}

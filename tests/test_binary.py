@@ -39,13 +39,8 @@ def _jacobi(p):
     return 0.5 * v @ v + roche_potential(x[0], x[1], x[2], 0.5, 0.5, 1.0, 1.0)
 
 
-def test_ballistic_particle_keeps_its_jacobi_constant():
-    """10 orbits of a test particle about the primary (no SPH forces: it has no neighbours).
-
-    The Coriolis term is integrated trapezoidally, so the scheme is time-reversible and the
-    Jacobi constant oscillates at O(dt^2) without drifting: 1e-8 relative needs dt = 1e-4 for
-    this orbit (measured: 5.3e-7 at dt = 1e-3, 2.1e-6 at 2e-3, second order).
-    """
+def _jacobi_errors(dt, orbits=10):
+    """Largest |C - C0| / |C0| in each orbit of a test particle about the primary, at step dt."""
     r0 = 0.2
     v_kepler = math.sqrt(0.5 / r0)
     period = 2 * math.pi * r0**1.5 / math.sqrt(0.5)
@@ -54,13 +49,28 @@ def test_ballistic_particle_keeps_its_jacobi_constant():
     p.add([[r0, 0.0, 0.0]], [[0.0, 1.02 * v_kepler - r0, 0.05]], 1e-12, 1e-3, 1e-12, 1e-12)
     sim = Simulation(Physics(dissipation="none", binary=(0.5, 0.5, 1.0)), p)
     c0 = _jacobi(sim.p)
-    dt = 1e-4
-    steps = int(10 * period / dt)
-    worst = 0.0
-    for k in range(steps):
+    per_orbit = int(round(period / dt))
+    worst = np.zeros(orbits)
+    for k in range(orbits * per_orbit):
         sim.step(dt)
-        if k % 50 == 0:
-            worst = max(worst, abs(_jacobi(sim.p) - c0) / abs(c0))
-    assert sim.t > 10 * period * 0.999
+        worst[k // per_orbit] = max(worst[k // per_orbit], abs(_jacobi(sim.p) - c0) / abs(c0))
     assert np.linalg.norm(sim.p.pos[0]) < 0.5  # still bound to the primary
-    assert worst < 1e-8, worst
+    return worst
+
+
+def test_ballistic_particle_keeps_its_jacobi_constant():
+    """10 orbits of a test particle about the primary (no SPH forces: it has no neighbours).
+
+    The Coriolis term is integrated trapezoidally, so the scheme is time-reversible and the
+    Jacobi constant oscillates at O(dt^2) without drifting. Measured (largest per orbit, every
+    step): 9.0e-7 at dt = 1e-3 and 3.6e-6 at 2e-3 (ratio 4.0: second order); the mean of the last
+    three orbits' largest errors is 0.99x the first three's at both steps. Bounds:
+    1.5e-6 at dt = 1e-3, a ratio within 3.5-4.5 of second order's 4, and the last three orbits
+    within 10 % of the first three (a drift of 1.2e-8 per orbit, 1.4 % of the oscillation, would
+    cross it). Short steps keep it cheap: 12 000 steps instead of the 80 000 of dt = 1e-4.
+    """
+    fine, coarse = _jacobi_errors(1e-3), _jacobi_errors(2e-3)
+    assert fine.max() < 1.5e-6, fine
+    assert 3.5 < coarse.max() / fine.max() < 4.5, (coarse.max(), fine.max())
+    for worst in (fine, coarse):
+        assert abs(worst[-3:].mean() / worst[:3].mean() - 1.0) < 0.1, worst

@@ -116,6 +116,7 @@ def test_max_h_neighbour_variant_matches_brute_force_while_h_changes():
 
 
 # -- C.8 ------------------------------------------------------------------------------------------
+@pytest.mark.slow  # ~100 s in CI (2 workers, cold cache); C.8's loops run in CI through test_kernel_mean_equals_h_mean_for_equal_h
 def test_kernel_mean_conserves_momentum_with_strongly_varying_h():
     """Plummer gradient (h from 0.09 to the cap 0.3), random velocities, AV on: sum_i m_i a_i vanishes to
     round-off of sum_i m_i |a_i| and sum_i m_i (v_i . a_i + deps_i/dt) of its magnitude (the pair terms
@@ -292,6 +293,7 @@ def test_gradh_adiabatic_expansion_keeps_entropy_and_energy_to_second_order():
     assert all(a < 1.5 * b for a, b in zip(e_gh, e_plain)), (e_gh, e_plain)
 
 
+@pytest.mark.slow  # ~40 s in CI; grad-h's constraint, consistency and conservation tests stay in CI
 def test_gradh_sod_tube_is_as_accurate_as_plain_asph(tmp_path):
     """Sod (gamma = 1.4, 400 per length, t = 0.2) with ASPH at the accuracy study's setting (N_p = 40:
     h = 10 spacings in 1D). Measured L1(rho): plain ASPH 0.0142, grad-h 0.0221 (1.56x; 200 per length:
