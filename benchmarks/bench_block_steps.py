@@ -10,6 +10,11 @@ sequential, so wall-time ratios carry the machine's noise; particle-step ratios 
 
     python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid] [--profile quick]
         [--configs 0:1 3:1 3:0.5 2:0.5] [--t-end T]
+
+With ``--from RUN_DIR --span T`` each configuration instead continues a run of the case from its
+latest checkpoint for T time units (the paper profile's N ~ 2e4 without hours of start-up); the
+energy error is then the run's budget at the end, history included, and the disc columns are those
+of the last snapshot written in the span (or the checkpoint's run, if none is).
 """
 from __future__ import annotations
 
@@ -23,14 +28,34 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
-def run_config(case, profile, levels, scale, t_end, out):
+def _continue_from(run_dir, scene, span, out):
+    """Copy the run's checkpoint to ``out`` for ``scene`` (t_end = its time + span); returns its
+    particle-step count (the checkpoint names the scene it belongs to: rewritten to this one)."""
+    import shutil
+
+    import h5py
+
+    from engine import scene as scene_mod
+
+    out.mkdir(parents=True)
+    shutil.copy(Path(run_dir) / "checkpoint.h5", out / "checkpoint.h5")
+    with h5py.File(out / "checkpoint.h5", "r+") as f:
+        scene["time"]["t_end"] = float(f["clock"].attrs["t"]) + span
+        f.attrs["scene_yaml"] = scene_mod.dump(scene_mod.validate(scene))
+        return int(f["clock"].attrs["particle_steps"])
+
+
+def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None):
     from analysis.reduce import binary_of_config, disc_diagnostics
     from engine import scene as scene_mod
     from engine.grid import Grid
     from engine.run import Run
     from engine.snapshots import list_snapshots, read_snapshot
 
-    scene = scene_mod.load_yaml(Grid.load(ROOT / "experiments" / "grid.yaml").scene_yaml(case, profile))
+    if run_dir is not None:
+        scene = scene_mod.load_yaml((Path(run_dir) / "scene.yaml").read_text())
+    else:
+        scene = scene_mod.load_yaml(Grid.load(ROOT / "experiments" / "grid.yaml").scene_yaml(case, profile))
     if t_end is not None:
         scene["time"]["t_end"] = t_end
     if levels:
@@ -38,15 +63,17 @@ def run_config(case, profile, levels, scale, t_end, out):
     scene["time"]["c_cfl"] = scene["time"].get("c_cfl", 0.3) * scale
     scene["time"]["c_force"] = scene["time"].get("c_force", 0.25) * scale
     scene = scene_mod.validate(scene)
+    done = _continue_from(run_dir, scene, span, out) if run_dir is not None else 0
     start = time.perf_counter()
-    record = Run(scene, out).execute()
+    record = Run(scene, out, resume=run_dir is not None).execute()
     wall = time.perf_counter() - start
-    snap = read_snapshot(list_snapshots(out)[-1])
+    snaps = list_snapshots(out) or list_snapshots(run_dir)
+    snap = read_snapshot(snaps[-1])
     f = snap["fields"]
     disc = disc_diagnostics(f["Coordinates"], f["Velocities"], f["Density"], f["InternalEnergy"],
                             f["NeighbourCount"], f["Masses"], binary_of_config(record["config"]))
     return {"status": record["status"], "wall_s": wall - record.get("compile_s", 0.0),
-            "particle_steps": record["particle_steps"], "steps": record["steps"],
+            "particle_steps": record["particle_steps"] - done, "steps": record["steps"],
             "energy_error": record["health"]["energy_error"], **disc}
 
 
@@ -57,16 +84,20 @@ def main(argv=None) -> int:
     ap.add_argument("--configs", nargs="+", default=["0:1", "3:1", "3:0.5", "2:0.5"],
                     help="L:s, block levels and time-step factor scale (0:1 is the global step as configured)")
     ap.add_argument("--t-end", type=float, default=None, help="stop here instead of the case's t_end")
+    ap.add_argument("--from", dest="run_dir", default=None, help="continue this run directory's checkpoint")
+    ap.add_argument("--span", type=float, default=0.1, help="with --from: time units to advance")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for k, spec in enumerate(args.configs):
             levels, scale = spec.split(":")
-            row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k))
+            row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k),
+                             args.run_dir, args.span)
             rows.append((spec, row))
             print(f"{spec}: {row}", flush=True)
     base = rows[0][1]
-    print(f"\n{args.case} at {args.profile}" + (f", t_end = {args.t_end}" if args.t_end else ""))
+    where = f"{args.run_dir} + {args.span}" if args.run_dir else f"{args.case} at {args.profile}"
+    print(f"\n{where}" + (f", t_end = {args.t_end}" if args.t_end else ""))
     print("| L:s | wall s (loop) | particle-steps | vs first | energy error | disc N | radius | thickness | "
           "median neighbours |")
     print("|---|---|---|---|---|---|---|---|---|")

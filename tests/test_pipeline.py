@@ -103,3 +103,19 @@ def test_rerunning_one_case_touches_only_what_depends_on_it(smoke_results):
 def test_unknown_profile_is_refused_before_anything_runs(smoke_results):
     res = snakemake("-n", "reproduce_all", "--cores", "1", "--config", "profile=huge", f"results={smoke_results}")
     assert res.returncode != 0 and "profile 'huge' does not exist; allowed: paper, quick, smoke" in res.stderr
+
+
+def test_a_rerun_keeps_the_earlier_legs_in_history_log(smoke_results):
+    """Snakemake empties a job's log (run.log) before rerunning it; history.log keeps every leg.
+    Last in this module: it rewrites one case's record.json (the other tests read it first)."""
+    case_dir = smoke_results / PROFILE / "cubic-const-av-g1.1-inviscid"
+    first = (case_dir / "run.log").read_text()
+    assert "completed" in first and (case_dir / "history.log").read_text().count("=== ") == 1
+    record = case_dir / "record.json"
+    res = snakemake(str(record), "--forcerun", str(record), "--cores", "1", "--config", f"profile={PROFILE}",
+                    f"results={smoke_results}")
+    assert res.returncode == 0, res.stderr[-3000:]
+    history = (case_dir / "history.log").read_text()
+    legs = history.split("=== ")[1:]
+    assert len(legs) == 2 and all("lmcb run" in leg and "completed" in leg for leg in legs)
+    assert (case_dir / "run.log").read_text().count("completed in") == 1

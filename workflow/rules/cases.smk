@@ -24,16 +24,12 @@ rule run_case:
         mem_mb=4000,
         runtime=24 * 60,
     run:
-        import subprocess
-
         Path(params.dir).mkdir(parents=True, exist_ok=True)
         scene_file = Path(params.dir) / "case.yaml"
         scene_file.write_text(params.scene)
         # A health failure is a result (record.json says failed); an interrupt or a bad scene is not.
-        with open(log[0], "w") as fh:
-            subprocess.run(["lmcb", "run", str(scene_file), "--out", params.dir, "--resume-if-same", "--failure-ok"],
-                           check=True, stdout=fh, stderr=subprocess.STDOUT,
-                           env={**os.environ, "NUMBA_NUM_THREADS": str(threads)})
+        run_logged(["lmcb", "run", str(scene_file), "--out", params.dir, "--resume-if-same", "--failure-ok"],
+                   log[0], Path(params.dir) / "history.log", {**os.environ, "NUMBA_NUM_THREADS": str(threads)})
 
 
 rule reduce_case:

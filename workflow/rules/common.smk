@@ -38,3 +38,24 @@ def case_dir(case, profile=PROFILE):
 
 def datasets_of(cases, profile=PROFILE):
     return [f"{case_dir(c, profile)}/profiles.nc" for c in cases]
+
+
+def run_logged(cmd, log_path, history_path, env):
+    """Run ``cmd``, its output to the job's log and appended to ``history_path``; raise if it fails.
+
+    Snakemake empties a job's log before rerunning the job, so the log of a resumed run holds its
+    last leg only; the history (not an output, never removed) keeps every leg, each headed by the
+    time it started.
+    """
+    import subprocess
+    import time
+
+    with open(log_path, "w") as log, open(history_path, "a") as history:
+        history.write(f"=== {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(map(str, cmd))}\n")
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+        for line in proc.stdout:
+            for out in (log, history):
+                out.write(line)
+                out.flush()
+        if proc.wait() != 0:
+            raise subprocess.CalledProcessError(proc.returncode, cmd)
