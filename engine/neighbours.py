@@ -881,13 +881,18 @@ def _insert_within(pos, h, i, xi, yi, zi, hi, first, end, order, half_support, p
 
 
 @njit(parallel=True, cache=True)
-def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell, cell_start, order, cand, ncand):
+def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell, cell_start, order, cell_key, nocc,
+               cand, ncand):
     """Rows ``rows[:nrows]`` of ``cand`` searched afresh: every j with |r_ij| < support h_ij, ascending.
 
     The pair test is ``filter_neighbours``'s (so the row is what the filter of a fresh list
-    gives); the cells are ``bin_particles``'s at the current positions, at least support * max(h)
-    wide. Returns the longest row (a row longer than ``cand``'s stride is not written whole:
-    the caller then rebuilds the list).
+    gives); the cells, at least support * max(h) wide at the current positions, are
+    ``bin_particles``'s (``nocc`` = 0) or, on a sparse grid, ``bin_occupied``'s ``nocc`` occupied
+    cells (open grids): there each of the 9 columns (dx, dy) around i's cell holds its cells with
+    z within one of i's as one run of occupied cells, found by binary search in the ascending
+    ``cell_key``, so a row costs its candidates and 18 searches, not those of cells grown to fit
+    a dense budget. Returns the longest row (a row longer than ``cand``'s stride is not written
+    whole: the caller then rebuilds the list).
     """
     half_support = 0.5 * support
     ibx = 1.0 / box[0] if box[0] > 0.0 else 0.0
@@ -895,44 +900,7 @@ def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell
     ibz = 1.0 / box[2] if box[2] > 0.0 else 0.0
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     inv = 1.0 / cell_size
-    cap = cand.shape[1]
-    largest = 0
-    for r in prange(nrows):
-        i = rows[r]
-        xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
-        hi = h[i]
-        c = _cell_index(pos, i, lo, inv, ncell)
-        fx, kx = _axis_cells(c // (ny * nz), nx, periodic)
-        fy, ky = _axis_cells((c // nz) % ny, ny, periodic)
-        fz, kz = _axis_cells(c % nz, nz, periodic)
-        count = 0
-        for a in range(kx):
-            gx = (fx + a) % nx
-            for b in range(ky):
-                gy = (fy + b) % ny
-                for d in range(kz):
-                    g = (gx * ny + gy) * nz + (fz + d) % nz
-                    count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[g], cell_start[g + 1], order,
-                                           half_support, periodic, box, ibx, iby, ibz, cand, count)
-        ncand[i] = min(count, cap)
-        largest = max(largest, count)
-    return largest
-
-
-@njit(parallel=True, cache=True)
-def exact_rows_sparse(pos, h, rows, nrows, support, lo, cell_size, ncell, cell_key, nocc, cell_start, order, cand,
-                      ncand):
-    """``exact_rows`` on a sparse grid (``bin_occupied``, open grids): the same rows.
-
-    Around i's cell, each of the 9 columns (dx, dy) holds its cells with z within one of i's as
-    one run of occupied cells, found by binary search in the ascending ``cell_key``; a row costs
-    its candidates and 18 searches, not the candidates of cells grown to fit a dense budget.
-    """
-    half_support = 0.5 * support
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    inv = 1.0 / cell_size
     keys = cell_key[:nocc]
-    no_box = np.zeros(3)
     cap = cand.shape[1]
     largest = 0
     for r in prange(nrows):
@@ -942,13 +910,26 @@ def exact_rows_sparse(pos, h, rows, nrows, support, lo, cell_size, ncell, cell_k
         c = _cell_index(pos, i, lo, inv, ncell)
         cx, cy, cz = c // (ny * nz), (c // nz) % ny, c % nz
         count = 0
-        for gx in range(max(cx - 1, 0), min(cx + 1, nx - 1) + 1):
-            for gy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
-                column = (gx * ny + gy) * nz
-                first = np.searchsorted(keys, column + max(cz - 1, 0))
-                end = np.searchsorted(keys, column + min(cz + 1, nz - 1) + 1)
-                count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[first], cell_start[end], order,
-                                       half_support, False, no_box, 0.0, 0.0, 0.0, cand, count)
+        if nocc > 0:
+            for gx in range(max(cx - 1, 0), min(cx + 1, nx - 1) + 1):
+                for gy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+                    column = (gx * ny + gy) * nz
+                    first = np.searchsorted(keys, column + max(cz - 1, 0))
+                    end = np.searchsorted(keys, column + min(cz + 1, nz - 1) + 1)
+                    count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[first], cell_start[end], order,
+                                           half_support, False, box, ibx, iby, ibz, cand, count)
+        else:
+            fx, kx = _axis_cells(cx, nx, periodic)
+            fy, ky = _axis_cells(cy, ny, periodic)
+            fz, kz = _axis_cells(cz, nz, periodic)
+            for a in range(kx):
+                gx = (fx + a) % nx
+                for b in range(ky):
+                    gy = (fy + b) % ny
+                    for d in range(kz):
+                        g = (gx * ny + gy) * nz + (fz + d) % nz
+                        count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[g], cell_start[g + 1], order,
+                                               half_support, periodic, box, ibx, iby, ibz, cand, count)
         ncand[i] = min(count, cap)
         largest = max(largest, count)
     return largest
@@ -1185,7 +1166,7 @@ class NeighbourList:
             return False
         rows = np.flatnonzero(self.stale[:n])
         largest = exact_rows(pos, h, rows, rows.shape[0], self.support, g.periodic, g.box, g.lo, g.cell_size,
-                             g.ncell, self._list_start, self.order, self.cand, self.ncand)
+                             g.ncell, self._list_start, self.order, self._cell_key, 0, self.cand, self.ncand)
         if largest >= self.cand.shape[1]:
             return False  # the rebuild grows the stride
         self._nstale = nstale
@@ -1284,6 +1265,7 @@ class NeighbourList:
             return
         self.row_searches += 1
         g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
+        nocc = 0
         if g.sparse:
             nocc = self._bin_occupied(pos, n, g, runs=False)
         else:
@@ -1291,12 +1273,8 @@ class NeighbourList:
                 self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
             bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         while True:
-            if g.sparse:
-                largest = exact_rows_sparse(pos, h, rows, nrows, self.support, g.lo, g.cell_size, g.ncell,
-                                            self._cell_key, nocc, self._list_start, self.order, self.nbr, self.nnb)
-            else:
-                largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size,
-                                     g.ncell, self._list_start, self.order, self.nbr, self.nnb)
+            largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
+                                 self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
             if largest < self.nbr.shape[1]:
                 return
             self._grow(largest)        # both lists: the candidates are gone

@@ -178,7 +178,7 @@ def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch):
     """Block steps' active rows (``update(..., active=)``) searched afresh on the occupied cells
-    (``exact_rows_sparse``) are, row for row, the brute force's and the dense fallback's; the
+    (``exact_rows`` with ``nocc`` > 0) are, row for row, the brute force's and the dense fallback's; the
     other rows keep what they held."""
     import engine.neighbours as neighbours
 
