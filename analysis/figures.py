@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
-from engine.scene import load_yaml  # noqa: E402
+from engine.yamlio import load_yaml  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 FIGURES_FILE = REPO / "experiments" / "figures.yaml"
@@ -223,7 +223,7 @@ def _save(fig, fig_id, spec, out):
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.stem + ".tmp" + out.suffix)
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    fig.savefig(tmp, dpi=110)  # constrained layout already fits the labels: "tight" would draw it twice
     plt.close(fig)
     tmp.replace(out)
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from engine import scene as scene_mod
+from engine.yamlio import load_yaml
 from engine.snapshots import list_snapshots, read_snapshot
 
 SUITE = Path(__file__).resolve().parents[1] / "experiments" / "stability.yaml"
@@ -54,6 +54,8 @@ class HardCase:
 
     def scene(self, root: Path) -> dict:
         """The resolved scene (validated like any scene file)."""
+        from engine import scene as scene_mod  # the engine (numba) only where a scene is resolved
+
         if self.base is not None:
             path = root / self.base
             if not path.is_file():
@@ -72,7 +74,7 @@ class HardCase:
 def load_suite(path=SUITE) -> dict[str, HardCase]:
     """Every case of the suite file, checked: known keys, one scene source, a known check."""
     path = Path(path)
-    data = scene_mod.load_yaml(path.read_text())
+    data = load_yaml(path.read_text())
     if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
         raise SuiteError(f"{path}: expected a mapping with a `cases` mapping")
     cases = {}

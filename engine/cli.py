@@ -146,8 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _analysis_errors() -> tuple:
-    """Refusals of the analysis commands: shown as a message, not a traceback."""
+def _refusals() -> tuple:
+    """Refusals of the grid and the analysis commands: shown as a message, not a traceback.
+    (Imported when an exception is raised: a command that needs none of them starts faster.)"""
+    from engine.grid import GridError
+
     from analysis.compare import CompareError
     from analysis.figures import FigureError
     from analysis.reduce import ReductionError
@@ -157,18 +160,16 @@ def _analysis_errors() -> tuple:
     from analysis.publish import PublishError
     from analysis.stability import SuiteError
 
-    return CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
+    return GridError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
 
 
 def main(argv=None) -> int:
-    from engine.grid import GridError
-
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
     try:
         return args.func(args)
-    except (GridError, *_analysis_errors()) as exc:
+    except _refusals() as exc:
         print(f"lmcb {args.command}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
 

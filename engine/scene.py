@@ -273,23 +273,7 @@ SCHEMA = {
 }
 
 
-class SceneLoader(yaml.SafeLoader):
-    """YAML 1.1's float rule needs a signed exponent (``1e+11``); scenes may write ``1e11``."""
-
-
-SceneLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-                  |[-+]?\.(?:inf|Inf|INF)
-                  |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."))
-
-
-def load_yaml(text: str):
-    """Parse scene YAML (safe loader, with exponent floats such as 1e11 read as numbers)."""
-    return yaml.load(text, Loader=SceneLoader)
+from engine.yamlio import SceneLoader, load_yaml  # noqa: E402,F401  (the loader lives apart: no numba)
 
 
 class SceneError(ValueError):
