@@ -8,8 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from engine.physics.external import roche_potential
 
 
@@ -46,6 +44,8 @@ class Binary:
     @property
     def l1(self) -> float:
         """x of the inner Lagrangian point: the root of dPhi/dx between the stars."""
+        from scipy.optimize import brentq  # scipy.optimize takes ~1 s to import: only where L1 is asked for
+
         d = self.separation
         return brentq(self.dphi_dx, 1e-9 * d, d * (1 - 1e-9), xtol=1e-15 * d, rtol=1e-15, maxiter=200)
 
