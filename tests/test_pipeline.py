@@ -24,7 +24,8 @@ DATASET_VARIABLES = {"disc_n", "disc_radius", "disc_thickness", "torus_peak", "k
                      "particle_x", "particle_rho", "emission_line", "injected_rate", "accreted"}
 
 
-def snakemake(*args, timeout=1500):
+def snakemake(*args, timeout=3600):
+    # The smoke pipeline takes ~20 min of a worker in CI and 25+ on a loaded machine: an hour bounds a hang only.
     exe = Path(sys.executable).with_name("snakemake")
     exe = str(exe) if exe.exists() else shutil.which("snakemake")
     env_path = f"{Path(sys.executable).parent}:{__import__('os').environ['PATH']}"  # the rules call `lmcb`
