@@ -34,6 +34,7 @@ def _continue_from(run_dir, scene, span, out):
     import shutil
 
     import h5py
+    import numpy as np
 
     from engine import scene as scene_mod
 
@@ -42,6 +43,10 @@ def _continue_from(run_dir, scene, span, out):
     with h5py.File(out / "checkpoint.h5", "r+") as f:
         scene["time"]["t_end"] = float(f["clock"].attrs["t"]) + span
         f.attrs["scene_yaml"] = scene_mod.dump(scene_mod.validate(scene))
+        n = int(f.attrs["n"])
+        for name in ("tick_start", "tick_end", "level"):  # block steps' arrays: each cycle sets them afresh
+            if scene["time"].get("block_levels") and name not in f["particles"]:
+                f["particles"].create_dataset(name, data=np.zeros(n, dtype=np.int64))
         return int(f["clock"].attrs["particle_steps"])
 
 
