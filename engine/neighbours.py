@@ -227,11 +227,17 @@ def plan_blocks(pos, n, dim, cell_min, periodic=False, box_lo=None, box_hi=None,
 
 
 @njit(cache=True, inline="always")
+def _axis_cell(x, lo, inv, nc):
+    """Cell of coordinate x along one axis; beyond the grid, its edge cell."""
+    return min(max(int((x - lo) * inv), 0), nc - 1)
+
+
+@njit(cache=True, inline="always")
 def _cell_index(pos, i, lo, inv, ncell):
     """Index (x, then y, then z) of particle i's cell; positions beyond the grid go to its edge cells."""
-    cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), ncell[0] - 1)
-    cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ncell[1] - 1)
-    cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), ncell[2] - 1)
+    cx = _axis_cell(pos[i, 0], lo[0], inv, ncell[0])
+    cy = _axis_cell(pos[i, 1], lo[1], inv, ncell[1])
+    cz = _axis_cell(pos[i, 2], lo[2], inv, ncell[2])
     return (cx * ncell[1] + cy) * ncell[2] + cz
 
 
@@ -263,9 +269,9 @@ def bin_particles(pos, n, lo, cell_size, ncell, cell_of, cell_start, order):
 @njit(cache=True, inline="always")
 def _block_key(pos, i, lo, inv, ncells, nblock, bsize):
     """(block index, cell index within the block) of particle i on the locality grid."""
-    cx = min(max(int((pos[i, 0] - lo[0]) * inv), 0), ncells[0] - 1)
-    cy = min(max(int((pos[i, 1] - lo[1]) * inv), 0), ncells[1] - 1)
-    cz = min(max(int((pos[i, 2] - lo[2]) * inv), 0), ncells[2] - 1)
+    cx = _axis_cell(pos[i, 0], lo[0], inv, ncells[0])
+    cy = _axis_cell(pos[i, 1], lo[1], inv, ncells[1])
+    cz = _axis_cell(pos[i, 2], lo[2], inv, ncells[2])
     b = ((cx // bsize[0]) * nblock[1] + cy // bsize[1]) * nblock[2] + cz // bsize[2]
     w = ((cx % bsize[0]) * bsize[1] + cy % bsize[1]) * bsize[2] + cz % bsize[2]
     return b, w
@@ -386,9 +392,9 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
     xi, yi, zi = sx[s], sy[s], sz[s]
     hi = sh[s]
-    cx = min(max(int((xi - lo[0]) * inv), 0), nx - 1)
-    cy = min(max(int((yi - lo[1]) * inv), 0), ny - 1)
-    cz = min(max(int((zi - lo[2]) * inv), 0), nz - 1)
+    cx = _axis_cell(xi, lo[0], inv, nx)
+    cy = _axis_cell(yi, lo[1], inv, ny)
+    cz = _axis_cell(zi, lo[2], inv, nz)
     kx, ax0, ax1, ash, bx0, bx1, bsh = _axis_runs(cx, nx, periodic)
     ky, ay0, ay1, aysh, by0, by1, bysh = _axis_runs(cy, ny, periodic)
     kz, az0, az1, azsh, bz0, bz1, bzsh = _axis_runs(cz, nz, periodic)

@@ -9,7 +9,6 @@ then the defaults, validated, with the combination rules of SPEC §7 checked. Er
 from __future__ import annotations
 
 import copy
-import re
 from pathlib import Path
 
 import jsonschema
@@ -17,6 +16,7 @@ import yaml
 
 from engine.ics import IC_DIMENSIONS, IC_SCHEMAS
 from engine.kernels import KERNELS
+from engine.yamlio import SceneLoader, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
 
 NUMBER = {"type": "number"}
 
@@ -273,7 +273,6 @@ SCHEMA = {
 }
 
 
-from engine.yamlio import SceneLoader, load_yaml  # noqa: E402,F401  (the loader lives apart: no numba)
 
 
 class SceneError(ValueError):
