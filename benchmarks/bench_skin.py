@@ -112,7 +112,7 @@ def parts(sim, skin, repeats):
     exact = lists[0.0]
 
     def loops(nbr, nnb):
-        sc.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, sc.box, sc.qmin, p.rho, p.rho)
+        sc.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, sc._every(n), sc.box, sc.qmin, p.rho, p.rho)
         sc.forces(p)
 
     # sc.forces reads the scheme's own list: point it at the one to time.

@@ -44,13 +44,15 @@ TICK_BITS = 30
 
 @njit(cache=True)
 def levels_from_dt(dt, idx, delta, top, level):
-    """level[i] = the largest k <= top with 2^k delta <= dt_i, at least 0, for i in ``idx``."""
+    """level[idx[a]] = the largest k <= top with 2^k delta <= dt[a], at least 0."""
     for a in range(idx.shape[0]):
-        i = idx[a]
-        k = 0
-        while k < top and delta * 2.0 ** (k + 1) <= dt[i]:
-            k += 1
-        level[i] = k
+        ratio = dt[a] / delta
+        if not ratio >= 2.0:  # also NaN
+            level[idx[a]] = 0
+        elif ratio >= 2.0**top:  # also inf
+            level[idx[a]] = top
+        else:
+            level[idx[a]] = math.frexp(ratio)[1] - 1  # ratio = m 2^e, 1/2 <= m < 1: 2^(e-1) <= ratio < 2^e
 
 
 @njit(cache=True)
@@ -196,7 +198,7 @@ class BlockCycle:
             sc.neighbours.update(p.pos, p.h, n, p.permute)
         every = np.arange(n)
         # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.
-        levels_from_dt(sim.particle_dt(), every, delta, top, p.level)
+        levels_from_dt(sim.particle_dt(every), every, delta, top, p.level)
         limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb)
         p.tick_start[:n] = 0
         p.tick_end[:n] = 1 << p.level[:n]
@@ -225,10 +227,10 @@ class BlockCycle:
                           ph.continuity)
             if tick == last:
                 break
-            dt = sim.particle_dt()
-            shortest = dt[act].min() if act.size else np.inf
+            dt = sim.particle_dt(act)
+            shortest = dt.min() if act.size else np.inf
             if shortest < max(ph.dt_min, delta):
-                i = act[np.argmin(dt[act])]
+                i = act[np.argmin(dt)]
                 raise HealthError(f"time step {shortest:.3g} of particle id {int(p.ids[i])} below "
                                   f"{'time.dt_min' if shortest < ph.dt_min else 'the cycle resolution'} = "
                                   f"{max(ph.dt_min, delta):.3g} at t = {sim.t + tick * delta:.6g} "

@@ -147,7 +147,7 @@ class L1Injector:
         b = self.binary
         acc = self._acc[:k]
         acc[:] = 0.0
-        roche_acceleration(pos, k, b.m1, b.m2, b.separation, b.omega, acc)
+        roche_acceleration(pos, np.arange(k), b.m1, b.m2, b.separation, b.omega, acc)
         p.acc[rows] = acc
         p.deint[rows] = 0.0
         p.divv[rows] = 0.0

@@ -94,6 +94,28 @@ def rotating_kick_row(i, vel, acc, eint, deint, rho, divv, half, k, inv, continu
         rho[i] *= math.exp(-half * divv[i])
 
 
+@njit(cache=True, inline="always")
+def _limits(i, h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc):
+    """Particle i's Courant and force steps (``timestep_limits``)."""
+    dtc = c_cfl * h[i] / vsig[i] if vsig[i] > 0.0 else math.inf
+    if divv[i] != 0.0:
+        dtc = min(dtc, c_cfl / abs(divv[i]))
+    if deint[i] < 0.0:
+        dtc = min(dtc, -c_cfl * eint[i] / deint[i])
+    if nu.shape[0] > 0 and nu[i] > 0.0:
+        dtc = min(dtc, c_visc * h[i] * h[i] / nu[i])  # viscous limit (SPEC §3)
+    a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
+    return dtc, (c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf)
+
+
+@njit(parallel=True, cache=True)
+def particle_timesteps(h, vsig, acc, divv, eint, deint, nu, rows, c_cfl, c_force, c_visc, out):
+    """out[a] = min(Courant, force) step of particle rows[a] (``timestep_limits``, one by one)."""
+    for a in prange(rows.shape[0]):
+        dtc, dtf = _limits(rows[a], h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc)
+        out[a] = min(dtc, dtf)
+
+
 @njit(parallel=True, cache=True)
 def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_visc, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
@@ -109,15 +131,7 @@ def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_vi
     Returns (dt_courant, dt_force, index of the limiting particle of the smaller one).
     """
     for i in prange(n):
-        dtc[i] = c_cfl * h[i] / vsig[i] if vsig[i] > 0.0 else math.inf
-        if divv[i] != 0.0:
-            dtc[i] = min(dtc[i], c_cfl / abs(divv[i]))
-        if deint[i] < 0.0:
-            dtc[i] = min(dtc[i], -c_cfl * eint[i] / deint[i])
-        if nu.shape[0] > 0 and nu[i] > 0.0:
-            dtc[i] = min(dtc[i], c_visc * h[i] * h[i] / nu[i])  # viscous limit (SPEC §3)
-        a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
-        dtf[i] = c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf
+        dtc[i], dtf[i] = _limits(i, h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc)
     ic = np.argmin(dtc[:n])
     jf = np.argmin(dtf[:n])
     if dtc[ic] <= dtf[jf]:

@@ -1067,23 +1067,26 @@ class NeighbourList:
         memory order has lost its locality (``block_disorder``), a rule of the current state
         alone, so that two runs in the same state reorder alike whatever their lists' history.
 
-        ``active`` (block steps): a function returning, after any reordering, the rows the
-        caller will read. When they are at most ``ACTIVE_ROWS_MAX`` of the rows only they are
-        made exact (``_update_rows``); the other rows then hold whatever they held.
+        ``active`` (block steps): a function returning the rows the caller will read. When they
+        are at most ``ACTIVE_ROWS_MAX`` of the rows only they are made exact (``_update_rows``);
+        the other rows then hold whatever they held, and the particles are not reordered (the
+        memory order is a matter of the full evaluations: at a block-step cycle's end everyone is
+        evaluated, and between two of them the particles drift by less than a step).
         """
         self.evaluations += 1
         self._since_invalidation += 1
         self.ensure_capacity(n)
         hmax = float(h[:n].max())
+        if active is not None:
+            rows = active()
+            if rows.shape[0] <= ACTIVE_ROWS_MAX * n:
+                self._sorted_now = False  # the particles drifted since they were sorted
+                self._update_rows(pos, h, n, rows, hmax)
+                return self.nbr, self.nnb
         order = self._locality_order(pos, n, hmax)
         if order is not None:
             permute(order)
             self._have_list = False  # its indices are stale
-        if active is not None:
-            rows = active()
-            if rows.shape[0] <= ACTIVE_ROWS_MAX * n:
-                self._update_rows(pos, h, n, rows, hmax)
-                return self.nbr, self.nnb
         if not self._reusable(pos, h, n):
             self._build(pos, h, n, hmax)
         if self.margin > 0.0:

@@ -343,6 +343,8 @@ class Scheme:
         # Instrumentation exists only in builds that count effects (tests).
         self.counters = np.zeros((self.capacity if ph.count_effects else 0, 4), dtype=np.int64)
         self._empty = np.zeros(0)
+        self._all_rows = np.zeros(0, dtype=np.int64)
+        self.rows = self._all_rows  # those of the last evaluation
         # grad-h scratch: d rho/dh and the bracket of each particle's root (reset every evaluation).
         self._drhodh = self._empty
         self._hlo = self._empty
@@ -359,10 +361,10 @@ class Scheme:
         The particles may be reordered (when the memory order has lost its locality).
 
         With ``tick`` (block steps, ``engine.blocksteps``) only the particles whose step ends at
-        that tick are evaluated: the others enter the pair loops with no neighbours (a row of
-        no pairs costs next to nothing) and get their derived rows back afterwards, so the loops
-        are the global step's, unchanged. Their pressure is recomputed from their last density
-        and predicted energy, which is what the evaluated particles' forces see of them.
+        that tick are evaluated: the pair loops and the external field run over their rows, and
+        the others keep what their last evaluation wrote. Everyone's pressure is recomputed from
+        the last density and the predicted energy, which is what the evaluated particles' forces
+        see of the others.
         """
         ph = self.physics
         n = p.n
@@ -379,40 +381,35 @@ class Scheme:
             # Block steps: only the rows of the particles whose step ends at this tick are read.
             active = None if tick is None else (lambda: np.flatnonzero(p.tick_end[:n] == tick))
             nbr, nnb = self.neighbours.update(p.pos, p.h, n, p.permute, active=active)
+        # After the update: it may have reordered the particles.
         if tick is None:
+            self.rows = self._every(n)
             p.nnb[:n] = nnb[:n]
         else:
-            act = p.tick_end[:n] == tick
-            p.nnb[:n][act] = nnb[:n][act]  # the others keep the count of their last evaluation
+            self.rows = np.flatnonzero(p.tick_end[:n] == tick)
+            p.nnb[self.rows] = nnb[self.rows]  # the others keep the count of their last evaluation
         missing = self.physics.effects() - p.effects
         if missing:
             raise ValueError(f"particle arrays lack the fields of effect(s) {sorted(missing)}")
         if self.physics.count_effects and self.counters.shape[0] < n:
             self.counters = np.zeros((p.capacity, 4), dtype=np.int64)
-        self._nnb = nnb
-        held = None
-        if tick is not None:
-            idle = np.flatnonzero(p.tick_end[:n] != tick)
-            if idle.size:
-                self._nnb = nnb.copy()
-                self._nnb[idle] = 0
-                held = {name: getattr(p, name)[idle].copy() for name in self._derived_rows(p)}
         self.density(p)
-        if held is not None and "rho" in held:
-            p.rho[idle] = held.pop("rho")  # before the EoS: the skipped rows hold their last density
         self.forces(p)
         if ph.dissipation == "av_mm":
             mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
         if self.binary is not None:
             b = self.binary
-            roche_acceleration(p.pos, n, b.m1, b.m2, b.separation, b.omega, p.acc)
+            roche_acceleration(p.pos, self.rows, b.m1, b.m2, b.separation, b.omega, p.acc)
         if ph.point_mass is not None:
-            point_mass_acceleration(p.pos, n, ph.point_mass, p.acc)
-        if held is not None:
-            for name, rows in held.items():
-                getattr(p, name)[idle] = rows
+            point_mass_acceleration(p.pos, self.rows, ph.point_mass, p.acc)
         self.grid_valid = True
-        return n if held is None else n - idle.size
+        return self.rows.shape[0]
+
+    def _every(self, n):
+        """The rows 0..n-1 (kept between evaluations: the global step allocates nothing)."""
+        if self._all_rows.shape[0] < n:
+            self._all_rows = np.arange(max(n, self.capacity), dtype=np.int64)
+        return self._all_rows[:n]
 
     def _solve_h(self, p):
         """h_i = min(eta (m_i/rho_i)^(1/d), h_max) with rho_i = sum_j m_j W(r_ij, h_i), for every particle.
@@ -443,7 +440,7 @@ class Scheme:
                 sorts = self.neighbours.sorts
                 self._hlo[:n] = 0.0
                 self._hhi[:n] = np.inf
-            self.loops.gradh_density(p.pos, p.mass, p.h, nbr, nnb, n, self.box, p.rho, self._drhodh)
+            self.loops.gradh_density(p.pos, p.mass, p.h, nbr, nnb, self._every(n), self.box, p.rho, self._drhodh)
             worst = gradh_newton_step(p.h, p.rho, self._drhodh, p.mass, n, ph.dim, eta, ph.asph_h_max, ph.asph_tol,
                                       self._hlo, self._hhi, p.fgradh)
             if worst < ph.asph_tol:
@@ -453,30 +450,25 @@ class Scheme:
         raise RuntimeError(f"physics.asph.grad_h: the h-rho iteration did not converge in {GRADH_MAX_ITERATIONS} "
                            f"iterations (largest residual {worst:.3g}, physics.asph.tol = {ph.asph_tol:g})")
 
-    def _derived_rows(self, p) -> list:
-        """The per-particle fields an evaluation writes (kept for the particles it skips)."""
-        names = ["acc", "deint", "divv", "vsig", "hdt"] + [f for f in ("drho", "curlv", "xsph_dv", "balsara")
-                                                          if f in p.fields]
-        if not self.physics.continuity:
-            names.append("rho")
-        return names
-
     def density(self, p) -> None:
         """Summation density (A.8, Shepard-normalised when asked) on the current neighbour list."""
         ph = self.physics
         if ph.continuity or ph.asph_grad_h:
             return  # grad-h: rho came with h (``_solve_h``)
-        nbr, nnb, n = self.neighbours.nbr, self._nnb, p.n
+        nbr, nnb, n, rows = self.neighbours.nbr, self.neighbours.nnb, p.n, self.rows
         if ph.shepard:
-            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rhoscratch)
+            if rows.shape[0] < n:
+                p.rhoscratch[:n] = p.rho[:n]  # the rows not evaluated keep their density through the swap
+            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, rows, self.box, self.qmin, p.rho,
+                                         p.rhoscratch)
             p.rho, p.rhoscratch = p.rhoscratch, p.rho
         else:
-            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, n, self.box, self.qmin, p.rho, p.rho)
+            self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, rows, self.box, self.qmin, p.rho, p.rho)
 
     def forces(self, p) -> None:
         """EoS, the dissipation's per-particle terms, then the pair force loop."""
         ph = self.physics
-        nbr, nnb, n = self.neighbours.nbr, self._nnb, p.n
+        nbr, nnb, n, rows = self.neighbours.nbr, self.neighbours.nnb, p.n, self.rows
         rho = p.rhopred if ph.continuity else p.rho
         ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
         pressure_factor(p.pres, rho, n, p.prho2)
@@ -490,7 +482,7 @@ class Scheme:
         elif ph.dissipation == "eos_damping":
             # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
             # overshoots: engine.step_loops.velocity_divergence).
-            self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
+            self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
                                            p.divv)
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
             signal_cs = p.cstar
@@ -498,14 +490,14 @@ class Scheme:
             p.nu_s[:n] = ph.nu_shear
             p.nu_b[:n] = ph.nu_bulk
         elif ph.viscosity == "turbulent":
-            self.loops.mixing_length_gradients(p.pos, p.vpred, p.mass, p.h, rho, p.pres, nbr, nnb, n, self.box,
+            self.loops.mixing_length_gradients(p.pos, p.vpred, p.mass, p.h, rho, p.pres, nbr, nnb, rows, self.box,
                                                self.qmin, p.aux)
-            self.loops.turbulent_viscosity(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, nbr, nnb, n, self.box,
+            self.loops.turbulent_viscosity(p.pos, p.vpred, p.mass, p.h, rho, p.pres, p.cs, nbr, nnb, rows, self.box,
                                            self.qmin, ph.ns_m_shear * ph.ns_bracket_per_m,
                                            ph.ns_m_bulk * ph.ns_bracket_per_m, ph.mixing_length_max, p.aux,
                                            p.mixlen, p.nu_s, p.nu_b)
         if ph.viscosity != "none":
-            self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, n, self.box, self.qmin,
+            self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
                                          p.nu_s, p.nu_b, p.tau, p.nu, p.vheat)
         if ph.conduction == "constant":
             p.kappa[:n] = ph.kappa
@@ -513,7 +505,7 @@ class Scheme:
             viscous_diffusivity(p.nu_s, n, d29_factor(ph.gamma), p.kappa)
         fgradh = p.fgradh if ph.asph_grad_h else self._empty
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                          p.epred, p.kappa, fgradh, nbr, nnb, n, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
+                          p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
                           ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
 

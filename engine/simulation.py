@@ -9,7 +9,7 @@ import numpy as np
 
 from engine.eos import ideal_gas
 from engine.health import VIOLATIONS, HealthError, first_violation
-from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, timestep_limits
+from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, particle_timesteps, timestep_limits
 from engine.blocksteps import BlockCycle
 from engine.physics.conduction import conduction_timestep, length_factor
 from engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
@@ -115,23 +115,17 @@ class Simulation:
             dt = min(dt * 2.0 ** self.blocks.levels, max(cap, dt))
         return float(dt)
 
-    def particle_dt(self) -> np.ndarray:
-        """Each live particle's own limit min(Courant, force, orbital): what the global step is the
-        minimum of (block steps take them one by one)."""
+    def particle_dt(self, rows) -> np.ndarray:
+        """The own limit min(Courant, force, orbital) of each particle of ``rows``: what the global
+        step is the minimum of (block steps take them one by one)."""
         p, ph = self.p, self.physics
-        n = p.n
-        if self._dtc.shape[0] < n:
-            self._dtc = np.empty(p.capacity)
-            self._dtf = np.empty(p.capacity)
-        timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, n, ph.c_cfl, ph.c_force, ph.c_visc,
-                        self._dtc, self._dtf)
-        dt = np.minimum(self._dtc[:n], self._dtf[:n])
+        dt = np.empty(rows.shape[0])
+        particle_timesteps(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, rows, ph.c_cfl, ph.c_force,
+                           ph.c_visc, dt)
         if self.binary is not None or ph.point_mass is not None:
             b = self.binary
             m1, m2, a = (b.m1, b.m2, b.separation) if b is not None else (ph.point_mass, 0.0, 0.0)
-            dto = np.empty(n)
-            orbital_timesteps(p.pos, n, m1, m2, a, ph.c_force, dto)
-            np.minimum(dt, dto, out=dt)
+            orbital_timesteps(p.pos, rows, m1, m2, a, ph.c_force, dt)
         return dt
 
     def _orbital_dt(self) -> float:

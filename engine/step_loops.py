@@ -9,6 +9,10 @@ effect that is off leaves no code behind; each generated module is an ordinary f
 docs/design.md). The header below is the default variant (3D cubic, summation density,
 ``av``) and keeps this file importable and testable as it stands.
 
+Every pair loop runs over the particles ``rows`` (int64 indices) and writes only their rows:
+all of them for the global step, those whose step ends for block steps (``engine.blocksteps``),
+whose other particles keep what their last evaluation wrote.
+
 Sign conventions (SPEC §3): r_ij = r_i - r_j, v_ij = v_i - v_j,
 grad_i W_ij = (dW/dr)(r_ij, h_ij) r_ij / r_ij, h_ij = (h_i + h_j)/2 (C.7).
 
@@ -161,7 +165,7 @@ def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
+def density_summation(pos, mass, h, nbr, nnb, rows, box, qmin, rho_old, rho):
     """Density by summation, rho_i = sum_j m_j W(r_ij, h_ij) (A.8), self term included
     when the kernel has a finite one (SPEC §2).
 
@@ -175,7 +179,8 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
         acc = 0.0
@@ -213,7 +218,7 @@ def density_summation(pos, mass, h, nbr, nnb, n, box, qmin, rho_old, rho):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def gradh_density(pos, mass, h, nbr, nnb, n, box, rho, drhodh):
+def gradh_density(pos, mass, h, nbr, nnb, rows, box, rho, drhodh):
     """Density with each particle's own h and its h-derivative, for the grad-h form (C.11-C.12).
 
         rho_i = sum_j m_j W(r_ij, h_i)                                       (A.8 with h_i)
@@ -228,7 +233,8 @@ def gradh_density(pos, mass, h, nbr, nnb, n, box, rho, drhodh):
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
     f0 = kernel_f(0.0)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hinv = 1.0 / h[i]
         acc = mass[i] * f0
@@ -247,7 +253,7 @@ def gradh_density(pos, mass, h, nbr, nnb, n, box, rho, drhodh):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, nbr, nnb, n, box, qmin,
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, nbr, nnb, rows, box, qmin,
            alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
 
@@ -331,7 +337,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
@@ -515,7 +522,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, divv):
+def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv):
     """div v of every particle, as ``forces`` computes it, for the damped EoS of the same evaluation.
 
     -(1/rho_i) sum_j m_j v_ij . grad_i W_ij, or with REFINE -D_i / S_i (A.37, S_i with its j = i
@@ -527,7 +534,8 @@ def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, divv):
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
@@ -588,7 +596,7 @@ def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b, tau, nu, vheat):
+def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, nu_b, tau, nu, vheat):
     """Navier-Stokes stress of every particle (A.14-A.17), kinematic viscosities ``nu_s``, ``nu_b``.
 
     V_i = (1/rho_i) sum_j m_j (v_j - v_i) (x) grad_i W_ij, the velocity gradient whose trace is
@@ -602,7 +610,8 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b
     exactly the kinetic energy this heating adds.
     """
     inv_box = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
@@ -663,13 +672,14 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, n, box, qmin, nu_s, nu_b
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, n, box, qmin, aux):
+def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, rows, box, qmin, aux):
     """First pass of D.11: |grad rho|, |grad p| and curl v of every particle into ``aux``.
 
     Gradients as (1/rho_i) sum_j m_j (f_j - f_i) grad_i W_ij, the same estimator as V_i.
     """
     inv_box = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
         rx = 0.0
@@ -711,7 +721,7 @@ def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, n, box, qmin
 
 
 @njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
-def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin, bracket_s, bracket_b,
+def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, rows, box, qmin, bracket_s, bracket_b,
                         l_max, aux, mixlen, nu_s, nu_b):
     """Second pass of D.11 and D.13: the mixing length and nu = [M N_A rho0 s r0 / mu] rho l^2 c_s.
 
@@ -720,7 +730,8 @@ def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, n, box, qmin
     ``bracket_b`` are the dimensionless brackets with the shear (M1) and bulk (M2) factors.
     """
     inv_box = _inverse_box(box)
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         hi = h[i]
         cx = 0.0

@@ -19,11 +19,12 @@ from numba import njit, prange
 
 
 @njit(parallel=True, cache=True)
-def roche_acceleration(pos, n, m1, m2, separation, omega, acc):
-    """Add gravity of both stars and the centrifugal acceleration to ``acc``."""
+def roche_acceleration(pos, rows, m1, m2, separation, omega, acc):
+    """Add gravity of both stars and the centrifugal acceleration to ``acc`` at the particles ``rows``."""
     x_cm = m2 * separation / (m1 + m2)
     w2 = omega * omega
-    for i in prange(n):
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
         r2 = x * x + y * y + z * z
         r3 = r2 * math.sqrt(r2)
@@ -60,9 +61,10 @@ def roche_potential_array(pos, n, m1, m2, separation, omega, out):
 
 
 @njit(parallel=True, cache=True)
-def point_mass_acceleration(pos, n, m, acc):
-    """Add the gravity of a point mass m at the origin, in an inertial frame (the Keplerian ring)."""
-    for i in prange(n):
+def point_mass_acceleration(pos, rows, m, acc):
+    """Add the gravity of a point mass m at the origin, in an inertial frame (the Keplerian ring), at ``rows``."""
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
         r2 = x * x + y * y + z * z
         f = -m / (r2 * math.sqrt(r2))
@@ -88,10 +90,11 @@ def orbital_timestep(pos, n, m1, m2, separation, c_force):
 
 
 @njit(parallel=True, cache=True)
-def orbital_timesteps(pos, n, m1, m2, separation, c_force, out):
-    """Each particle's C_f / Omega_K of ``orbital_timestep`` (block steps need them one by one)."""
-    for i in prange(n):
-        out[i] = _orbital_dt(pos, i, m1, m2, separation, c_force)
+def orbital_timesteps(pos, rows, m1, m2, separation, c_force, out):
+    """out[a] = min(out[a], C_f / Omega_K of ``orbital_timestep``) for particle rows[a] (block steps
+    need them one by one)."""
+    for a in prange(rows.shape[0]):
+        out[a] = min(out[a], _orbital_dt(pos, rows[a], m1, m2, separation, c_force))
 
 
 @njit(cache=True, inline="always")
