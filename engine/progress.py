@@ -15,8 +15,10 @@ log = logging.getLogger("lmcb.run")
 class Progress:
     """Report a run's progress; call ``update(sim)`` after every step and ``close()`` at the end."""
 
-    def __init__(self, t0: float, t_end: float, every_s: float, label: str, stream=None):
+    def __init__(self, t0: float, t_end: float, every_s: float, label: str, stream=None, t_leg: float | None = None):
+        # t_leg: where this process took the run up (a resumed run); rate and time left are this leg's.
         self.t0, self.t_end = t0, t_end
+        self.t_leg = t0 if t_leg is None else t_leg
         self.every_s = every_s
         self.stream = stream if stream is not None else sys.stderr
         self.start = time.perf_counter()
@@ -36,8 +38,8 @@ class Progress:
         if self.bar is None and now - self.last < self.every_s:
             return
         rate = (sim.particle_steps - self.steps0) / max(now - self.start, 1e-9)
-        frac = (sim.t - self.t0) / (self.t_end - self.t0)
-        eta = (now - self.start) * (1.0 - frac) / max(frac, 1e-12)
+        done = sim.t - self.t_leg
+        eta = (now - self.start) * (self.t_end - sim.t) / done if done > 0.0 else float("inf")
         text = (f"{sim.t:.5g}/{self.t_end:.5g} dt={sim.last_dt:.3g} ({sim.dt_limiter}) N={sim.p.n} "
                 f"{rate:.3g} particle-steps/s ETA {eta:.0f} s")
         if self.bar is not None:

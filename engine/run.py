@@ -369,7 +369,7 @@ class Run:
         tcfg, ocfg = self.scene["time"], self.scene["output"]
         snap_times, rate_times = self._event_times()
         rate_set = set(rate_times)
-        progress = Progress(tcfg["t_start"], tcfg["t_end"], ocfg["log_every_s"], self.case_id)
+        progress = Progress(tcfg["t_start"], tcfg["t_end"], ocfg["log_every_s"], self.case_id, t_leg=sim.t)
         steps_here = 0
         try:
             for t_event in sorted(set(snap_times) | rate_set):

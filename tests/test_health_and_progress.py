@@ -63,6 +63,17 @@ def test_progress_logs_plain_lines_off_a_terminal(caplog):
     assert any("0.5/1" in r.getMessage() and "particle-steps/s" in r.getMessage() for r in caplog.records)
 
 
+def test_a_resumed_run_estimates_the_time_left_from_its_own_leg(caplog):
+    """Resumed at t = 0.5 of 1 and at t = 0.75 after 10 s: 0.25 to go at this leg's pace is 10 s
+    (counted from t = 0 it would read 3.3 s: the bug this guards against)."""
+    caplog.set_level("INFO", logger="lmcb.run")
+    progress = Progress(0.0, 1.0, 0.0, "case", stream=io.StringIO(), t_leg=0.5)
+    progress.start -= 10.0
+    progress.update(_FakeSim(0.75))
+    eta = float(caplog.records[-1].getMessage().split("ETA ")[1].split(" s")[0])
+    assert 9.5 <= eta <= 10.5, eta
+
+
 def test_collapsing_time_step_stops_with_a_clear_error(tmp_path):
     """The damped EoS at its paper strength (K = 2e3) on a Sod shock: the step collapses (docs/physics.md);
     the run must stop with a message, not crawl on."""
