@@ -31,8 +31,11 @@ smoke: $(STAMP)
 
 # Two workers with one numba thread each (two threads each oversubscribed the two cores and ran
 # slower than one process); whole modules per worker, the smoke pipeline's first (tests/conftest.py).
+# One thread needs no parallel build: LMCB_SERIAL_JIT=1 compiles ~40 % faster (engine/jitopts.py),
+# in a cache of its own; tests/test_variants.py checks the parallel build against it.
 test: $(STAMP)
-	NUMBA_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder --durations=30
+	NUMBA_NUM_THREADS=1 LMCB_SERIAL_JIT=1 NUMBA_CACHE_DIR=$(CURDIR)/.numba_cache_serial \
+	  $(BIN)/python -m pytest -q -n 2 --dist loadgroup --no-loadscope-reorder --durations=30
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected
@@ -44,4 +47,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_scaling.py
 
 clean:
-	rm -rf $(VENV) .numba_cache results
+	rm -rf $(VENV) .numba_cache .numba_cache_serial results

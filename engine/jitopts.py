@@ -13,8 +13,19 @@ multiply-add). Two specialisations of the step then round identically wherever t
 the same thing, which is what the "an effect that is off does nothing" tests compare bit for
 bit. numba's cache does not key on these flags: use a separate ``NUMBA_CACHE_DIR`` for
 strict builds (the tests do).
+
+``LMCB_SERIAL_JIT=1`` compiles every ``prange`` loop as a plain loop (``parallel=False``): the
+same source and arithmetic, ~40 % less compile time (measured: the step's density and force
+loops 6.7 s against 11.3 s), and one thread anyway. ``make test`` uses it, with its own
+``NUMBA_CACHE_DIR`` for the same reason as above; ``tests/test_variants.py`` checks that the
+parallel build computes what the serial one does. Runs leave it unset.
 """
 import os
 
 STRICT_FP = os.environ.get("LMCB_STRICT_FP", "0") == "1"
 FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "afn"}
+PARALLEL = os.environ.get("LMCB_SERIAL_JIT", "0") != "1"
+if not PARALLEL and not os.environ.get("NUMBA_CACHE_DIR"):
+    # Without it the serial build would be cached beside the sources, where runs would load it.
+    raise RuntimeError("LMCB_SERIAL_JIT=1 needs a NUMBA_CACHE_DIR of its own (numba's cache does not key on "
+                       "the build); set one, e.g. NUMBA_CACHE_DIR=.numba_cache_serial")

@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from engine.jitopts import PARALLEL
+
 #: name -> (dtype, components, meaning [units]); every per-particle array the engine keeps.
 FIELDS = {
     "ids": (np.int64, 1, "unique particle id, never reused"),
@@ -168,7 +170,7 @@ def _is_identity(order):
     return True
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def _gather1(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):
@@ -177,7 +179,7 @@ def _gather1(arr, order, scratch):
         arr[k] = scratch[k]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def _gather3(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):
@@ -191,7 +193,7 @@ def _gather3(arr, order, scratch):
         arr[k, 2] = scratch[k, 2]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def _gather_int(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):

@@ -33,7 +33,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import FASTMATH
+from engine.jitopts import FASTMATH, PARALLEL
 from engine.kernels import erf_self_weight
 from engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
@@ -164,7 +164,7 @@ def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef
     return vmax
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def density_summation(pos, mass, h, nbr, nnb, rows, box, qmin, rho_old, rho):
     """Density by summation, rho_i = sum_j m_j W(r_ij, h_ij) (A.8), self term included
     when the kernel has a finite one (SPEC §2).
@@ -217,7 +217,7 @@ def density_summation(pos, mass, h, nbr, nnb, rows, box, qmin, rho_old, rho):
             rho[i] = KERNEL_NORM * acc
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def gradh_density(pos, mass, h, nbr, nnb, rows, box, rho, drhodh):
     """Density with each particle's own h and its h-derivative, for the grad-h form (C.11-C.12).
 
@@ -252,7 +252,7 @@ def gradh_density(pos, mass, h, nbr, nnb, rows, box, rho, drhodh):
         drhodh[i] = KERNEL_NORM * dacc * hinv ** (DIM + 1)
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, nbr, nnb, rows, box, qmin,
            alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v and signal speeds.
@@ -521,7 +521,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         hdt[i] = max(rmin, qmin * hi)
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv):
     """div v of every particle, as ``forces`` computes it, for the damped EoS of the same evaluation.
 
@@ -595,7 +595,7 @@ def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
     return dx, dy, dz, g
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, nu_b, tau, nu, vheat):
     """Navier-Stokes stress of every particle (A.14-A.17), kinematic viscosities ``nu_s``, ``nu_b``.
 
@@ -671,7 +671,7 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, n
         nu[i] = max(nu_shear, nu_bulk)
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, rows, box, qmin, aux):
     """First pass of D.11: |grad rho|, |grad p| and curl v of every particle into ``aux``.
 
@@ -720,7 +720,7 @@ def mixing_length_gradients(pos, vel, mass, h, rho, pres, nbr, nnb, rows, box, q
         aux[i, 5] = dvs * ri  # div v, the trace of the same gradient
 
 
-@njit(parallel=True, cache=True, fastmath=FASTMATH, error_model="numpy")
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def turbulent_viscosity(pos, vel, mass, h, rho, pres, cs, nbr, nnb, rows, box, qmin, bracket_s, bracket_b,
                         l_max, aux, mixlen, nu_s, nu_b):
     """Second pass of D.11 and D.13: the mixing length and nu = [M N_A rho0 s r0 / mu] rho l^2 c_s.

@@ -21,7 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from engine.jitopts import STRICT_FP
+from engine.jitopts import PARALLEL, STRICT_FP
 
 ENGINE_DIR = Path(__file__).resolve().parent
 HEADER = re.compile(r"# <variant-header>\n.*?# </variant-header>\n", re.S)
@@ -90,8 +90,8 @@ def load_variant(template: str, constants: dict):
     if not HEADER.search(source):
         raise ValueError(f"{source_path} has no variant header block")
     header = render_header(constants)
-    fp_mode = "strict" if STRICT_FP else "fast"
-    key = hashlib.sha256((template + header + fp_mode + engine_source_hash()).encode()).hexdigest()[:20]
+    build = ("strict" if STRICT_FP else "fast") + ("" if PARALLEL else "-serial")
+    key = hashlib.sha256((template + header + build + engine_source_hash()).encode()).hexdigest()[:20]
     name = f"lmcb_{template.rsplit('.', 1)[1]}_{key}"
     if name in _loaded:
         return _loaded[name]

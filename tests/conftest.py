@@ -3,7 +3,9 @@ import os
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".numba_cache"))
+# A serial build (LMCB_SERIAL_JIT=1, ``make test``) must not share the runs' cache: numba's does not key on it.
+os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / (".numba_cache_serial" if os.environ.get("LMCB_SERIAL_JIT") == "1"
+                                                     else ".numba_cache")))
 os.environ.setdefault("MPLBACKEND", "Agg")
 SCENES = ROOT / "experiments" / "scenes"
 #: What a fixture of this session produced that another test module may reuse instead of

@@ -67,6 +67,43 @@ print(int(np.array_equal(out["av"], out["none"])), float(np.abs(out["av"] - out[
 """
 
 
+def _build_mode() -> dict:
+    """This process's jit build (``LMCB_SERIAL_JIT``, engine/jitopts.py), for a subprocess to share."""
+    mode = os.environ.get("LMCB_SERIAL_JIT")
+    return {} if mode is None else {"LMCB_SERIAL_JIT": mode}
+
+
+def _evaluation():
+    """One evaluation of a lattice (pressure forces, AV, signal speeds, density), sorted by id."""
+    p = _lattice_particles()
+    Scheme(Physics(dim=3), capacity=p.capacity).derivatives(p)
+    order = np.argsort(p.ids[: p.n])
+    return np.concatenate([p.acc[: p.n][order].ravel(), p.deint[: p.n][order], p.rho[: p.n][order],
+                           p.vsig[: p.n][order], p.nnb[: p.n][order]])
+
+
+def test_the_parallel_and_the_serial_build_compute_the_same(tmp_path):
+    """``make test`` compiles the engine serially (LMCB_SERIAL_JIT=1: ~40 % less compile time); runs
+    use the parallel build. The same evaluation in this process's build and, in a process of its
+    own with its own cache (numba's does not key on the flag), in the other agrees to the last bits
+    (fast-math lets each build vectorise its sums its own way: 1e-13 relative bounds a few
+    roundings of sums of ~30 terms)."""
+    from engine.jitopts import PARALLEL
+
+    other = "1" if PARALLEL else "0"
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "LMCB_SERIAL_JIT": other, "PATH": "/usr/bin:/bin",
+           "NUMBA_NUM_THREADS": "2"}
+    code = ("import sys; import numpy as np; sys.path.insert(0, 'tests'); from test_variants import _evaluation; "
+            "np.save(sys.argv[1], _evaluation())")
+    out = tmp_path / "other.npy"
+    res = subprocess.run([sys.executable, "-c", code, str(out)], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert res.returncode == 0, res.stderr[-2000:]
+    theirs, ours = np.load(out), _evaluation()
+    assert np.all(np.isfinite(ours)) and np.abs(ours).max() > 0
+    np.testing.assert_allclose(theirs, ours, rtol=1e-13, atol=1e-13 * np.abs(ours).max())
+
+
 def test_zero_coefficients_equal_the_off_variant_bit_for_bit(tmp_path):
     """alpha = beta = 0 with `av` gives exactly the accelerations and heating of `none`.
 
@@ -74,7 +111,8 @@ def test_zero_coefficients_equal_the_off_variant_bit_for_bit(tmp_path):
     reassociate the two variants' sums differently, which moves the last bit (measured:
     <= 2e-15 relative) without any AV being computed.
     """
-    env = {"NUMBA_CACHE_DIR": str(tmp_path / "strict"), "LMCB_STRICT_FP": "1", "PATH": "/usr/bin:/bin"}
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "strict"), "LMCB_STRICT_FP": "1", "PATH": "/usr/bin:/bin",
+           **_build_mode()}
     res = subprocess.run([sys.executable, "-c", _ZERO_VS_OFF], cwd=ROOT, env=env, capture_output=True, text=True,
                          timeout=600)
     assert res.returncode == 0, res.stderr
@@ -98,7 +136,7 @@ def test_second_process_loads_the_variant_from_cache(tmp_path):
             shutil.copytree(warm, cache, ignore=lambda d, names: [x for x in names if x.startswith("lmcb_variants")])
         except shutil.Error:
             pass  # a file another test process was replacing: it is compiled afresh instead
-    env = {"NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin"}
+    env = {"NUMBA_CACHE_DIR": str(cache), "PATH": "/usr/bin:/bin", **_build_mode()}  # that of the copied cache
     first = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
                                  check=True).stdout)
     second = float(subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,

@@ -14,6 +14,8 @@ import math
 
 from numba import njit, prange
 
+from engine.jitopts import PARALLEL
+
 
 @njit(cache=True)
 def damping_factor(x, k, r):
@@ -22,7 +24,7 @@ def damping_factor(x, k, r):
     return 1.0 - c * x
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, exrho2, cstar):
     """Excess (p* - p)/rho^2 and damped signal speed c (1 - C x) of every particle."""
     for i in prange(n):

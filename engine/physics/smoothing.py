@@ -17,6 +17,8 @@ import math
 
 from numba import njit, prange
 
+from engine.jitopts import PARALLEL
+
 
 @njit(cache=True)
 def asph_h_of_number_density(nd, dim, support, n_p, h_max):
@@ -30,7 +32,7 @@ def asph_h_of_number_density(nd, dim, support, n_p, h_max):
     return min(radius / support, h_max)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def asph_smoothing_length(rho, mass, n, dim, support, n_p, h_max, h):
     """h_i of C.5 from rho_i / m_i, capped at h_max."""
     for i in prange(n):
@@ -50,7 +52,7 @@ def asph_eta(dim, support, n_p):
     return n_p / (2.0 * support)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=PARALLEL, cache=True)
 def gradh_newton_step(h, rho, drhodh, mass, n, dim, eta, h_max, tol, hlo, hhi, fgradh):
     """One Newton-Raphson update of every h_i towards the grad-h constraint; returns the worst residual.
 
