@@ -17,8 +17,6 @@ import datetime
 import json
 from pathlib import Path
 
-import pandas as pd
-
 from engine.atomic import write_text_atomic
 
 BEGIN = "<!-- generated: claims begin -->"
@@ -31,6 +29,8 @@ class PublishError(ValueError):
 
 def claims_section(results, profiles) -> str:
     """Markdown: claim, statement, then '<verdict> (<value>)' per profile."""
+    import pandas as pd  # here: every `lmcb` command builds this module's parser, few need pandas
+
     frames = {}
     for profile in profiles:
         path = Path(results) / profile / "claims" / "claims.csv"

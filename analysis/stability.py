@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from engine.yamlio import load_yaml
 from engine.snapshots import list_snapshots, read_snapshot
@@ -324,6 +323,8 @@ def run_case(case: HardCase, out: Path, root: Path | None = None) -> dict:
 
 def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
     """stability.csv (every column) and stability.md (the health columns), each written atomically."""
+    import pandas as pd  # here: every `lmcb` command builds this module's parser, few need pandas
+
     from engine.atomic import write_text_atomic
 
     df = pd.DataFrame(rows)
