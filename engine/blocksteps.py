@@ -35,7 +35,7 @@ from numba import njit, prange
 
 from engine.health import HealthError
 from engine.integrate import kick_row, rotating_kick_row
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 #: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
 #: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
@@ -122,7 +122,7 @@ def wake_neighbours(act, level, tick_start, tick_end, nbr, nnb, tick, delta, vel
     return woken
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def half_kick(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv, continuity):
     """v += dt_i/2 a, eps += dt_i/2 deps/dt (and rho *= exp(-dt_i/2 div v)) for i in ``idx``."""
     for a in prange(idx.shape[0]):
@@ -130,7 +130,7 @@ def half_kick(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv
         kick_row(i, vel, acc, eint, deint, rho, divv, 0.5 * (tick_end[i] - tick_start[i]) * delta, continuity)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def half_kick_rotating(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv, continuity, omega):
     """The closing half kick with the implicit Coriolis term (``engine.integrate.final_kick_rotating``)."""
     for a in prange(idx.shape[0]):
@@ -149,7 +149,7 @@ def add_coriolis_rows(idx, vel, omega, acc):
         acc[i, 1] -= 2.0 * omega * vel[i, 0]
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def drift_and_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, divv, tick_start, tick_end, n, dt,
                       tick, delta, continuity, periodic, box_lo, box, xsph, xsph_eps, xsph_dv):
     """Every particle drifts by dt with its half-step velocity; then v*, eps* (and rho*) at ``tick``.

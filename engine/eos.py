@@ -3,10 +3,10 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def ideal_gas(rho, eint, n, gamma, mu, pres, cs):
     """Pressure and adiabatic sound speed of every particle (B.1, SPEC §1)."""
     g1 = (gamma - 1.0) / mu
@@ -16,7 +16,7 @@ def ideal_gas(rho, eint, n, gamma, mu, pres, cs):
         cs[i] = math.sqrt(gamma * g1 * eint[i]) if eint[i] > 0.0 else 0.0
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def pressure_factor(pres, rho, n, prho2):
     """p / rho^2 per particle, the factor the pair loops use (once per particle, not per pair)."""
     for i in prange(n):

@@ -19,10 +19,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, divv, n, dt,
                        continuity, periodic, box_lo, box, xsph, xsph_eps, xsph_dv):
     """First kick, drift and prediction, in one pass over the particles.
@@ -49,7 +49,7 @@ def kick_drift_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, d
             rhopred[i] = rho[i] * growth
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def final_kick(vel, acc, eint, deint, rho, divv, n, dt, continuity):
     """Second kick with the new derivatives."""
     half = 0.5 * dt
@@ -67,7 +67,7 @@ def kick_row(i, vel, acc, eint, deint, rho, divv, half, continuity):
         rho[i] *= math.exp(-half * divv[i])
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def final_kick_rotating(vel, acc, eint, deint, rho, divv, n, dt, continuity, omega):
     """Second kick in a frame rotating at Omega about z, the Coriolis term implicit.
 
@@ -110,7 +110,7 @@ def _limits(i, h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc):
     return dtc, (c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def particle_timesteps(h, vsig, acc, divv, eint, deint, nu, rows, c_cfl, c_force, c_visc, out):
     """out[a] = min(Courant, force) step of particle rows[a] (``timestep_limits``, one by one)."""
     for a in prange(rows.shape[0]):
@@ -118,7 +118,7 @@ def particle_timesteps(h, vsig, acc, divv, eint, deint, nu, rows, c_cfl, c_force
         out[a] = min(dtc, dtf)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_visc, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
 

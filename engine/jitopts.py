@@ -14,7 +14,7 @@ the same thing, which is what the "an effect that is off does nothing" tests com
 bit. numba's cache does not key on these flags: use a separate ``NUMBA_CACHE_DIR`` for
 strict builds (the tests do).
 
-``LMCB_SERIAL_JIT=1`` compiles every ``prange`` loop as a plain loop (``parallel=False``): the
+``LMCB_SERIAL_JIT=1`` compiles every ``prange`` loop as a plain loop (``parallel=False``, ``PRANGE``): the
 same source and arithmetic, ~40 % less compile time (measured: the step's density and force
 loops 6.7 s against 11.3 s), and one thread anyway. ``make test`` uses it, with its own
 ``NUMBA_CACHE_DIR`` for the same reason as above; ``tests/test_variants.py`` checks that the
@@ -25,6 +25,10 @@ import os
 STRICT_FP = os.environ.get("LMCB_STRICT_FP", "0") == "1"
 FASTMATH = False if STRICT_FP else {"reassoc", "contract", "arcp", "afn"}
 PARALLEL = os.environ.get("LMCB_SERIAL_JIT", "0") != "1"
+#: The options of a function with ``prange`` loops (``@njit(cache=True, **PRANGE)``): parallel, or in the
+#: serial build plain loops with the error model numba compiles a parallel loop's body with ("numpy": a
+#: division by zero gives inf or nan, which the caller handles, instead of raising ZeroDivisionError).
+PRANGE = {"parallel": True} if PARALLEL else {"parallel": False, "error_model": "numpy"}
 if not PARALLEL and not os.environ.get("NUMBA_CACHE_DIR"):
     # Without it the serial build would be cached beside the sources, where runs would load it.
     raise RuntimeError("LMCB_SERIAL_JIT=1 needs a NUMBA_CACHE_DIR of its own (numba's cache does not key on "

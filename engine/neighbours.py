@@ -45,7 +45,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 #: Most cells a grid may have, relative to the particle number (keeps empty cells cheap).
 MAX_CELLS_PER_PARTICLE = 4
@@ -279,7 +279,7 @@ def _block_key(pos, i, lo, inv, ncells, nblock, bsize):
     return b, w
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def block_disorder(pos, n, lo, cell, ncells, nblock, bsize, block_of):
     """Number of particles whose block index is below their predecessor's in memory.
 
@@ -419,7 +419,7 @@ def _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, ce
     return count
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_start, order, slot_cell, runs, nbr, nnb):
     """Half of the pairs |r_ij| < support (h_i + h_j)/2: row i holds the partners found from i's slot.
 
@@ -538,7 +538,7 @@ def _column_offsets(ny, nz):
     return cdx, cdy, offset
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def column_runs(cell_key, cell_start, nocc, ncell, runs, parts):
     """runs[c, k] = (first, end) slots of column FORWARD_COLUMNS[k] around occupied cell c.
 
@@ -605,7 +605,7 @@ def _half_row_runs(s, sx, sy, sz, sh, half_support, runs, order, row):
     return _scan_run(first, end, xi, yi, zi, hi, sx, sy, sz, sh, half_support, order, row, count)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def sorted_copies(pos, h, n, order, ssoa):
     """x, y, z and h in the order of ``order`` (the gather's cell order), one row each."""
     for s in prange(n):
@@ -616,7 +616,7 @@ def sorted_copies(pos, h, n, order, ssoa):
         ssoa[3, s] = h[i]
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def transpose_pairs(src, nsrc, n, dst, ndst, parts):
     """``dst[i]`` = the j whose row ``src[j]`` holds i, ascending; returns the largest full row.
 
@@ -647,7 +647,7 @@ def transpose_pairs(src, nsrc, n, dst, ndst, parts):
     return largest
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def merge_rows(a, na, b, nb, n):
     """a[i] <- the ascending merge of a[i, :na[i]] and b[i, :nb[i]] (both ascending), in place."""
     for i in prange(n):
@@ -715,7 +715,7 @@ def _filter_row(pos, h, i, half_support, periodic, box, ibx, iby, ibz, cand, nca
     return slot
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def filter_neighbours(pos, h, n, support, periodic, box, cand, ncand, nbr, nnb):
     """The exact list from a candidate list: j of ``cand[i]`` with |r_ij| < support h_ij, in order.
 
@@ -736,7 +736,7 @@ def filter_neighbours(pos, h, n, support, periodic, box, cand, ncand, nbr, nnb):
     return total
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def filter_rows(pos, h, rows, nrows, support, periodic, box, cand, ncand, nbr, nnb):
     """``filter_neighbours`` for rows ``rows[:nrows]`` only (block steps' active particles)."""
     half_support = 0.5 * support
@@ -749,7 +749,7 @@ def filter_rows(pos, h, rows, nrows, support, periodic, box, cand, ncand, nbr, n
     return total
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def skin_used(pos, h, pos0, h0, n, support, periodic, box):
     """max_i 2 e_i / h0_i, e_i = |r_i - r0_i| + (support/2) max(h_i - h0_i, 0), since the build.
 
@@ -783,7 +783,7 @@ def skin_used(pos, h, pos0, h0, n, support, periodic, box):
     return used
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def particle_excess(pos, h, pos0, h0, n, support, limit, periodic, box, u):
     """u_k = e_k - (limit/2) h0_k for every particle (e_k as in ``skin_used``); returns max u.
 
@@ -888,7 +888,7 @@ def _insert_within(pos, h, i, xi, yi, zi, hi, first, end, order, half_support, p
     return count
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell, cell_start, order, cell_key, nocc,
                cand, ncand):
     """Rows ``rows[:nrows]`` of ``cand`` searched afresh: every j with |r_ij| < support h_ij, ascending.

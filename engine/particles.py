@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 #: name -> (dtype, components, meaning [units]); every per-particle array the engine keeps.
 FIELDS = {
@@ -170,7 +170,7 @@ def _is_identity(order):
     return True
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def _gather1(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):
@@ -179,7 +179,7 @@ def _gather1(arr, order, scratch):
         arr[k] = scratch[k]
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def _gather3(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):
@@ -193,7 +193,7 @@ def _gather3(arr, order, scratch):
         arr[k, 2] = scratch[k, 2]
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def _gather_int(arr, order, scratch):
     n = order.shape[0]
     for k in prange(n):

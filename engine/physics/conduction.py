@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
 def d29_factor(gamma: float) -> float:
@@ -31,7 +31,7 @@ def d29_factor(gamma: float) -> float:
     return 3.0 * (gamma - 1.0)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def viscous_diffusivity(nu_s, n, factor, kappa):
     """kappa_i = factor nu_i (D.29, ``d29_factor``) from the shear kinematic viscosity of the step."""
     for i in prange(n):
@@ -50,7 +50,7 @@ def length_factor(support: float) -> float:
     return min(1.0, 0.5 * support)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def conduction_timestep(h, kappa, n, c_cond, ell_factor, dts):
     """Smallest explicit diffusion step C_cond ell_i^2 / kappa_i, ell_i = ``ell_factor`` h_i (inf when no
     particle conducts; ``length_factor``).

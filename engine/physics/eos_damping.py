@@ -14,7 +14,7 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
 @njit(cache=True)
@@ -24,7 +24,7 @@ def damping_factor(x, k, r):
     return 1.0 - c * x
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, exrho2, cstar):
     """Excess (p* - p)/rho^2 and damped signal speed c (1 - C x) of every particle."""
     for i in prange(n):

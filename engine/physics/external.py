@@ -17,10 +17,10 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def roche_acceleration(pos, rows, m1, m2, separation, omega, acc):
     """Add gravity of both stars and the centrifugal acceleration to ``acc`` at the particles ``rows``."""
     x_cm = m2 * separation / (m1 + m2)
@@ -38,7 +38,7 @@ def roche_acceleration(pos, rows, m1, m2, separation, omega, acc):
         acc[i, 2] += -m1 * z / r3 - m2 * z / s3
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def add_coriolis(vel, n, omega, acc):
     """Add the Coriolis acceleration -2 Omega x v (Omega along z) to ``acc``."""
     for i in prange(n):
@@ -55,14 +55,14 @@ def roche_potential(x, y, z, m1, m2, separation, omega):
     return -m1 / r - m2 / s - 0.5 * omega * omega * ((x - x_cm) ** 2 + y * y)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def roche_potential_array(pos, n, m1, m2, separation, omega, out):
     """Phi at every particle."""
     for i in prange(n):
         out[i] = roche_potential(pos[i, 0], pos[i, 1], pos[i, 2], m1, m2, separation, omega)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def point_mass_acceleration(pos, rows, m, acc):
     """Add the gravity of a point mass m at the origin, in an inertial frame (the Keplerian ring), at ``rows``."""
     for a in prange(rows.shape[0]):
@@ -75,7 +75,7 @@ def point_mass_acceleration(pos, rows, m, acc):
         acc[i, 2] += f * z
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def orbital_timestep(pos, n, m1, m2, separation, c_force):
     """Smallest C_f sqrt(r_k^3 / (G M_k)) = C_f / Omega_K over both stars (M2 = 0: a point mass).
 
@@ -91,7 +91,7 @@ def orbital_timestep(pos, n, m1, m2, separation, c_force):
     return best
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def orbital_timesteps(pos, rows, m1, m2, separation, c_force, out):
     """out[a] = min(out[a], C_f / Omega_K of ``orbital_timestep``) for particle rows[a] (block steps
     need them one by one)."""

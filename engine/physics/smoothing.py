@@ -17,7 +17,7 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
 @njit(cache=True)
@@ -32,7 +32,7 @@ def asph_h_of_number_density(nd, dim, support, n_p, h_max):
     return min(radius / support, h_max)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def asph_smoothing_length(rho, mass, n, dim, support, n_p, h_max, h):
     """h_i of C.5 from rho_i / m_i, capped at h_max."""
     for i in prange(n):
@@ -52,7 +52,7 @@ def asph_eta(dim, support, n_p):
     return n_p / (2.0 * support)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def gradh_newton_step(h, rho, drhodh, mass, n, dim, eta, h_max, tol, hlo, hhi, fgradh):
     """One Newton-Raphson update of every h_i towards the grad-h constraint; returns the worst residual.
 

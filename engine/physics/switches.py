@@ -7,10 +7,10 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PARALLEL
+from engine.jitopts import PRANGE
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def balsara_switch(divv, curlv, cs, h, n, f):
     """f_i = |div v| / (|div v| + |curl v| + 1e-4 c_i / h_i)  (B.6): 1 in compression, 0 in shear."""
     for i in prange(n):
@@ -19,7 +19,7 @@ def balsara_switch(divv, curlv, cs, h, n, f):
         f[i] = d / (d + c + 1e-4 * cs[i] / h[i])
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def mm_alpha_rate(alpha, divv, cs, h, n, alpha0, c_decay, dalpha):
     """d alpha_i/dt = -(alpha_i - alpha0)/tau_i + max(-div v_i, 0), tau_i = h_i / (C c_i)  (B.7-B.9)."""
     for i in prange(n):
@@ -27,7 +27,7 @@ def mm_alpha_rate(alpha, divv, cs, h, n, alpha0, c_decay, dalpha):
         dalpha[i] = -(alpha[i] - alpha0) * tau_inv + max(-divv[i], 0.0)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def kick_predict_alpha(alpha, alphapred, dalpha, n, half, alpha_max):
     """First half kick of alpha and its full-step prediction (as for eps), within [0, alpha_max].
 
@@ -40,7 +40,7 @@ def kick_predict_alpha(alpha, alphapred, dalpha, n, half, alpha_max):
         alphapred[i] = min(max(a + half * dalpha[i], 0.0), alpha_max)
 
 
-@njit(parallel=PARALLEL, cache=True)
+@njit(cache=True, **PRANGE)
 def advance_alpha(alpha, dalpha, n, half, alpha_max):
     """Second half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
     for i in prange(n):
