@@ -219,7 +219,7 @@ class BlockCycle:
             tick = nxt
             evaluated += sc.derivatives(p, tick=tick)  # may reorder the particles: indices after it
             self.ticks += 1
-            act = np.flatnonzero(p.tick_end[:n] == tick)
+            act = sc.rows  # the particles whose step ends now, as evaluated
             if omega:
                 half_kick_rotating(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho,
                                    p.divv, ph.continuity, omega)

@@ -135,3 +135,20 @@ def test_binary_with_block_steps_keeps_its_budget(tmp_path):
 def test_block_steps_refuse_what_they_do_not_advance(tmp_path, key, value):
     with pytest.raises((SceneError, ValueError), match=r"block_levels"):
         run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("time.block_levels", 2), (key, value)])
+
+
+def test_levels_from_dt_is_the_largest_power_of_two_below_each_step():
+    """level = the largest k <= top with 2^k delta <= dt (0 below 2 delta and for NaN, top for inf),
+    the definition written as a loop, at powers of two and either side of them."""
+    delta, top = 2.0**-30, 30
+    dt = np.array([0.0, delta, 1.9 * delta, 2 * delta, 3 * delta, 4 * delta, 4 * delta * (1 - 1e-15), 2.0**-3,
+                   0.7, 1.0, 100.0, np.inf, np.nan])
+    level = np.zeros(dt.size, dtype=np.int64)
+    bs.levels_from_dt(dt, np.arange(dt.size), delta, top, level)
+    expected = []
+    for d in dt:
+        k = 0
+        while k < top and delta * 2.0 ** (k + 1) <= d:
+            k += 1
+        expected.append(k)
+    assert level.tolist() == expected
