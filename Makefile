@@ -11,10 +11,13 @@ CORES ?= 2
 
 .PHONY: venv reproduce smoke test test-slow bench clean
 
+# uv installs the same packages as pip in about a third of the time (tens of seconds of every CI
+# run); pip does it when uv cannot be had.
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	( $(BIN)/python -m pip install --quiet --disable-pip-version-check uv \
+	  && $(BIN)/uv pip install --quiet --python $(BIN)/python -e '.[test]' ) \
+	|| $(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
 venv: $(STAMP)
