@@ -8,6 +8,11 @@ least one complete checkpoint; ``load_latest`` takes the newest one that opens a
 out, so a checkpoint corrupted after the fact (truncated by a full disk, say) falls back to
 its predecessor. Restoring every array exactly makes a resumed run bit-identical to an
 uninterrupted one (``tests/test_restart.py``).
+
+A checkpoint resumes only the scene it was written by, unless the caller's ``accepts`` admits
+the difference (``engine.scene.resumable_changes``: a change of the time integration). The
+block-step fields (``PER_CYCLE``) are set afresh at every cycle's start, and a checkpoint is
+always written between cycles: a checkpoint of the global step resumes with block steps.
 """
 from __future__ import annotations
 
@@ -20,6 +25,8 @@ import numpy as np
 CURRENT = "checkpoint.h5"
 PREVIOUS = "checkpoint.prev.h5"
 FORMAT_VERSION = 1
+#: Particle fields a checkpoint need not hold: set for every particle when a block-step cycle starts.
+PER_CYCLE = frozenset({"tick_start", "tick_end", "level"})
 
 
 class CheckpointError(RuntimeError):
@@ -57,28 +64,34 @@ def save(directory: Path, particles, clock: dict, loop_state: dict, scene_yaml: 
     return directory / CURRENT
 
 
-def _read(path: Path, particles, scene_yaml: str):
+def _read(path: Path, particles, scene_yaml: str, accepts):
     with h5py.File(path, "r") as f:
         if int(f.attrs.get("format_version", -1)) != FORMAT_VERSION:
             raise CheckpointError(f"{path}: unknown checkpoint format {f.attrs.get('format_version')!r}")
-        if f.attrs["scene_yaml"] != scene_yaml:
+        stored = f.attrs["scene_yaml"]
+        changes = [] if stored == scene_yaml else (accepts(stored, scene_yaml) if accepts else None)
+        if changes is None:
             raise CheckpointError(f"{path} belongs to a different scene configuration than the one given; "
                                   "resume with the scene (and --set overrides) the run started with")
         n = int(f.attrs["n"])
         group = f["particles"]
-        missing = [name for name in particles.fields if name not in group]
+        missing = [name for name in particles.fields if name not in group and name not in PER_CYCLE]
         if missing:
             raise CheckpointError(f"{path} lacks particle arrays {missing}")
-        arrays = {name: group[name][...] for name in particles.fields}
+        arrays = {name: group[name][...] for name in particles.fields if name in group}
         if any(a.shape[0] != n for a in arrays.values()):
             raise CheckpointError(f"{path}: particle arrays disagree with n = {n}")
         clock = {key: f["clock"].attrs[key] for key in f["clock"].attrs}
         loop = {key: f["loop"][key][...] for key in f["loop"]}
-        return n, int(f.attrs["next_id"]), arrays, clock, loop
+        return n, int(f.attrs["next_id"]), arrays, clock, loop, changes
 
 
-def load_latest(directory: Path, particles, scene_yaml: str):
-    """Restore the newest valid checkpoint into ``particles``; returns (clock, loop_state, path).
+def load_latest(directory: Path, particles, scene_yaml: str, accepts=None):
+    """Restore the newest valid checkpoint into ``particles``; returns (clock, loop_state, path, changes).
+
+    ``accepts(stored_yaml, scene_yaml)`` returns the admitted differences of a checkpoint of
+    another scene (a list, recorded by the caller) or None to refuse it; ``changes`` is [] for
+    a checkpoint of the same scene.
 
     Raises ``CheckpointError`` naming every file tried and why it was refused.
     """
@@ -90,7 +103,7 @@ def load_latest(directory: Path, particles, scene_yaml: str):
             problems.append(f"{path}: missing")
             continue
         try:
-            n, next_id, arrays, clock, loop = _read(path, particles, scene_yaml)
+            n, next_id, arrays, clock, loop, changes = _read(path, particles, scene_yaml, accepts)
         except CheckpointError as exc:
             problems.append(str(exc))
             if "different scene" in str(exc):
@@ -105,7 +118,7 @@ def load_latest(directory: Path, particles, scene_yaml: str):
         particles.next_id = next_id
         for key, value in arrays.items():
             getattr(particles, key)[:n] = value
-        return clock, loop, path
+        return clock, loop, path, changes
     raise CheckpointError("no usable checkpoint to resume from: " + "; ".join(problems))
 
 

@@ -15,7 +15,10 @@ Every file is written atomically (temporary file + rename), so a killed run neve
 half-written file under a final name. Checkpoints are written at every snapshot, every
 ``output.checkpoint_every_s`` seconds of wall time and when SIGINT or SIGTERM stops the
 run; ``--resume`` continues from the newest valid one and reaches the same final state,
-bit for bit, as a run that was never interrupted.
+bit for bit, as a run that was never interrupted. A resume may change how the run is
+integrated, and nothing else (``engine.scene.RESUMABLE_KEYS``: ``--resume --set
+time.block_levels=3`` continues a global-step run with block steps); record.json lists each such
+change under ``integration_changes`` with the time and step it took effect.
 """
 from __future__ import annotations
 
@@ -174,7 +177,8 @@ class Run:
     resume : bool or "if-same"
         Continue from the newest valid checkpoint in ``out`` (a fresh start when there is none).
         ``"if-same"`` also starts fresh when the checkpoints are of another scene or unusable
-        (the pipeline: an edited case reruns from the start) instead of refusing.
+        (the pipeline: an edited case reruns from the start) instead of refusing. A checkpoint
+        whose scene differs only in ``RESUMABLE_KEYS`` is of the same scene for both.
     stop_after_steps : int, optional
         Stop as if interrupted after this many steps of this invocation (tests of restart).
     """
@@ -191,7 +195,7 @@ class Run:
                        "t_end": scene["time"]["t_end"], "t_reached": None, "steps": 0, "particle_steps": 0,
                        "wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0, "code_version": self.version,
                        "host": socket.gethostname(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                       "resumed_from": None, "health": {}}
+                       "resumed_from": None, "integration_changes": [], "health": {}}
         self._stop_signal = None
         self._baseline = None
         self._initial = None
@@ -234,7 +238,8 @@ class Run:
                  "energy0": self._baseline["energy"], "rejected_steps": sim.rejected_steps, "min_dt": sim.min_dt}
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
                 "momentum0": self._baseline["momentum"],
-                "accounting": np.bytes_(json.dumps(self.accounting.as_dict()))}
+                "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
+                "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable))}
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
         self._last_checkpoint = time.perf_counter()
 
@@ -251,8 +256,10 @@ class Run:
         physics = physics_from_scene(self.scene)
         if self.resume and checkpoint.exists(self.out):
             particles = Particles(1, effects=physics.effects())
-            clock, loop, path = checkpoint.load_latest(self.out, particles, self.scene_yaml)
+            clock, loop, path, changes = checkpoint.load_latest(self.out, particles, self.scene_yaml,
+                                                                scene_mod.resumable_changes)
             self.accounting = Accounting.from_dict(json.loads(bytes(loop["accounting"]).decode()))
+            earlier = json.loads(bytes(loop["integration_changes"]).decode()) if "integration_changes" in loop else []
             sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
                              effects=effects_from_scene(self.scene, physics, self.accounting),
                              dt_empty=self._dt_empty(physics))
@@ -263,6 +270,12 @@ class Run:
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
+            now = [{"t": sim.t, "step": sim.step_count, **c} for c in changes]
+            for c in now:
+                log.warning("%s: %s changes from %r to %r at t = %.6g (step %d): the run from here on is "
+                            "integrated differently (recorded as integration_changes)", self.case_id, c["key"],
+                            c["from"], c["to"], sim.t, sim.step_count)
+            self.record["integration_changes"] = earlier + now
             return sim, int(loop["next_snapshot"]), [list(r) for r in loop["rates"]]
         if self.resume:
             log.info("%s: no checkpoint in %s, starting from the initial conditions", self.case_id, self.out)
@@ -305,7 +318,8 @@ class Run:
             raise scene_mod.SceneError(str(exc)) from None
         if self.resume and checkpoint.exists(self.out):
             try:
-                checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml)
+                checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
+                                       scene_mod.resumable_changes)
                 previous = self._previous_status()
                 if self.resume != "if-same" or previous not in ("completed", "failed"):
                     return

@@ -454,3 +454,23 @@ def load_scene(path, overrides=()) -> dict:
 def dump(scene: dict) -> str:
     """The resolved scene as YAML (what snapshots and records carry)."""
     return yaml.safe_dump(scene, sort_keys=False)
+
+
+#: Keys that choose how a run is integrated, not what it models: a run may resume from a
+#: checkpoint under a change of one of them (``Run`` records it in record.json as
+#: ``integration_changes``, with the time it took effect). Any other difference refuses the resume.
+RESUMABLE_KEYS = ("time.block_levels",)
+
+
+def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:
+    """The changes of ``RESUMABLE_KEYS`` from one resolved scene to another, as
+    ``[{"key", "from", "to"}]``; None when the scenes differ in anything else."""
+    old, new = load_yaml(old_yaml), load_yaml(new_yaml)
+    changes = []
+    for dotted in RESUMABLE_KEYS:
+        section, key = dotted.split(".")
+        before, after = old.get(section, {}).get(key), new.get(section, {}).get(key)
+        if before != after:
+            changes.append({"key": dotted, "from": before, "to": after})
+            old.setdefault(section, {})[key] = after
+    return changes if old == new else None

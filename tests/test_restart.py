@@ -108,3 +108,33 @@ def test_resume_refuses_a_checkpoint_of_another_scene(tmp_path):
     run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=3)
     with pytest.raises(checkpoint.CheckpointError, match="different scene"):
         run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL + [("physics.av.alpha", 0.5)], resume=True)
+
+
+def test_resume_may_change_the_time_integration_and_records_when(tmp_path):
+    """Global step for 7 steps, then block steps (L = 2) across two more legs: the run completes, its
+    energy stays within the bound of the block-step Sedov test (1e-3), and record.json says when the
+    integration changed — once, however many legs follow."""
+    out = tmp_path / "run"
+    block = SEDOV_SMALL + [("time.block_levels", 2)]
+    first = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=7)
+    assert first["status"] == "interrupted" and first["integration_changes"] == []
+    second = run_scene(SCENES / "sedov.yaml", out, overrides=block, resume=True, stop_after_steps=3)
+    assert second["status"] == "interrupted"
+    third = run_scene(SCENES / "sedov.yaml", out, overrides=block, resume=True)
+    assert third["status"] == "completed" and third["health"]["energy_error"] < 1e-3
+    (change,) = third["integration_changes"]
+    assert change["key"] == "time.block_levels" and (change["from"], change["to"]) == (0, 2)
+    assert change["step"] == 7 and change["t"] == pytest.approx(first["t_reached"], rel=0, abs=0)
+    assert third["config"]["time"]["block_levels"] == 2
+
+
+def test_resumable_changes_admit_the_time_integration_only():
+    from engine.scene import dump, load_scene, resumable_changes
+
+    base = load_scene(SCENES / "sedov.yaml")
+    block = load_scene(SCENES / "sedov.yaml", [("time.block_levels", 3)])
+    both = load_scene(SCENES / "sedov.yaml", [("time.block_levels", 3), ("physics.av.alpha", 0.5)])
+    assert resumable_changes(dump(base), dump(base)) == []
+    assert resumable_changes(dump(base), dump(block)) == [{"key": "time.block_levels", "from": 0, "to": 3}]
+    assert resumable_changes(dump(block), dump(base)) == [{"key": "time.block_levels", "from": 3, "to": 0}]
+    assert resumable_changes(dump(base), dump(both)) is None
