@@ -127,6 +127,14 @@ class CaseData:
     def value(self, case, name):
         return final(self.get(case)[0], name)
 
+    def integration_note(self) -> str:
+        """The cases read whose time integration changed on a resume (record.json's
+        ``integration_changes``), and from when: a mixed run is said so beside its verdicts."""
+        notes = [f"{case} was run with {c['key']} = {c['from']} to t = {c['t']:.4g}, then {c['to']}"
+                 for case, got in sorted(self._cache.items()) if got is not None
+                 for c in got[1].get("integration_changes") or ()]
+        return "; ".join(notes) + ("." if notes else "")
+
     def dataset(self, case):
         return self.get(case)[0]
 
@@ -398,8 +406,9 @@ def claims_frame(verdicts) -> pd.DataFrame:
                           "statement": v.claim} for v in verdicts])
 
 
-def write_claims(verdicts, out_dir, profile: str, figures_dir=None) -> pd.DataFrame:
-    """claims.csv, claims.md and claims.html (with the figure each claim rests on)."""
+def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: str = "") -> pd.DataFrame:
+    """claims.csv, claims.md and claims.html (with the figure each claim rests on); ``provenance``
+    (e.g. ``CaseData.integration_note()``) is added to the note under the table."""
     import base64
     import html
 
@@ -410,7 +419,8 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None) -> pd.DataFr
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
             f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a Werf "
-            f"case under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f}, spacing > 2h).")
+            f"case under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f}, spacing > 2h)."
+            + (f" {provenance}" if provenance else ""))
     write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note)
     parts = [f"<h1>The paper's claims, profile {html.escape(profile)}</h1><p>{html.escape(note)}</p>"]
     for v in verdicts:

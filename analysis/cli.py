@@ -90,9 +90,10 @@ def _cmd_claims(args) -> int:
     if args.versus:
         print(claims_versus(db, args.versus).to_markdown(index=False))
         return 0
-    verdicts = claims.evaluate(claims.CaseData(args.results, args.profile, db))
+    data = claims.CaseData(args.results, args.profile, db)
+    verdicts = claims.evaluate(data)
     out = args.out or f"{args.results}/{args.profile}/claims"
-    df = claims.write_claims(verdicts, out, args.profile)
+    df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note())
     claims.record(verdicts, db, args.profile)
     print(df[["claim", "verdict", "value", "threshold"]].to_markdown(index=False))
     print(f"{out}/claims.csv, claims.md, claims.html; verdicts recorded in {db.where}")

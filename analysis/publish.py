@@ -53,11 +53,17 @@ def claims_section(results, profiles) -> str:
 
 
 def _versions(profile_dir: Path) -> str:
-    """The code versions of a profile's runs (record.json), with how many cases ran at each."""
+    """The code versions of a profile's runs (record.json), with how many cases ran at each, and
+    every case whose time integration changed on a resume (``integration_changes``), and when."""
     counts = collections.Counter()
-    for record in profile_dir.glob("*/record.json"):
-        counts[json.loads(record.read_text()).get("code_version", "unknown")] += 1
-    return ", ".join(f"{v} ({n} cases)" for v, n in counts.most_common()) or "no recorded runs"
+    changed = []
+    for path in sorted(profile_dir.glob("*/record.json")):
+        record = json.loads(path.read_text())
+        counts[record.get("code_version", "unknown")] += 1
+        changed += [f"{record.get('case_id', path.parent.name)}: {c['key']} {c['from']} → {c['to']} from "
+                    f"t = {c['t']:.4g}" for c in record.get("integration_changes") or ()]
+    text = ", ".join(f"{v} ({n} cases)" for v, n in counts.most_common()) or "no recorded runs"
+    return text + "".join(f"; {c}" for c in changed)
 
 
 def publish(readme, results, profiles) -> str:

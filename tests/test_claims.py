@@ -132,3 +132,22 @@ def test_every_claim_has_a_row_and_the_table_is_written(tmp_path):
     assert all(v.verdict == "inconclusive" and "not run" in v.reason for v in verdicts)
     df = claims.write_claims(verdicts, tmp_path / "claims", "smoke")
     assert len(df) == 14 and (tmp_path / "claims" / "claims.html").stat().st_size > 0
+
+
+def test_a_case_whose_integration_changed_is_named_under_the_table(tmp_path):
+    case = "cubic-const-av-g1.1-inviscid"
+    make_case(tmp_path, case, 400)
+    data = claims.CaseData(tmp_path, "smoke")
+    verdicts = claims.evaluate(data)
+    assert data.integration_note() == ""
+    rec_path = tmp_path / "smoke" / case / "record.json"
+    rec = json.loads(rec_path.read_text())
+    rec["integration_changes"] = [{"key": "time.block_levels", "from": 0, "to": 3, "t": 64.2107, "step": 356512}]
+    rec_path.write_text(json.dumps(rec))
+    data = claims.CaseData(tmp_path, "smoke")
+    verdicts = claims.evaluate(data)
+    note = data.integration_note()
+    assert note == f"{case} was run with time.block_levels = 0 to t = 64.21, then 3."
+    claims.write_claims(verdicts, tmp_path / "claims", "smoke", provenance=note)
+    assert note in (tmp_path / "claims" / "claims.md").read_text()
+    assert note in (tmp_path / "claims" / "claims.html").read_text()

@@ -38,3 +38,19 @@ def test_publish_refuses_without_markers_or_table(tmp_path):
     readme.write_text(f"{publish.BEGIN}\n{publish.END}\n")
     with pytest.raises(publish.PublishError, match="paper/claims/claims.csv does not exist"):
         publish.publish(readme, tmp_path, ["quick", "paper"])
+
+
+def test_publish_names_the_code_versions_and_a_changed_time_integration(tmp_path):
+    import json
+
+    _claims(tmp_path, "paper", ["holds"])
+    case = tmp_path / "paper" / "cubic-const-av-g1.1-inviscid"
+    case.mkdir()
+    (case / "record.json").write_text(json.dumps({
+        "case_id": case.name, "code_version": "abc1234",
+        "integration_changes": [{"key": "time.block_levels", "from": 0, "to": 3, "t": 64.2107, "step": 356512}]}))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{publish.BEGIN}\n{publish.END}\n")
+    publish.publish(readme, tmp_path, ["paper"])
+    text = readme.read_text()
+    assert "`paper` runs at abc1234 (1 cases); cubic-const-av-g1.1-inviscid: time.block_levels 0 → 3 from t = 64.21" in text
