@@ -532,8 +532,9 @@ def lmcb_case_ids(choice: Choice, gammas) -> list[str]:
 
 
 def _run_summary(run: dict) -> dict:
-    steps = int(run.get("particle_steps") or 0)
-    loop = float(run.get("wall_s") or 0.0) - float(run.get("compile_s") or 0.0)
+    from analysis.db import loop_cost
+
+    loop, steps = loop_cost(run)
     return {"case_id": run.get("case_id"), "profile": run.get("profile"), "status": run.get("status"),
             "wall_s": run.get("wall_s"), "loop_s": loop, "t_end": run.get("t_end"), "t_reached": run.get("t_reached"),
             "n_final": run.get("n_final"), "particle_steps": steps, "steps": run.get("steps"),

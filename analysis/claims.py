@@ -141,7 +141,7 @@ class CaseData:
     def cost(self, case) -> tuple[float, int]:
         """(wall seconds per particle-step without the start-up and compilation, particle-steps):
         from the database's row when there is one, else from the record."""
-        from analysis.db import DatabaseError
+        from analysis.db import DatabaseError, loop_cost
 
         run = self.get(case)[1]
         if self.db is not None:
@@ -149,8 +149,7 @@ class CaseData:
                 run = self.db.latest_run(case, self.profile) or run
             except DatabaseError as exc:  # the record holds the same numbers
                 log.warning("%s: cost from record.json (database: %s)", case, exc)
-        steps = int(run.get("particle_steps") or 0)
-        loop_s = float(run["wall_s"]) - float(run.get("compile_s") or 0.0)
+        loop_s, steps = loop_cost(run)
         return (loop_s / steps if steps else math.nan), steps
 
 

@@ -857,6 +857,19 @@ def _to_frame(result) -> pd.DataFrame:
     return pd.DataFrame([tuple(r) for r in result.fetchall()], columns=columns)
 
 
+def loop_cost(run: dict) -> tuple[float, int]:
+    """(loop seconds, particle-steps they cover) of a record or a ``runs`` row: ``wall_s - compile_s``
+    over the particle-steps since the record's ``timed_from`` (its start, or the resume from a checkpoint
+    older than the timings it carries). A resumed record without ``timed_from`` (written before records
+    kept the earlier legs' time) timed its last leg only, whose particle-steps it does not say: 0."""
+    record = run.get("record") or run
+    loop = float(run.get("wall_s") or 0.0) - float(run.get("compile_s") or 0.0)
+    start = record.get("timed_from")
+    if start is None and record.get("resumed_from"):
+        return loop, 0
+    return loop, int(run.get("particle_steps") or 0) - int((start or {}).get("particle_steps") or 0)
+
+
 def _decode_run(row: dict) -> dict:
     """A ``runs`` row with its JSON columns as ``config``, ``health`` and ``record`` dicts."""
     for col, name in (("config_json", "config"), ("health_json", "health"), ("record_json", "record")):

@@ -195,7 +195,11 @@ class Run:
                        "t_end": scene["time"]["t_end"], "t_reached": None, "steps": 0, "particle_steps": 0,
                        "wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0, "code_version": self.version,
                        "host": socket.gethostname(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                       "resumed_from": None, "integration_changes": [], "health": {}}
+                       "resumed_from": None, "integration_changes": [], "timed_from": None, "health": {}}
+        # Timings of the legs before this one (from the checkpoint): wall_s, cpu_s and compile_s of
+        # the record are the run's totals since ``timed_from``, this leg's are ``leg_*``.
+        self._carried = {"wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0}
+        self._wall0 = self._cpu0 = None
         self._stop_signal = None
         self._baseline = None
         self._initial = None
@@ -235,13 +239,21 @@ class Run:
 
     def save_checkpoint(self, sim: Simulation, next_snapshot: int, rates: list) -> None:
         clock = {"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps,
-                 "energy0": self._baseline["energy"], "rejected_steps": sim.rejected_steps, "min_dt": sim.min_dt}
+                 "energy0": self._baseline["energy"], "rejected_steps": sim.rejected_steps, "min_dt": sim.min_dt,
+                 **{f"timed_{k}": v for k, v in self._timings().items()},
+                 **{f"timed_from_{k}": v for k, v in self.record["timed_from"].items()}}
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
                 "momentum0": self._baseline["momentum"],
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
                 "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable))}
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
         self._last_checkpoint = time.perf_counter()
+
+    def _timings(self) -> dict:
+        """wall_s, cpu_s and compile_s since ``timed_from``: the earlier legs' and this one's so far."""
+        leg = {"wall_s": time.perf_counter() - self._wall0, "cpu_s": time.process_time() - self._cpu0,
+               "compile_s": self.record.get("leg_compile_s", 0.0)}
+        return {k: self._carried[k] + leg[k] for k in self._carried}
 
     def _clear_previous_outputs(self) -> None:
         """A fresh start must not mix with files of an earlier run in the same directory."""
@@ -276,6 +288,11 @@ class Run:
                             "integrated differently (recorded as integration_changes)", self.case_id, c["key"],
                             c["from"], c["to"], sim.t, sim.step_count)
             self.record["integration_changes"] = earlier + now
+            if "timed_from_t" in clock:
+                self.record["timed_from"] = {k: clock[f"timed_from_{k}"].item() for k in ("t", "step", "particle_steps")}
+                self._carried = {k: float(clock[f"timed_{k}"]) for k in self._carried}
+            else:  # a checkpoint older than the timings it would carry: time from here
+                self.record["timed_from"] = {"t": sim.t, "step": sim.step_count, "particle_steps": sim.particle_steps}
             return sim, int(loop["next_snapshot"]), [list(r) for r in loop["rates"]]
         if self.resume:
             log.info("%s: no checkpoint in %s, starting from the initial conditions", self.case_id, self.out)
@@ -296,6 +313,7 @@ class Run:
                                         particles.eint[: particles.n], phi)
         totals = sim.totals()
         self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
+        self.record["timed_from"] = {"t": sim.t, "step": 0, "particle_steps": 0}
         return sim, 0, []
 
     def _dt_empty(self, physics: Physics):
@@ -338,12 +356,12 @@ class Run:
         self.validate()
         self.out.mkdir(parents=True, exist_ok=True)
         write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
-        wall0, cpu0 = time.perf_counter(), time.process_time()
+        self._wall0, self._cpu0 = wall0, cpu0 = time.perf_counter(), time.process_time()
         handlers = self._install_signal_handlers()
         sim = None
         try:
             sim, next_snap, rates = self._start()
-            self.record["compile_s"] = time.perf_counter() - wall0
+            self.record["leg_compile_s"] = time.perf_counter() - wall0
             self._last_checkpoint = time.perf_counter()
             self._loop(sim, next_snap, rates)
             self.record["status"] = "completed"
@@ -359,8 +377,8 @@ class Run:
             raise
         finally:
             self._restore_signal_handlers(handlers)
-            self.record["wall_s"] = time.perf_counter() - wall0
-            self.record["cpu_s"] = time.process_time() - cpu0
+            self.record.update(self._timings())
+            self.record["leg_wall_s"] = time.perf_counter() - wall0
             if sim is not None:
                 self.record.update(steps=sim.step_count, particle_steps=sim.particle_steps, t_reached=sim.t,
                                    health=self._health(sim), accounting=self.accounting.as_dict(),

@@ -43,6 +43,25 @@ def test_stop_and_resume_is_bit_identical(tmp_path):
     assert third["status"] == "completed"
     assert third["steps"] == whole["steps"]
     _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+    # The record's timings are the whole run's (every leg), this leg's are leg_*; both cover the same steps.
+    assert third["timed_from"] == whole["timed_from"] == {"t": 0.0, "step": 0, "particle_steps": 0}
+    legs = first["leg_wall_s"] + second["leg_wall_s"] + third["leg_wall_s"]
+    assert third["wall_s"] == pytest.approx(legs, abs=0.5)  # each leg's checkpoint is written as it stops
+    assert third["compile_s"] > third["leg_compile_s"] and third["cpu_s"] > 0
+
+
+def test_loop_cost_counts_the_particle_steps_the_timings_cover():
+    from analysis.db import loop_cost
+
+    fresh = {"wall_s": 10.0, "compile_s": 2.0, "particle_steps": 800, "resumed_from": None,
+             "timed_from": {"t": 0.0, "step": 0, "particle_steps": 0}}
+    assert loop_cost(fresh) == (8.0, 800)
+    # resumed from a checkpoint that carried no timings: timed from the resume point
+    late = {**fresh, "resumed_from": "checkpoint.h5", "timed_from": {"t": 5.0, "step": 50, "particle_steps": 300}}
+    assert loop_cost(late) == (8.0, 500)
+    assert loop_cost({"record": late, **late}) == (8.0, 500)  # a database row: its record decoded beside it
+    old = {k: v for k, v in late.items() if k != "timed_from"}  # a record of before timed_from: last leg only
+    assert loop_cost(old) == (8.0, 0)
 
 
 def test_an_interrupted_run_keeps_its_record_when_the_pipeline_deletes_record_json(tmp_path):
