@@ -110,6 +110,11 @@ class CaseData:
                 return self.under_resolved(case)
         return None
 
+    def usable(self, cases) -> list:
+        """The cases that can stand for themselves (``problem`` of each alone is None): a claim
+        judged case by case shows their values even while another case keeps it inconclusive."""
+        return [c for c in cases if self.problem([c]) is None]
+
     def under_resolved(self, case) -> str | None:
         """Why a case's disc is too coarse to stand for its kernel, or None: a Werf disc below
         ``WERF_MIN_NEIGHBOURS``, a compact kernel's below ``COMPACT_MIN_NEIGHBOURS`` (median)."""
@@ -198,7 +203,7 @@ def evaluate(data: CaseData) -> list[Verdict]:
     out.append(_c4(data))
     cases = [f"cubic-const-av-{g11}", f"wendland_c2-const-av-{g11}"]
     problem = data.problem(cases)
-    radii = {c: data.value(c, "disc_radius") for c in cases} if problem is None else {}
+    radii = {c: data.value(c, "disc_radius") for c in data.usable(cases)}
     worst = max(radii.values(), key=lambda r: abs(r - 0.3)) if radii else math.nan
     out.append(_verdict("C5", "non-viscous discs reach a tidal truncation radius of about 0.3 (§3.1)",
                         "disc radius (95th percentile of r_xy) of the gamma = 1.1 constant-h W3/W1 runs at t_end",
@@ -332,7 +337,7 @@ def _c7(data):
 
 def _range_claim(data, cid, claim, metric, name, lo, hi, reason, figures, cases):
     problem = data.problem(cases)
-    values = {c: data.value(c, name) for c in cases} if problem is None else {}
+    values = {c: data.value(c, name) for c in data.usable(cases)}
     worst = max(values.values(), key=lambda v: max(lo - v, v - hi)) if values else math.nan
     ok = bool(values) and all(lo <= v <= hi for v in values.values())
     return _verdict(cid, claim, metric, worst, f"{lo:g} - {hi:g}", ok, reason, figures, cases, {"values": values}, problem)

@@ -151,3 +151,15 @@ def test_a_case_whose_integration_changed_is_named_under_the_table(tmp_path):
     claims.write_claims(verdicts, tmp_path / "claims", "smoke", provenance=note)
     assert note in (tmp_path / "claims" / "claims.md").read_text()
     assert note in (tmp_path / "claims" / "claims.html").read_text()
+
+
+def test_a_claim_judged_case_by_case_shows_the_cases_it_has_while_inconclusive(tmp_path):
+    """One paper-profile case alone (the must-show run): C5, C8 and C9 cannot be judged without the
+    other cases, but their rows carry its numbers; a claim of pairs has none to show."""
+    case = "cubic-const-av-g1.1-inviscid"
+    make_case(tmp_path, case, 600, radius=0.3, s=0.15)
+    c5, c8, c2 = verdict(tmp_path, "C5"), verdict(tmp_path, "C8"), verdict(tmp_path, "C2")
+    assert c5.verdict == "inconclusive" and "wendland_c2-const-av-g1.1-inviscid: not run" in c5.reason
+    assert c5.value == pytest.approx(0.3, rel=0.05) and list(c5.details["radii"]) == [case]
+    assert c8.verdict == "inconclusive" and c8.value == pytest.approx(0.15, rel=0.1)
+    assert c2.verdict == "inconclusive" and np.isnan(c2.value)
