@@ -111,9 +111,10 @@ class CaseData:
         return None
 
     def usable(self, cases) -> list:
-        """The cases that can stand for themselves (``problem`` of each alone is None): a claim
-        judged case by case shows their values even while another case keeps it inconclusive."""
-        return [c for c in cases if self.problem([c]) is None]
+        """The cases with a value to show (completed, reduced, a disc: ``problem`` of each alone,
+        resolution aside): a claim judged case by case shows their values even while another case,
+        or their own resolution, keeps it inconclusive — the number measured, and why it is not judged."""
+        return [c for c in cases if self.problem([c], resolved=False) is None]
 
     def under_resolved(self, case) -> str | None:
         """Why a case's disc is too coarse to stand for its kernel, or None: a Werf disc below

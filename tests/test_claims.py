@@ -163,3 +163,7 @@ def test_a_claim_judged_case_by_case_shows_the_cases_it_has_while_inconclusive(t
     assert c5.value == pytest.approx(0.3, rel=0.05) and list(c5.details["radii"]) == [case]
     assert c8.verdict == "inconclusive" and c8.value == pytest.approx(0.15, rel=0.1)
     assert c2.verdict == "inconclusive" and np.isnan(c2.value)
+    make_case(tmp_path, case, 600, radius=0.3, s=0.15, neighbours=4)  # the paper profile's W3 disc: too coarse
+    c5 = verdict(tmp_path, "C5")
+    assert c5.verdict == "inconclusive" and c5.value == pytest.approx(0.3, rel=0.05)
+    assert c5.reason.startswith(f"{case}: under-resolved, median 4 neighbours")
