@@ -11,12 +11,14 @@ CORES ?= 2
 
 .PHONY: venv reproduce smoke test test-slow bench clean
 
-# uv installs the same packages as pip in about a third of the time (tens of seconds of every CI
-# run); pip does it when uv cannot be had.
+# uv installs the same packages as pip in half the time (a minute of every CI run); pip does it
+# when uv cannot be had. --compile-bytecode as pip does: this machine sets PYTHONDONTWRITEBYTECODE,
+# so without .pyc files every process recompiles pandas, xarray, matplotlib... (2.4 s of imports
+# became 9 s, and the smoke pipeline's ~100 processes 6 min slower).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	( $(BIN)/python -m pip install --quiet --disable-pip-version-check uv \
-	  && $(BIN)/uv pip install --quiet --python $(BIN)/python -e '.[test]' ) \
+	  && $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e '.[test]' ) \
 	|| $(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
