@@ -136,9 +136,10 @@ class CaseData:
     def integration_note(self) -> str:
         """The cases read whose time integration changed on a resume (record.json's
         ``integration_changes``), and from when: a mixed run is said so beside its verdicts."""
-        notes = [f"{case} was run with {c['key']} = {c['from']} to t = {c['t']:.4g}, then {c['to']}"
-                 for case, got in sorted(self._cache.items()) if got is not None
-                 for c in got[1].get("integration_changes") or ()]
+        from analysis.db import integration_changes
+
+        notes = [note for case, got in sorted(self._cache.items()) if got is not None
+                 for note in integration_changes(case, got[1])]
         return "; ".join(notes) + ("." if notes else "")
 
     def dataset(self, case):

@@ -173,11 +173,11 @@ def summary_table(items) -> pd.DataFrame:
     for it in items:
         r = it.record
         h = r.get("health") or {}
-        _, timed = loop_cost(r)
+        loop_s, timed = loop_cost(r)  # compilation out, as in the claims and the accuracy-cost table
         row = {"item": it.label, "status": r.get("status"), "t_reached": r.get("t_reached"),
                "steps": r.get("steps"), "particle_steps": r.get("particle_steps") or 0, "wall_s": r.get("wall_s"),
                "compile_s": r.get("compile_s"),
-               "us_per_particle_step": 1e6 * (r.get("wall_s") or 0) / timed if timed else math.nan,
+               "us_per_particle_step": 1e6 * loop_s / timed if timed else math.nan,
                "energy_error": h.get("energy_error"), "min_density": h.get("min_density"),
                "nonfinite_events": h.get("nonfinite_events")}
         for name in ("disc_n", "disc_radius", "disc_thickness", "torus_peak", "kepler_deviation", "s_fit",

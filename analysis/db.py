@@ -870,6 +870,13 @@ def loop_cost(run: dict) -> tuple[float, int]:
     return loop, int(run.get("particle_steps") or 0) - int((start or {}).get("particle_steps") or 0)
 
 
+def integration_changes(case: str, record: dict) -> list[str]:
+    """One phrase per change of time integration on a resume (record.json's ``integration_changes``):
+    the claims note and the README's generated block say a mixed run is mixed, in the same words."""
+    return [f"{case} was run with {c['key']} = {c['from']} to t = {c['t']:.4g}, then {c['to']}"
+            for c in record.get("integration_changes") or ()]
+
+
 def _decode_run(row: dict) -> dict:
     """A ``runs`` row with its JSON columns as ``config``, ``health`` and ``record`` dicts."""
     for col, name in (("config_json", "config"), ("health_json", "health"), ("record_json", "record")):

@@ -54,14 +54,21 @@ def claims_section(results, profiles) -> str:
 
 def _versions(profile_dir: Path) -> str:
     """The code versions of a profile's runs (record.json), with how many cases ran at each, and
-    every case whose time integration changed on a resume (``integration_changes``), and when."""
+    every case whose time integration changed on a resume (``integration_changes``), and when, and
+    every case whose legs (``legs``) ran at more than one code version."""
+    from analysis.db import integration_changes  # here: sqlalchemy is slow to import for every `lmcb` command
+
     counts = collections.Counter()
     changed = []
     for path in sorted(profile_dir.glob("*/record.json")):
         record = json.loads(path.read_text())
         counts[record.get("code_version", "unknown")] += 1
-        changed += [f"{record.get('case_id', path.parent.name)}: {c['key']} {c['from']} → {c['to']} from "
-                    f"t = {c['t']:.4g}" for c in record.get("integration_changes") or ()]
+        case = record.get("case_id", path.parent.name)
+        changed += integration_changes(case, record)
+        legs = record.get("legs") or ()
+        if len({leg["code_version"] for leg in legs}) > 1:
+            changed.append(f"{case} legs at " + ", ".join(f"{leg['code_version']} from t = {leg['t']:.4g}"
+                                                         for leg in legs))
     text = ", ".join(f"{v} ({n} cases)" for v, n in counts.most_common()) or "no recorded runs"
     return text + "".join(f"; {c}" for c in changed)
 

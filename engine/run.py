@@ -18,7 +18,8 @@ run; ``--resume`` continues from the newest valid one and reaches the same final
 bit for bit, as a run that was never interrupted. A resume may change how the run is
 integrated, and nothing else (``engine.scene.RESUMABLE_KEYS``: ``--resume --set
 time.block_levels=3`` continues a global-step run with block steps); record.json lists each such
-change under ``integration_changes`` with the time and step it took effect.
+change under ``integration_changes`` with the time and step it took effect, and each invocation
+under ``legs`` with its code version and where it took the run up.
 """
 from __future__ import annotations
 
@@ -195,7 +196,8 @@ class Run:
                        "t_end": scene["time"]["t_end"], "t_reached": None, "steps": 0, "particle_steps": 0,
                        "wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0, "code_version": self.version,
                        "host": socket.gethostname(), "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-                       "resumed_from": None, "integration_changes": [], "timed_from": None, "health": {}}
+                       "resumed_from": None, "integration_changes": [], "legs": [], "timed_from": None,
+                       "health": {}}
         # Timings of the legs before this one (from the checkpoint): wall_s, cpu_s and compile_s of
         # the record are the run's totals since ``timed_from``, this leg's are ``leg_*``.
         self._carried = {"wall_s": 0.0, "cpu_s": 0.0, "compile_s": 0.0}
@@ -245,7 +247,8 @@ class Run:
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
                 "momentum0": self._baseline["momentum"],
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
-                "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable))}
+                "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable)),
+                "legs": np.bytes_(json.dumps(self.record["legs"], default=jsonable))}
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
         self._last_checkpoint = time.perf_counter()
 
@@ -288,6 +291,8 @@ class Run:
                             "integrated differently (recorded as integration_changes)", self.case_id, c["key"],
                             c["from"], c["to"], sim.t, sim.step_count)
             self.record["integration_changes"] = earlier + now
+            legs = json.loads(bytes(loop["legs"]).decode()) if "legs" in loop else []  # absent in older checkpoints
+            self.record["legs"] = legs + [self._leg(sim)]
             if "timed_from_t" in clock:
                 self.record["timed_from"] = {k: clock[f"timed_from_{k}"].item() for k in ("t", "step", "particle_steps")}
                 self._carried = {k: float(clock[f"timed_{k}"]) for k in self._carried}
@@ -314,7 +319,14 @@ class Run:
         totals = sim.totals()
         self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
         self.record["timed_from"] = {"t": sim.t, "step": 0, "particle_steps": 0}
+        self.record["legs"] = [self._leg(sim)]
         return sim, 0, []
+
+    def _leg(self, sim: Simulation) -> dict:
+        """Where this invocation took the run up, and with which code: a run resumed across sessions
+        names every version that integrated part of it (``legs``, carried in the checkpoint)."""
+        return {"code_version": self.version, "host": self.record["host"], "started": self.record["started"],
+                "t": sim.t, "step": sim.step_count}
 
     def _dt_empty(self, physics: Physics):
         """Step while the domain is empty: a fraction of the time a new particle takes to leave its site."""

@@ -48,9 +48,12 @@ def test_publish_names_the_code_versions_and_a_changed_time_integration(tmp_path
     case.mkdir()
     (case / "record.json").write_text(json.dumps({
         "case_id": case.name, "code_version": "abc1234",
-        "integration_changes": [{"key": "time.block_levels", "from": 0, "to": 3, "t": 64.2107, "step": 356512}]}))
+        "integration_changes": [{"key": "time.block_levels", "from": 0, "to": 3, "t": 64.2107, "step": 356512}],
+        "legs": [{"code_version": "0123abc", "t": 0.0, "step": 0},
+                 {"code_version": "abc1234", "t": 61.1, "step": 340000}]}))
     readme = tmp_path / "README.md"
     readme.write_text(f"{publish.BEGIN}\n{publish.END}\n")
     publish.publish(readme, tmp_path, ["paper"])
     text = readme.read_text()
-    assert "`paper` runs at abc1234 (1 cases); cubic-const-av-g1.1-inviscid: time.block_levels 0 → 3 from t = 64.21" in text
+    assert ("`paper` runs at abc1234 (1 cases); cubic-const-av-g1.1-inviscid was run with time.block_levels = 0 to "
+            "t = 64.21, then 3; cubic-const-av-g1.1-inviscid legs at 0123abc from t = 0, abc1234 from t = 61.1") in text

@@ -145,6 +145,22 @@ def test_resume_may_change_the_time_integration_and_records_when(tmp_path):
     assert change["key"] == "time.block_levels" and (change["from"], change["to"]) == (0, 2)
     assert change["step"] == 7 and change["t"] == pytest.approx(first["t_reached"], rel=0, abs=0)
     assert third["config"]["time"]["block_levels"] == 2
+    assert [(leg["t"], leg["step"]) for leg in third["legs"]] == [(0.0, 0), (first["t_reached"], 7),
+                                                                  (second["t_reached"], second["steps"])]
+
+
+def test_resume_from_block_steps_back_to_the_global_step(tmp_path):
+    """The reverse switch: a block-step checkpoint (its per-cycle fields saved) resumes on the global
+    step, which ignores them; the run completes within the same energy bound and records the change."""
+    out = tmp_path / "run"
+    block = SEDOV_SMALL + [("time.block_levels", 2)]
+    first = run_scene(SCENES / "sedov.yaml", out, overrides=block, stop_after_steps=9)
+    assert first["status"] == "interrupted"
+    second = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, resume=True)
+    assert second["status"] == "completed" and second["health"]["energy_error"] < 1e-3
+    (change,) = second["integration_changes"]
+    assert (change["from"], change["to"]) == (2, 0) and change["t"] == first["t_reached"]
+    assert second["config"]["time"]["block_levels"] == 0
 
 
 def test_resumable_changes_admit_the_time_integration_only():
