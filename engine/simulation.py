@@ -104,10 +104,15 @@ class Simulation:
                            else "conduction" if dt == dtk else "dt_max")
         if not np.isfinite(dt) or dt < ph.dt_min:
             i = int(limiter)
+            # rho and div v say a collapsing density (continuity, Werf); XSPH's correction beyond
+            # the velocity itself says its weights sum past 1 (docs/stability.md).
+            xsph = (f", XSPH |dv| = {np.linalg.norm(p.xsph_dv[i]) * ph.xsph_eps:.3g} against |v| = "
+                    f"{np.linalg.norm(p.vel[i]):.3g}" if ph.xsph else "")
             raise HealthError(
                 f"time step {dt:.3g} below time.dt_min = {ph.dt_min:.3g} at step {self.step_count} "
                 f"(t = {self.t:.6g}), limited by the {self.dt_limiter} condition of particle id {int(p.ids[i])} "
-                f"(v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, h = {p.h[i]:.3g})",
+                f"(v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, h = {p.h[i]:.3g}, "
+                f"rho = {p.rho[i]:.3g}, div v = {p.divv[i]:.3g}{xsph})",
                 particle_id=int(p.ids[i]), step=self.step_count, quantity="dt")
         if self.blocks is not None and self.dt_limiter != "dt_max":
             # A cycle of 2^L of the smallest steps, no longer than the output or injection cadence.
