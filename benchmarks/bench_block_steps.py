@@ -63,8 +63,7 @@ def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None
         scene = scene_mod.load_yaml(Grid.load(ROOT / "experiments" / "grid.yaml").scene_yaml(case, profile))
     if t_end is not None:
         scene["time"]["t_end"] = t_end
-    if levels:
-        scene["time"]["block_levels"] = levels
+    scene["time"]["block_levels"] = levels  # 0 too: a run continued with --from may have used block steps
     scene["time"]["c_cfl"] = scene["time"].get("c_cfl", 0.3) * scale
     scene["time"]["c_force"] = scene["time"].get("c_force", 0.25) * scale
     scene = scene_mod.validate(scene)
