@@ -154,7 +154,7 @@ def test_resume_from_block_steps_back_to_the_global_step(tmp_path):
     step, which ignores them; the run completes within the same energy bound and records the change."""
     out = tmp_path / "run"
     block = SEDOV_SMALL + [("time.block_levels", 2)]
-    first = run_scene(SCENES / "sedov.yaml", out, overrides=block, stop_after_steps=9)
+    first = run_scene(SCENES / "sedov.yaml", out, overrides=block, stop_after_steps=2)
     assert first["status"] == "interrupted"
     second = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, resume=True)
     assert second["status"] == "completed" and second["health"]["energy_error"] < 1e-3
