@@ -110,6 +110,11 @@ class CaseData:
                 return self.under_resolved(case)
         return None
 
+    def measurable(self, cases) -> bool:
+        """Whether every case completed with a disc (``problem`` resolution aside): a claim's metric is
+        then computed and shown even while the resolution guard keeps its verdict inconclusive."""
+        return self.problem(cases, resolved=False) is None
+
     def usable(self, cases) -> list:
         """The cases with a value to show (completed, reduced, a disc: ``problem`` of each alone,
         resolution aside): a claim judged case by case shows their values even while another case,
@@ -178,12 +183,12 @@ def _ratio_claim(data, cid, claim, metric_name, pairs, threshold_text, test, rea
     cases = [c for pair in pairs for c in pair]
     problem = data.problem(cases)
     ratios = {}
-    if problem is None:
+    if data.measurable(cases):
         for num, den in pairs:
             d = data.value(den, value_name)
             ratios[f"{num} / {den}"] = data.value(num, value_name) / d if d else math.nan
         if not all(np.isfinite(list(ratios.values()))):
-            problem = f"{value_name} is not defined for every case: {ratios}"
+            problem = problem or f"{value_name} is not defined for every case: {ratios}"
     worst = max(ratios.values(), key=lambda r: abs(math.log(r)) if r > 0 else math.inf) if ratios else math.nan
     ok = all(test(r) for r in ratios.values()) if ratios else False
     return _verdict(cid, claim, metric_name, worst, threshold_text, ok, reason, figures, cases,
@@ -214,7 +219,8 @@ def evaluate(data: CaseData) -> list[Verdict]:
                         cases, {"radii": radii}, problem))
     c6 = ["erf-const-eos_damping-refine-g1.667-ns2e-05", "erf-const-eos_damping-refine-g1.667-ns1e-05"]
     problem = data.problem(c6[:1]) or _completed(data, c6[1:])
-    n2, n1 = (data.value(c6[0], "disc_n"), data.value(c6[1], "disc_n")) if problem is None else (math.nan, math.nan)
+    shown = data.measurable(c6[:1]) and _completed(data, c6[1:]) is None
+    n2, n1 = (data.value(c6[0], "disc_n"), data.value(c6[1], "disc_n")) if shown else (math.nan, math.nan)
     ratio = n2 / n1 if n1 else math.inf
     out.append(_verdict("C6", "viscous gamma = 5/3: M = 1e-5 gives no significant disc, M = 2e-5 does (§4, Fig. 27)",
                         "disc N ratio M = 2e-5 / M = 1e-5", ratio, ">= 2", ratio >= 2,
@@ -264,7 +270,7 @@ def _c1(data):
     asph = [f"cubic-asph-av-{g}", f"wendland_c2-asph-av-{g}"]
     problem = data.problem(const) or _completed(data, asph)
     ratios = ({f"{a} / {c}": data.value(a, "disc_n") / data.value(c, "disc_n") for a, c in zip(asph, const)}
-              if problem is None else {})
+              if data.measurable(const) and _completed(data, asph) is None else {})
     worst = max(ratios.values()) if ratios else math.nan
     return _verdict("C1", "gamma = 1.1: ASPH with W3 or W1 forms no bound disc, constant h does (§3.1, Fig. 1)",
                     "disc N at t_end, ASPH / const (largest over W3, W1)", worst, "< 0.25",
@@ -284,7 +290,7 @@ def _growth_rate(ds) -> float:
 def _spreading_claim(data, pairs):
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
-    rates = {c: _growth_rate(data.dataset(c)) for c in set(cases)} if problem is None else {}
+    rates = {c: _growth_rate(data.dataset(c)) for c in set(cases)} if data.measurable(cases) else {}
     diffs = {f"{a} - {b}": rates[a] - rates[b] for a, b in pairs} if rates else {}
     worst = max(diffs.values()) if diffs else math.nan
     return _verdict("C3", "Werf discs spread radially more slowly (§3.1, §5.2)",
@@ -299,7 +305,7 @@ def _c4(data):
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
     ratios, drifts = {}, {}
-    if problem is None:
+    if data.measurable(cases):
         for damp, av in pairs:
             ratios[f"{damp} / {av}"] = data.value(damp, "disc_radius") / data.value(av, "disc_radius")
             ds = data.dataset(damp)
@@ -323,11 +329,11 @@ def _c7(data):
     # Cost needs a completed run, not a disc; but a Werf whose neighbours barely interact costs what
     # its few pairs cost, not what the paper's Werf does.
     problem = _completed(data, (werf, w3)) or data.under_resolved(werf)
-    costs = {c: data.cost(c) for c in (werf, w3)} if problem is None else {}
+    costs = {c: data.cost(c) for c in (werf, w3)} if _completed(data, (werf, w3)) is None else {}
     for c, (_, steps) in costs.items():
         if steps < MIN_PARTICLE_STEPS:
             problem = problem or f"{c}: {steps} particle-steps (< {MIN_PARTICLE_STEPS:.0e}), too little work to time"
-    ratio = costs[werf][0] / costs[w3][0] if costs and problem is None else math.nan
+    ratio = costs[werf][0] / costs[w3][0] if costs else math.nan
     lo, hi = 4 * (1 - TIMING_SCATTER), 5 * (1 + TIMING_SCATTER)
     return _verdict("C7", "Werf costs 4-5x compact kernels at equal particle numbers (§5.1)",
                     "wall time per particle-step (loop only), Werf / W3 (gamma = 1.1, const h, av)", ratio,
@@ -351,7 +357,7 @@ def _c10(data):
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
     ratios = {}
-    if problem is None:
+    if data.measurable(cases):
         from analysis.tables import mean_rates
         for a, b in pairs:
             ra, rb = mean_rates(data.dataset(a))["accreted_per_t"], mean_rates(data.dataset(b))["accreted_per_t"]
@@ -371,7 +377,7 @@ def _c12(data):
         for sw in ("av_balsara", "av_mm"):
             cases += [base, f"{k}-asph-{sw}-g1.01-inviscid"]
     problem = data.problem(cases)
-    if problem is None:
+    if data.measurable(cases):
         for k in ("cubic", "wendland_c2"):
             base = f"{k}-asph-av-g1.01-inviscid"
             for sw in ("av_balsara", "av_mm"):

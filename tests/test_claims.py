@@ -167,3 +167,19 @@ def test_a_claim_judged_case_by_case_shows_the_cases_it_has_while_inconclusive(t
     c5 = verdict(tmp_path, "C5")
     assert c5.verdict == "inconclusive" and c5.value == pytest.approx(0.3, rel=0.05)
     assert c5.reason.startswith(f"{case}: under-resolved, median 4 neighbours")
+
+
+def test_a_claim_of_pairs_shows_its_ratio_while_a_case_is_too_coarse_to_judge(tmp_path):
+    """C11 over two ASPH/const pairs: with a compact disc under the neighbour guard the verdict is
+    inconclusive, but the ratio is still computed from the cases (radii 0.2 / 0.3); a failed case
+    leaves no value to show."""
+    for k in ("cubic", "wendland_c2"):
+        make_case(tmp_path, f"{k}-asph-av-g1.01-inviscid", 600, radius=0.2)
+        make_case(tmp_path, f"{k}-const-av-g1.01-inviscid", 600, radius=0.3,
+                  neighbours=4 if k == "cubic" else None)
+    v = verdict(tmp_path, "C11")
+    assert v.verdict == "inconclusive" and "under-resolved, median 4 neighbours" in v.reason
+    assert v.value == pytest.approx(0.2 / 0.3, rel=0.1) and len(v.details["ratios"]) == 2
+    make_case(tmp_path, "cubic-const-av-g1.01-inviscid", 600, radius=0.3, status="failed")
+    v = verdict(tmp_path, "C11")
+    assert v.verdict == "inconclusive" and np.isnan(v.value)
