@@ -71,6 +71,18 @@ def test_stability_table_lists_every_case_with_its_health(suite):
         assert column in csv[0]
 
 
+def test_the_time_step_error_names_what_collapsed(suite):
+    """The receding Werf pair's continuity density collapses (docs/stability.md): the dt_min message
+    names the limiting condition and particle, and the density and div v that drove it there."""
+    out, _ = suite
+    error = json.loads((out / "werf_pair_receding_in_vacuum" / "record.json").read_text())["error"]
+    assert "limited by the courant condition of particle id" in error, error
+    rho = float(error.split("rho = ")[1].split(",")[0])
+    divv = float(error.split("div v = ")[1].split(")")[0])
+    assert 0.0 < rho and divv > 0.0  # an expanding pair: the C/|div v| limit is what shrank the step
+    assert "XSPH" not in error  # the pair runs without it
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", LONG)
 def test_long_hard_case_stays_stable(tmp_path, name):
