@@ -430,8 +430,10 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
     df = claims_frame(verdicts)
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
-            f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a Werf "
-            f"case under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f}, spacing > 2h)."
+            f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a case "
+            f"under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f} for Werf, spacing > 2h; < "
+            f"{COMPACT_MIN_NEIGHBOURS:.0f} for a compact kernel); an under-resolved claim still shows the value "
+            "its cases give."
             + (f" {provenance}" if provenance else ""))
     write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note)
     parts = [f"<h1>The paper's claims, profile {html.escape(profile)}</h1><p>{html.escape(note)}</p>"]

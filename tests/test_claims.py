@@ -149,7 +149,9 @@ def test_a_case_whose_integration_changed_is_named_under_the_table(tmp_path):
     note = data.integration_note()
     assert note == f"{case} was run with time.block_levels = 0 to t = 64.21, then 3."
     claims.write_claims(verdicts, tmp_path / "claims", "smoke", provenance=note)
-    assert note in (tmp_path / "claims" / "claims.md").read_text()
+    md = (tmp_path / "claims" / "claims.md").read_text()
+    assert note in md
+    assert f"< {claims.COMPACT_MIN_NEIGHBOURS:.0f} for a compact kernel" in md  # both guards are named
     assert note in (tmp_path / "claims" / "claims.html").read_text()
 
 
