@@ -274,7 +274,7 @@ class Run:
             clock, loop, path, changes = checkpoint.load_latest(self.out, particles, self.scene_yaml,
                                                                 scene_mod.resumable_changes)
             self.accounting = Accounting.from_dict(json.loads(bytes(loop["accounting"]).decode()))
-            earlier = json.loads(bytes(loop["integration_changes"]).decode()) if "integration_changes" in loop else []
+            earlier = _loop_json(loop, "integration_changes", [])
             sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
                              effects=effects_from_scene(self.scene, physics, self.accounting),
                              dt_empty=self._dt_empty(physics))
@@ -291,8 +291,7 @@ class Run:
                             "integrated differently (recorded as integration_changes)", self.case_id, c["key"],
                             c["from"], c["to"], sim.t, sim.step_count)
             self.record["integration_changes"] = earlier + now
-            legs = json.loads(bytes(loop["legs"]).decode()) if "legs" in loop else []  # absent in older checkpoints
-            self.record["legs"] = legs + [self._leg(sim)]
+            self.record["legs"] = _loop_json(loop, "legs", []) + [self._leg(sim)]
             if "timed_from_t" in clock:
                 self.record["timed_from"] = {k: clock[f"timed_from_{k}"].item() for k in ("t", "step", "particle_steps")}
                 self._carried = {k: float(clock[f"timed_{k}"]) for k in self._carried}
@@ -491,6 +490,11 @@ class Run:
     def _restore_signal_handlers(old):
         for sig, h in old.items():
             signal.signal(sig, h)
+
+
+def _loop_json(loop: dict, name: str, absent):
+    """A JSON field of a checkpoint's loop state; ``absent`` for a checkpoint older than the field."""
+    return json.loads(bytes(loop[name]).decode()) if name in loop else absent
 
 
 def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None) -> dict:
