@@ -193,9 +193,9 @@ class BlockCycle:
         last = 1 << top
         delta = cycle / last
         omega = sim.binary.omega if sim.binary is not None else 0.0
-        if not sc.grid_valid:
-            # Particles were injected or removed since the last evaluation: the limiter needs
-            # lists of the present particles (the first evaluation then reuses this one).
+        if not sc.neighbours.current:
+            # The limiter needs the lists of the present particles; injection and removal since
+            # the last evaluation keep them (``NeighbourList.add``, ``remove``), a restore does not.
             sc.neighbours.update(p.pos, p.h, n, p.permute)
         every = np.arange(n)
         # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.

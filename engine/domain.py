@@ -137,5 +137,5 @@ class ShellBoundary:
             arr = getattr(p, name)
             (_compact_3 if arr.ndim == 2 else _compact_1)(arr, fate, n)
         p.n = n - removed
-        sim.scheme.invalidate_grid()
+        sim.scheme.particles_removed(fate, n)
         return removed

@@ -140,7 +140,7 @@ class L1Injector:
         k = new.size
         first = p.n
         p.add(pos, vel, self.mass, self.h, self.rho_inj, self.eint_inj)
-        sim.scheme.invalidate_grid()  # the new particles are not in it
+        sim.scheme.particles_added(p, first)  # the grid of the free-site search no longer applies
         rows = slice(first, first + k)
         # The first half kick of a new particle uses the external field at its site (its SPH
         # forces arrive with the next evaluation).

@@ -944,6 +944,62 @@ def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell
 
 
 @njit(cache=True)
+def compact_rows(lists, counts, fate, n, newidx):
+    """The rows of the survivors (fate 0) of a stable compaction of n particles, renumbered.
+
+    Row i goes to row newidx[i] (its rank among the survivors) without the removed particles'
+    entries; renumbering is monotonic, so ascending rows stay ascending. In place: row i is
+    written at or above where it is read, after every row above it was read.
+    """
+    k = 0
+    for i in range(n):
+        newidx[i] = k if fate[i] == 0 else -1
+        k += fate[i] == 0
+    for i in range(n):
+        r = newidx[i]
+        if r < 0:
+            continue
+        c = 0
+        for a in range(counts[i]):
+            j = newidx[lists[i, a]]
+            if j >= 0:
+                lists[r, c] = j
+                c += 1
+        counts[r] = c
+
+
+@njit(cache=True)
+def compact_positions(pos0, h0, newidx, n):
+    """pos0, h0 of the survivors, in their new order (``compact_rows``'s ``newidx``)."""
+    for i in range(n):
+        r = newidx[i]
+        if r >= 0:
+            for d in range(3):
+                pos0[r, d] = pos0[i, d]
+            h0[r] = h0[i]
+
+
+@njit(cache=True)
+def append_reverse(nbr, nnb, first, n):
+    """Each particle j >= first into the rows of its neighbours i < first, given j's own rows.
+
+    The pair test is symmetric, so i holds j exactly when j holds i; taking j ascending keeps the
+    rows ascending. Returns False when a row would reach its last slot (the compaction's scratch).
+    """
+    cap = nbr.shape[1] - 1
+    for j in range(first, n):
+        for a in range(nnb[j]):
+            i = nbr[j, a]
+            if i >= first:
+                break
+            if nnb[i] >= cap:
+                return False
+            nbr[i, nnb[i]] = j
+            nnb[i] += 1
+    return True
+
+
+@njit(cache=True)
 def brute_force_pairs(pos, h, n, support, periodic, box):
     """All ordered pairs (i, j), i != j, with |r_ij| < support h_ij (PAIR_H_MAX: support
     max(h_i, h_j)), by testing every pair.
@@ -991,7 +1047,9 @@ class NeighbourList:
     ``refreshes`` and ``refreshed_rows`` the evaluations that kept the list by searching its
     stale rows afresh, and those rows; ``row_filters`` and ``row_searches`` the block-step
     evaluations that brought only their active rows up to date (``_update_rows``). ``partial``
-    (``PARTIAL_REFRESH``) switches the refresh off.
+    (``PARTIAL_REFRESH``) switches the refresh off. ``current``: ``nbr`` is the exact list of
+    every present particle at the present positions (after a whole update, and kept so through
+    ``remove`` and ``add``; block steps' limiter reads it at a cycle's start).
     """
 
     def __init__(self, dim, support, capacity, periodic=False, box_lo=None, box_hi=None, stride=64,
@@ -1018,6 +1076,8 @@ class NeighbourList:
         self._sorted_now = False
         self.margin = 0.0  # skin of the current candidate list (0: the list is exact)
         self._have_list = False
+        self.current = False
+        self._newidx = np.zeros(0, dtype=np.int64)
         self._built_n = -1
         self.uses = 0
         self._rate = 0.0              # skin_used per evaluation, from the last reuse test
@@ -1059,6 +1119,7 @@ class NeighbourList:
             self.stale = np.zeros(capacity, dtype=np.bool_)
             self._capacity = capacity
             self._have_list = False
+            self.current = False
 
     # -- the step's entry point --------------------------------------------------------------
     def update(self, pos, h, n, permute, active=None):
@@ -1083,6 +1144,7 @@ class NeighbourList:
             rows = active()
             if rows.shape[0] <= ACTIVE_ROWS_MAX * n:
                 self._sorted_now = False  # the particles drifted since they were sorted
+                self.current = False
                 self._update_rows(pos, h, n, rows, hmax)
                 return self.nbr, self.nnb
         order = self._locality_order(pos, n, hmax)
@@ -1093,15 +1155,55 @@ class NeighbourList:
             self._build(pos, h, n, hmax)
         if self.margin > 0.0:
             self._filter(pos, h, n)
+        self.current = True
         return self.nbr, self.nnb
 
     def invalidate(self):
         """Particles were added, removed or restored: the list and the binning no longer apply."""
         self._have_list = False
+        self.current = False
         self._sorted_now = False
         since = float(self._since_invalidation)
         self._interval = since if math.isinf(self._interval) else 0.5 * (self._interval + since)
         self._since_invalidation = 0
+
+    def remove(self, fate, n):
+        """Particles with ``fate[i] != 0`` left the first n by a stable compaction: the lists of
+        the survivors are renumbered instead of searched afresh (``compact_rows``).
+
+        Nothing has moved since the lists were made, so an exact list stays exact, and a skin
+        list keeps serving: its survivors' candidates still hold every pair within their margin
+        (the reuse test measures the survivors' displacements from their positions at the
+        build, compacted alike). Removal at a boundary every few steps then no longer expires
+        the list, nor counts as an invalidation in the choice of its skin.
+        """
+        if self._newidx.shape[0] < n:
+            self._newidx = np.zeros(self._capacity, dtype=np.int64)
+        kept = n - int(np.count_nonzero(fate[:n]))
+        if self.current:
+            compact_rows(self.nbr, self.nnb, fate, n, self._newidx)
+        if self._have_list and self.margin > 0.0 and self._built_n == n:
+            compact_rows(self.cand, self.ncand, fate, n, self._newidx)
+            compact_positions(self.pos0, self.h0, self._newidx, n)
+            self._built_n = kept
+        else:
+            self._have_list = False
+        self._sorted_now = False  # the locality blocks' row offsets moved
+
+    def add(self, pos, h, first, n):
+        """Particles ``first..n-1`` were appended: an exact list stays exact (their rows searched
+        at the present positions, each added to its neighbours' rows, ``append_reverse``); the
+        candidates hold none of them, so the skin list expires (an invalidation)."""
+        current = self.current and n <= self._capacity
+        self.invalidate()
+        if not current or first >= n:
+            self.current = current
+            return
+        g, nocc = self._bin_now(pos, n, float(h[:n].max()))
+        rows = np.arange(first, n)
+        largest = exact_rows(pos, h, rows, rows.shape[0], self.support, g.periodic, g.box, g.lo, g.cell_size,
+                             g.ncell, self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
+        self.current = largest < self.nbr.shape[1] - 1 and append_reverse(self.nbr, self.nnb, first, n)
 
     @property
     def grid(self):
@@ -1275,14 +1377,7 @@ class NeighbourList:
             self.row_filters += 1
             return
         self.row_searches += 1
-        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
-        nocc = 0
-        if g.sparse:
-            nocc = self._bin_occupied(pos, n, g, runs=False)
-        else:
-            if self._list_start.shape[0] < g.ntot + 1:
-                self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
-            bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        g, nocc = self._bin_now(pos, n, hmax)
         while True:
             largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
                                  self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
@@ -1290,6 +1385,17 @@ class NeighbourList:
                 return
             self._grow(largest)        # both lists: the candidates are gone
             self._have_list = False
+
+    def _bin_now(self, pos, n, hmax):
+        """The particles binned at their present positions on cells of support * max(h), for
+        ``exact_rows``: returns the grid and its occupied cells (sparse grids) or 0."""
+        g = plan_grid(pos, n, self.dim, self.support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
+        if g.sparse:
+            return g, self._bin_occupied(pos, n, g, runs=False)
+        if self._list_start.shape[0] < g.ntot + 1:
+            self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
+        bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        return g, 0
 
     def _filter(self, pos, h, n):
         self.pairs = int(filter_neighbours(pos, h, n, self.support, self.periodic, self.box, self.cand, self.ncand,

@@ -509,6 +509,17 @@ class Scheme:
                           ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
 
+    def particles_removed(self, fate, n) -> None:
+        """A stable compaction removed the particles with ``fate[i] != 0`` of the first n: the
+        lists are renumbered, not searched afresh (``NeighbourList.remove``)."""
+        self.grid_valid = False
+        self.neighbours.remove(fate, n)
+
+    def particles_added(self, p, first: int) -> None:
+        """Particles ``first..p.n-1`` were appended (``NeighbourList.add``)."""
+        self.grid_valid = False
+        self.neighbours.add(p.pos, p.h, first, p.n)
+
     def invalidate_grid(self) -> None:
         """The particle arrays changed (removal, injection, a restored step): the neighbour list
         and grid no longer apply; the next evaluation searches afresh."""

@@ -131,6 +131,73 @@ def test_rows_around_fast_particles_are_refreshed_and_the_rest_kept(periodic, va
     assert rebuilds[True] < 0.5 * rebuilds[False], rebuilds
 
 
+
+def _remove(moving, fate):
+    """The stable compaction of engine.domain, on the moving set."""
+    keep = fate == 0
+    for name in ("pos", "vel", "h0", "h", "phase", "ids"):
+        setattr(moving, name, getattr(moving, name)[keep].copy())
+    moving.n = int(keep.sum())
+
+
+def _add(moving, k, rng):
+    for name, new in (("pos", rng.random((k, 3))), ("vel", 0.5 * rng.normal(size=(k, 3))),
+                      ("h0", moving.h0[:k].copy()), ("h", moving.h[:k].copy()), ("phase", moving.phase[:k].copy()),
+                      ("ids", moving.n + 10_000 + np.arange(k))):
+        setattr(moving, name, np.concatenate([getattr(moving, name), new]))
+    moving.n += k
+
+
+def _exact_pairs(moving, nl):
+    ids = moving.ids
+    return {(int(ids[i]), int(ids[nl.nbr[i, k]])) for i in range(moving.n) for k in range(nl.nnb[i])}
+
+
+@pytest.mark.parametrize("periodic, varying_h", [(False, True), (True, False)])
+def test_lists_follow_removal_and_injection_without_a_search(periodic, varying_h):
+    """Removal renumbers the lists (``NeighbourList.remove``): the exact list stays the brute-force
+    one and ascending, and a skin list keeps serving (no rebuild at the next evaluations, still
+    exact). Injection adds the new particles' rows and puts each into its neighbours' rows
+    (``NeighbourList.add``): exact again, with no evaluation in between, which block steps'
+    limiter relies on at a cycle's start."""
+    rng = np.random.default_rng(11)
+    moving = MovingSet(900, periodic, varying_h, seed=3)
+    moving.vel *= 0.1  # lists last many steps
+    nl = NeighbourList(3, 2.0, 2 * moving.n, periodic, np.zeros(3), np.ones(3), skin=0.4)
+    nl._interval = 50.0  # as after long runs between injections: the next build takes a skin
+    for _ in range(3):
+        moving.advance(0.002)
+        nl.update(moving.pos, moving.h, moving.n, moving.permute)
+    assert nl.margin > 0.0 and nl.current
+    for round_ in range(3):
+        fate = (rng.random(moving.n) < 0.1).astype(np.int8)
+        n = moving.n
+        _remove(moving, fate)
+        rebuilds = nl.rebuilds
+        nl.remove(fate, n)
+        assert nl.current and _exact_pairs(moving, nl) == moving.true_pairs()
+        assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(moving.n))
+        for _ in range(2):
+            moving.advance(0.002)
+            nl.update(moving.pos, moving.h, moving.n, moving.permute)
+            assert _exact_pairs(moving, nl) == moving.true_pairs()
+        assert nl.rebuilds == rebuilds, "removal expired the skin list"
+        first = moving.n
+        _add(moving, 40, rng)
+        nl.add(moving.pos, moving.h, first, moving.n)
+        assert nl.current and _exact_pairs(moving, nl) == moving.true_pairs()
+        assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(moving.n))
+        moving.advance(0.002)
+        nl.update(moving.pos, moving.h, moving.n, moving.permute)  # a new build: the candidates lacked them
+        assert nl.rebuilds == rebuilds + 1 and _exact_pairs(moving, nl) == moving.true_pairs()
+    # a list that is not exact now (only some rows were updated) is not passed off as one
+    moving.advance(0.002)
+    nl.update(moving.pos, moving.h, moving.n, moving.permute, active=lambda: np.arange(10))
+    first = moving.n
+    _add(moving, 5, rng)
+    nl.add(moving.pos, moving.h, first, moving.n)
+    assert not nl.current
+
 def test_a_weaker_row_test_is_caught(monkeypatch):
     """The per-row test can fail the checker too: under-reporting the neighbourhood's excess
     lets pairs go missing."""
