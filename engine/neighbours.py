@@ -1102,8 +1102,12 @@ class NeighbourList:
         self._slot_cell = np.zeros(0, dtype=np.int64)
         self._runs = np.zeros((0, len(FORWARD_COLUMNS), 2), dtype=np.int64)
 
-    def ensure_capacity(self, capacity):
+    def ensure_capacity(self, capacity, keep_exact=False):
+        """Buffers for ``capacity`` particles, grown by a quarter at least (a growing set
+        reallocates rarely); ``keep_exact`` carries the exact list over, the rest is lost."""
         if capacity > self._capacity:
+            old, old_count, old_capacity = self.nbr, getattr(self, "nnb", None), self._capacity
+            capacity = max(capacity, int(1.25 * old_capacity))
             self.nbr = np.zeros((capacity, self.nbr.shape[1]), dtype=np.int32)
             self.cand = np.zeros((capacity, self.cand.shape[1]), dtype=np.int32)
             self.nnb = np.zeros(capacity, dtype=np.int32)
@@ -1119,7 +1123,11 @@ class NeighbourList:
             self.stale = np.zeros(capacity, dtype=np.bool_)
             self._capacity = capacity
             self._have_list = False
-            self.current = False
+            if keep_exact and self.current:
+                self.nbr[:old_capacity] = old
+                self.nnb[:old_capacity] = old_count
+            else:
+                self.current = False
 
     # -- the step's entry point --------------------------------------------------------------
     def update(self, pos, h, n, permute, active=None):
@@ -1194,7 +1202,8 @@ class NeighbourList:
         """Particles ``first..n-1`` were appended: an exact list stays exact (their rows searched
         at the present positions, each added to its neighbours' rows, ``append_reverse``); the
         candidates hold none of them, so the skin list expires (an invalidation)."""
-        current = self.current and n <= self._capacity
+        self.ensure_capacity(n, keep_exact=True)
+        current = self.current
         self.invalidate()
         if not current or first >= n:
             self.current = current
