@@ -944,6 +944,65 @@ def exact_rows(pos, h, rows, nrows, support, periodic, box, lo, cell_size, ncell
 
 
 @njit(cache=True)
+def near_particles(pos, n, rows, nrows, reach, max_cells, out):
+    """``out[:m]`` = the particles in the cells of a mask grid (side >= ``reach``) that hold a row
+    or touch one that does, ascending; returns m, or -1 when the rows' positions are not finite.
+
+    A superset of every particle within ``reach`` of a row (its cell index differs by at most one
+    along each axis), so a search binning only these finds the rows' neighbours: a block-step tick
+    bins the few hundred particles around its active rows instead of all of them. The mask covers
+    the rows' bounding box grown by ``reach``, with at most ``max_cells`` cells.
+    """
+    lo = np.empty(3)
+    hi = np.empty(3)
+    for d in range(3):
+        lo[d] = np.inf
+        hi[d] = -np.inf
+    finite = True
+    for a in range(nrows):
+        for d in range(3):
+            x = pos[rows[a], d]
+            finite &= math.isfinite(x)  # min and max would pass over a NaN
+            lo[d] = min(lo[d], x)
+            hi[d] = max(hi[d], x)
+    if not finite:
+        return -1
+    for d in range(3):
+        lo[d] -= reach
+        hi[d] += reach
+    cell = reach * (1.0 + 1e-9)  # round-off must not put a pair two cells apart
+    nc = np.ones(3, dtype=np.int64)
+    while True:
+        for d in range(3):
+            nc[d] = int((hi[d] - lo[d]) / cell) + 1
+        if nc[0] * nc[1] * nc[2] <= max_cells:
+            break
+        cell *= 1.25
+    inv = 1.0 / cell
+    mask = np.zeros(nc[0] * nc[1] * nc[2], dtype=np.bool_)
+    for a in range(nrows):
+        i = rows[a]
+        cx = int((pos[i, 0] - lo[0]) * inv)
+        cy = int((pos[i, 1] - lo[1]) * inv)
+        cz = int((pos[i, 2] - lo[2]) * inv)
+        for gx in range(max(cx - 1, 0), min(cx + 1, nc[0] - 1) + 1):
+            for gy in range(max(cy - 1, 0), min(cy + 1, nc[1] - 1) + 1):
+                for gz in range(max(cz - 1, 0), min(cz + 1, nc[2] - 1) + 1):
+                    mask[(gx * nc[1] + gy) * nc[2] + gz] = True
+    m = 0
+    for j in range(n):
+        qx = (pos[j, 0] - lo[0]) * inv
+        qy = (pos[j, 1] - lo[1]) * inv
+        qz = (pos[j, 2] - lo[2]) * inv
+        # also false for NaN
+        if qx >= 0.0 and qx < nc[0] and qy >= 0.0 and qy < nc[1] and qz >= 0.0 and qz < nc[2]:
+            if mask[(int(qx) * nc[1] + int(qy)) * nc[2] + int(qz)]:
+                out[m] = j
+                m += 1
+    return m
+
+
+@njit(cache=True)
 def compact_rows(lists, counts, fate, n, newidx):
     """The rows of the survivors (fate 0) of a stable compaction of n particles, renumbered.
 
@@ -1078,6 +1137,7 @@ class NeighbourList:
         self._have_list = False
         self.current = False
         self._newidx = np.zeros(0, dtype=np.int64)
+        self._near = np.zeros(0, dtype=np.int64)
         self._built_n = -1
         self.uses = 0
         self._rate = 0.0              # skin_used per evaluation, from the last reuse test
@@ -1386,7 +1446,7 @@ class NeighbourList:
             self.row_filters += 1
             return
         self.row_searches += 1
-        g, nocc = self._bin_now(pos, n, hmax)
+        g, nocc = self._bin_near(pos, n, rows, hmax)
         while True:
             largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
                                  self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
@@ -1405,6 +1465,22 @@ class NeighbourList:
             self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
         bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         return g, 0
+
+    def _bin_near(self, pos, n, rows, hmax):
+        """``_bin_now`` for the particles around ``rows`` only (``near_particles``; open grids),
+        ``order`` holding their indices: what ``exact_rows`` needs to search those rows."""
+        if self.periodic:
+            return self._bin_now(pos, n, hmax)
+        if self._near.shape[0] < n:
+            self._near = np.zeros(self._capacity, dtype=np.int64)
+        m = near_particles(pos, n, rows, rows.shape[0], self.support * hmax, MAX_CELLS_PER_PARTICLE * n + 27,
+                           self._near)
+        if m < 0:
+            return self._bin_now(pos, n, hmax)  # which refuses positions that are not finite
+        near = self._near[:m]
+        g, nocc = self._bin_now(np.ascontiguousarray(pos[near]), m, hmax)
+        self.order[:m] = near[self.order[:m]]
+        return g, nocc
 
     def _filter(self, pos, h, n):
         self.pairs = int(filter_neighbours(pos, h, n, self.support, self.periodic, self.box, self.cand, self.ncand,

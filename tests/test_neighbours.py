@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from engine.neighbours import (FORWARD_COLUMNS, MAX_CELLS_PER_PARTICLE, NeighbourList, bin_occupied, block_disorder,
-                               brute_force_pairs, column_runs, plan_blocks, plan_grid, radix_order)
+                               brute_force_pairs, column_runs, near_particles, plan_blocks, plan_grid, radix_order)
 
 
 class Arrays:
@@ -207,6 +207,30 @@ def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch)
     assert results[0] == want == results[1]
     assert sum(map(len, want)) > 2 * rows.size
 
+
+
+@pytest.mark.parametrize("max_cells", [10**6, 50])
+def test_particles_near_a_few_rows_hold_all_their_neighbours_and_few_others(max_cells):
+    """``near_particles`` (what a block-step tick bins) holds every brute-force neighbour of the
+    rows, the rows themselves, ascending; with rows in one corner it leaves most particles out,
+    also when the mask must coarsen to fit ``max_cells``; non-finite rows say -1."""
+    rng = np.random.default_rng(4)
+    n = 4000
+    pos = rng.random((n, 3))
+    pos[:, 2] *= 0.1
+    h = np.full(n, 0.02) * np.exp(rng.uniform(-0.3, 0.3, n))
+    reach = 2.0 * h.max()
+    rows = np.flatnonzero((pos[:, 0] < 0.15) & (pos[:, 1] < 0.15))[::3]
+    out = np.zeros(n, dtype=np.int64)
+    m = near_particles(pos, n, rows, rows.size, reach, max_cells, out)
+    near = out[:m]
+    assert np.all(np.diff(near) > 0)
+    wanted = {j for (i, j) in brute_force_pairs(pos, h, n, 2.0, False, np.zeros(3)) if i in set(rows.tolist())}
+    assert wanted and wanted <= set(near.tolist()) and set(rows.tolist()) <= set(near.tolist())
+    assert m < 0.1 * n, m
+    bad = pos.copy()
+    bad[rows[0], 1] = np.nan
+    assert near_particles(bad, n, rows, rows.size, reach, max_cells, out) == -1
 
 @pytest.mark.parametrize("dim", [1, 2, 3])
 def test_column_runs_do_not_depend_on_how_the_cells_are_shared_out(dim):
