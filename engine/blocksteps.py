@@ -195,8 +195,8 @@ class BlockCycle:
         omega = sim.binary.omega if sim.binary is not None else 0.0
         if not sc.neighbours.current:
             # The limiter needs the lists of the present particles; injection and removal since
-            # the last evaluation keep them (``NeighbourList.add``, ``remove``), a restore does not.
-            sc.neighbours.update(p.pos, p.h, n, p.permute)
+            # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
+            sc.neighbours.update(p.pos, p.h, n, p.permute, reorder=False)
         every = np.arange(n)
         # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.
         levels_from_dt(sim.particle_dt(every), every, delta, top, p.level)

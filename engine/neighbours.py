@@ -35,6 +35,13 @@ a skin bit-identical to one without (tests/test_skin.py). For the same reason th
 of the particles (which the pair loops' sums follow) changes only by a rule of the current
 state alone (``block_disorder``), never because a list happened to expire.
 
+Particles removed by a stable compaction (accretion, outflow) renumber the lists instead of
+expiring them (``NeighbourList.remove``); appended particles (injection) get their rows and are
+put into their neighbours' (``NeighbourList.add``), so the exact list of the last evaluation
+stays exact for the present particles: block steps' limiter reads it at a cycle's start. A
+block-step tick searches its few active rows on a binning of the particles around them only
+(``near_particles``), not of all N.
+
 ``brute_force_pairs`` is the O(N^2) reference that the tests compare the fast path against.
 """
 from __future__ import annotations
@@ -1190,7 +1197,7 @@ class NeighbourList:
                 self.current = False
 
     # -- the step's entry point --------------------------------------------------------------
-    def update(self, pos, h, n, permute, active=None):
+    def update(self, pos, h, n, permute, active=None, reorder=True):
         """The exact list of the current state; returns (nbr, nnb).
 
         ``permute(order)`` must reorder every per-particle array of the caller in place (new
@@ -1203,6 +1210,9 @@ class NeighbourList:
         the other rows then hold whatever they held, and the particles are not reordered (the
         memory order is a matter of the full evaluations: at a block-step cycle's end everyone is
         evaluated, and between two of them the particles drift by less than a step).
+        ``reorder=False`` never reorders (a list wanted between evaluations: the limiter's at a
+        cycle's start when the last one's was lost, as after a resume, must not sort where the
+        uninterrupted run, whose list was kept, does not).
         """
         self.evaluations += 1
         self._since_invalidation += 1
@@ -1215,7 +1225,7 @@ class NeighbourList:
                 self.current = False
                 self._update_rows(pos, h, n, rows, hmax)
                 return self.nbr, self.nnb
-        order = self._locality_order(pos, n, hmax)
+        order = self._locality_order(pos, n, hmax) if reorder else None
         if order is not None:
             permute(order)
             self._have_list = False  # its indices are stale
@@ -1246,7 +1256,7 @@ class NeighbourList:
         the list, nor counts as an invalidation in the choice of its skin.
         """
         if self._newidx.shape[0] < n:
-            self._newidx = np.zeros(self._capacity, dtype=np.int64)
+            self._newidx = np.zeros(max(n, self._capacity), dtype=np.int64)
         kept = n - int(np.count_nonzero(fate[:n]))
         if self.current:
             compact_rows(self.nbr, self.nnb, fate, n, self._newidx)
@@ -1268,8 +1278,8 @@ class NeighbourList:
         if not current or first >= n:
             self.current = current
             return
-        g, nocc = self._bin_now(pos, n, float(h[:n].max()))
         rows = np.arange(first, n)
+        g, nocc = self._bin_near(pos, n, rows, float(h[:n].max()))
         largest = exact_rows(pos, h, rows, rows.shape[0], self.support, g.periodic, g.box, g.lo, g.cell_size,
                              g.ncell, self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
         self.current = largest < self.nbr.shape[1] - 1 and append_reverse(self.nbr, self.nnb, first, n)
@@ -1472,7 +1482,7 @@ class NeighbourList:
         if self.periodic:
             return self._bin_now(pos, n, hmax)
         if self._near.shape[0] < n:
-            self._near = np.zeros(self._capacity, dtype=np.int64)
+            self._near = np.zeros(max(n, self._capacity), dtype=np.int64)
         m = near_particles(pos, n, rows, rows.shape[0], self.support * hmax, MAX_CELLS_PER_PARTICLE * n + 27,
                            self._near)
         if m < 0:

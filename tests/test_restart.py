@@ -50,6 +50,31 @@ def test_stop_and_resume_is_bit_identical(tmp_path):
     assert third["compile_s"] > third["leg_compile_s"] and third["cpu_s"] > 0
 
 
+
+# The smoke binary (test_skin) with block steps, to t = 3.3: the stream reaches R_in at t ~ 2.7,
+# so particles are injected before the stop and injected and removed after the resume.
+BINARY_BLOCKS = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.block_levels", 3), ("time.t_end", 3.3),
+                 ("output.dt_snapshot", 0.55), ("output.dt_rates", 0.55)]
+
+
+def test_block_step_binary_resumes_bit_identically(tmp_path):
+    """Block steps keep the last evaluation's list through injection and removal for the next
+    cycle's limiter (``NeighbourList.add``, ``remove``); a resumed run has no list and builds one,
+    without reordering the particles (``update(reorder=False)``), and goes on as the uninterrupted
+    run does, bit for bit. (Here the injected particles, at the largest x, sit where the sort would
+    put them, so a resume that did sort would pass too: the rule is argued in ``update``.)"""
+    whole = run_scene(SCENES / "lmcb.yaml", tmp_path / "whole", overrides=BINARY_BLOCKS)
+    assert whole["status"] == "completed"
+    first = run_scene(SCENES / "lmcb.yaml", tmp_path / "split", overrides=BINARY_BLOCKS,
+                      stop_after_steps=whole["steps"] * 3 // 4)
+    assert first["status"] == "interrupted"
+    second = run_scene(SCENES / "lmcb.yaml", tmp_path / "split", overrides=BINARY_BLOCKS, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    assert second["particle_steps"] == whole["particle_steps"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+    removed = {k: whole["accounting"][k]["count"] - first["accounting"][k]["count"] for k in ("accreted", "lost")}
+    assert first["accounting"]["injected"]["count"] > 0 and sum(removed.values()) > 0, removed
+
 def test_loop_cost_counts_the_particle_steps_the_timings_cover():
     from analysis.db import loop_cost
 
