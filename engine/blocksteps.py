@@ -23,8 +23,10 @@ Two rules keep neighbours' steps close, which a stream hitting a quiet disc need
 A step may also only start where its level's ticks fall (T a multiple of 2^k), so the hierarchy
 stays nested and the cycle ends synchronised. The cost is counted in evaluations
 (``Simulation.particle_steps`` adds the evaluated particles only), so s per particle-step stays
-comparable with the global step; the skipped particles still cost their drift, prediction and
-the neighbour-list upkeep at every tick.
+comparable with the global step; the skipped particles still cost their drift and prediction
+at every tick. A tick's list upkeep scales with its active rows (``NeighbourList.update(...,
+active=)``: their rows alone, searched among the particles around them), and the limiter at a
+cycle's start reads the list of the cycle-end evaluation, which injection and removal keep exact.
 """
 from __future__ import annotations
 
