@@ -1035,14 +1035,20 @@ def compact_rows(lists, counts, fate, n, newidx):
 
 
 @njit(cache=True)
-def compact_positions(pos0, h0, newidx, n):
-    """pos0, h0 of the survivors, in their new order (``compact_rows``'s ``newidx``)."""
+def compact_build_state(pos0, h0, stale, newidx, n):
+    """A skin list's per-row state of the survivors in their new order (``compact_rows``'s
+    ``newidx``): positions and h at the build, and the stale marks (rows whose candidates were
+    replaced by an exact row); returns the stale rows left."""
+    count = 0
     for i in range(n):
         r = newidx[i]
         if r >= 0:
             for d in range(3):
                 pos0[r, d] = pos0[i, d]
             h0[r] = h0[i]
+            stale[r] = stale[i]
+            count += stale[i]
+    return count
 
 
 @njit(cache=True)
@@ -1252,7 +1258,7 @@ class NeighbourList:
         Nothing has moved since the lists were made, so an exact list stays exact, and a skin
         list keeps serving: its survivors' candidates still hold every pair within their margin
         (the reuse test measures the survivors' displacements from their positions at the
-        build, compacted alike). Removal at a boundary every few steps then no longer expires
+        build, compacted alike, and a stale row stays marked: ``compact_build_state``). Removal at a boundary every few steps then no longer expires
         the list, nor counts as an invalidation in the choice of its skin.
         """
         if self._newidx.shape[0] < n:
@@ -1262,7 +1268,7 @@ class NeighbourList:
             compact_rows(self.nbr, self.nnb, fate, n, self._newidx)
         if self._have_list and self.margin > 0.0 and self._built_n == n:
             compact_rows(self.cand, self.ncand, fate, n, self._newidx)
-            compact_positions(self.pos0, self.h0, self._newidx, n)
+            self._nstale = compact_build_state(self.pos0, self.h0, self.stale, self._newidx, n)
             self._built_n = kept
         else:
             self._have_list = False

@@ -198,6 +198,31 @@ def test_lists_follow_removal_and_injection_without_a_search(periodic, varying_h
     nl.add(moving.pos, moving.h, first, moving.n)
     assert not nl.current
 
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_removal_keeps_a_refreshed_list_exact(periodic, monkeypatch):
+    """Removal while rows are stale (their candidates replaced by exact rows, searched afresh until
+    the next build): the stale marks follow their rows through the renumbering, so the list stays
+    exact at every later step without a rebuild at the removal."""
+    monkeypatch.setattr(nbmod, "MAX_STALE", 0.5)
+    rng = np.random.default_rng(8)
+    moving = _fast_few(periodic, True, fast=4)
+    nl = NeighbourList(3, 2.0, moving.n, periodic, np.zeros(3), np.ones(3), skin=0.4)
+    nl._interval = 50.0  # lists may take a skin
+    removals = 0
+    for step in range(40):
+        moving.advance(0.002)
+        nl.update(moving.pos, moving.h, moving.n, moving.permute)
+        assert _exact_pairs(moving, nl) == moving.true_pairs(), step
+        if nl._nstale and nl.margin > 0.0 and step % 2:
+            fate = ((rng.random(moving.n) < 0.05) & (moving.ids >= 4)).astype(np.int8)  # the fast ones stay
+            n, rebuilds = moving.n, nl.rebuilds
+            _remove(moving, fate)
+            nl.remove(fate, n)
+            assert nl._nstale > 0 and nl.rebuilds == rebuilds
+            removals += 1
+    assert removals >= 3 and nl.refreshes > 5
+
 def test_a_weaker_row_test_is_caught(monkeypatch):
     """The per-row test can fail the checker too: under-reporting the neighbourhood's excess
     lets pairs go missing."""
