@@ -1258,8 +1258,9 @@ class NeighbourList:
         Nothing has moved since the lists were made, so an exact list stays exact, and a skin
         list keeps serving: its survivors' candidates still hold every pair within their margin
         (the reuse test measures the survivors' displacements from their positions at the
-        build, compacted alike, and a stale row stays marked: ``compact_build_state``). Removal at a boundary every few steps then no longer expires
-        the list, nor counts as an invalidation in the choice of its skin.
+        build, compacted alike, and a stale row stays marked: ``compact_build_state``). Removal
+        at a boundary every few steps then no longer expires the list, nor counts as an
+        invalidation in the choice of its skin.
         """
         if self._newidx.shape[0] < n:
             self._newidx = np.zeros(max(n, self._capacity), dtype=np.int64)
