@@ -1179,7 +1179,8 @@ class NeighbourList:
         """Buffers for ``capacity`` particles, grown by a quarter at least (a growing set
         reallocates rarely); ``keep_exact`` carries the exact list over, the rest is lost."""
         if capacity > self._capacity:
-            old, old_count, old_capacity = self.nbr, getattr(self, "nnb", None), self._capacity
+            old, old_capacity = self.nbr, self._capacity
+            old_count = self.nnb if keep_exact else None  # (no nnb yet at the first call)
             capacity = max(capacity, int(1.25 * old_capacity))
             self.nbr = np.zeros((capacity, self.nbr.shape[1]), dtype=np.int32)
             self.cand = np.zeros((capacity, self.cand.shape[1]), dtype=np.int32)
