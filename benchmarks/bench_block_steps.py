@@ -15,6 +15,13 @@ With ``--from RUN_DIR --span T`` each configuration instead continues a run of t
 latest checkpoint for T time units (the paper profile's N ~ 2e4 without hours of start-up); the
 energy error is then the run's budget at the end, history included, and the disc columns are those
 of the last snapshot written in the span (or the checkpoint's run, if none is).
+
+With ``--reference`` the C reference step of ``../shared/bench/`` (``bench_step.py``: N = 1e5,
+58 neighbours, 2 threads) is timed before and after the configurations, so that wall times taken
+on different days can be compared: this shared machine has run the same case 3x faster on one day
+than on another (README, "Speed"). Each wall time is then also given in the C reference's
+particle-steps (wall time x its particle-steps/s): the same on any machine, to the extent that both
+scale alike.
 """
 from __future__ import annotations
 
@@ -90,15 +97,22 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=None, help="stop here instead of the case's t_end")
     ap.add_argument("--from", dest="run_dir", default=None, help="continue this run directory's checkpoint")
     ap.add_argument("--span", type=float, default=0.1, help="with --from: time units to advance")
+    ap.add_argument("--reference", action="store_true",
+                    help="time the C reference step before and after (machine speed of the day)")
     args = ap.parse_args(argv)
     rows = []
+    reference = []
     with tempfile.TemporaryDirectory() as tmp:
+        if args.reference:
+            reference.append(_reference_rate(Path(tmp)))
         for k, spec in enumerate(args.configs):
             levels, scale = spec.split(":")
             row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k),
                              args.run_dir, args.span)
             rows.append((spec, row))
             print(f"{spec}: {row}", flush=True)
+        if args.reference:
+            reference.append(_reference_rate(Path(tmp)))
     base = rows[0][1]
     where = f"{args.run_dir} + {args.span}" if args.run_dir else f"{args.case} at {args.profile}"
     print(f"\n{where}" + (f", t_end = {args.t_end}" if args.t_end else ""))
@@ -109,7 +123,22 @@ def main(argv=None) -> int:
         print(f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
               f"{r['particle_steps'] / base['particle_steps']:.2f} | {r['energy_error']:.2g} | {r['disc_n']:.0f} | "
               f"{r['disc_radius']:.3f} | {r['disc_thickness']:.3f} | {r['nn_median']:.0f} |")
+    if reference and None not in reference:
+        rate = sum(reference) / len(reference)
+        print(f"\nC reference (N = 1e5, 2 threads): {reference[0]:.3g} particle-steps/s before, {reference[1]:.3g} after")
+        for spec, r in rows:
+            print(f"{spec}: {r['wall_s']:.1f} s = the time of {r['wall_s'] * rate:.3g} C-reference particle-steps")
+    elif args.reference:
+        print("\nC reference not available (needs gcc and ../shared/bench/sph_ref.c)")
     return 0
+
+
+def _reference_rate(build_dir):
+    """The C reference's particle-steps/s on 2 threads (``bench_step.run_c_reference``), or None."""
+    from bench_step import run_c_reference
+
+    result = run_c_reference(100_000, 10, 2, build_dir)
+    return None if result is None else result["particle_steps_per_s"]
 
 
 if __name__ == "__main__":
