@@ -10,7 +10,10 @@ the first half kick when its step starts, a drift of every particle at every tic
 something happens, the prediction v* = v^1/2 + (t - t_mid) a for everyone, an evaluation of the
 particles whose steps end, and their closing half kick. At the cycle's end every step ends
 together, so snapshots, effects (injection, removal, merging), checkpoints, energy totals and
-health checks see a synchronised state, exactly as with the global step.
+health checks see a synchronised state, exactly as with the global step. The domain boundary
+also removes, at every tick, the particles whose step ends there and that crossed it (their state
+is whole): a particle falling through R_in leaves within its own step, as with the global step,
+instead of plunging on towards the star until the cycle's end.
 
 Two rules keep neighbours' steps close, which a stream hitting a quiet disc needs:
 
@@ -177,7 +180,8 @@ class BlockCycle:
     """Advance a ``Simulation`` by one cycle of individual steps (see the module docstring).
 
     Counters (for record.json and the tests): ``evaluations`` (particles evaluated),
-    ``ticks`` (evaluation rounds), ``woken`` (steps cut by the wake-up rule).
+    ``ticks`` (evaluation rounds), ``woken`` (steps cut by the wake-up rule), ``removed``
+    (particles removed at a tick by the domain boundary, ``_remove_crossed``).
     """
 
     def __init__(self, levels: int):
@@ -185,6 +189,7 @@ class BlockCycle:
         self.evaluations = 0
         self.ticks = 0
         self.woken = 0
+        self.removed = 0
         self.last_occupancy = np.zeros(self.levels + 1)
 
     def advance(self, sim, cycle: float) -> int:
@@ -230,6 +235,10 @@ class BlockCycle:
                           ph.continuity)
             if tick == last:
                 break
+            act = self._remove_crossed(sim, act)
+            n = p.n
+            if n == 0:
+                break
             dt = sim.particle_dt(act)
             shortest = dt.min() if act.size else np.inf
             if shortest < max(ph.dt_min, delta):
@@ -252,3 +261,18 @@ class BlockCycle:
                       ph.continuity)
         self.evaluations += evaluated
         return evaluated
+
+    def _remove_crossed(self, sim, act):
+        """The domain boundary's removal of the particles whose step ends at this tick
+        (``remove_rows`` of the effects that have one: ``engine.domain.ShellBoundary``); returns
+        the active rows left, renumbered. Between synchronisations only those particles have a
+        whole state to book; without this, one falling through R_in early in a cycle plunges on
+        towards the star until the cycle's end, on ever shorter steps."""
+        for effect in sim.effects:
+            remove_rows = getattr(effect, "remove_rows", None)
+            fate = None if remove_rows is None else remove_rows(sim, act)
+            if fate is not None:
+                kept = fate == 0
+                self.removed += int(act.shape[0] - np.count_nonzero(kept[act]))
+                act = (np.cumsum(kept) - 1)[act[kept[act]]]
+        return act

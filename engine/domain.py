@@ -18,22 +18,40 @@ from numba import njit
 from engine.physics.external import roche_potential
 
 
+@njit(cache=True, inline="always")
+def _fate(pos, i, r_in, r_out, separation):
+    """0 stays, 1 accreted (|r| < r_in), 2 lost (|r| > r_out or within r_in of the secondary)."""
+    x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
+    r2 = x * x + y * y + z * z
+    s2 = (x - separation) ** 2 + y * y + z * z
+    if r2 < r_in * r_in:
+        return 1
+    if r2 > r_out * r_out or s2 < r_in * r_in:
+        return 2
+    return 0
+
+
 @njit(cache=True)
 def classify(pos, n, r_in, r_out, separation, fate):
     """fate[i] = 0 stays, 1 accreted (|r| < r_in), 2 lost (|r| > r_out or near the secondary)."""
     removed = 0
     for i in range(n):
-        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
-        r2 = x * x + y * y + z * z
-        s2 = (x - separation) ** 2 + y * y + z * z
-        if r2 < r_in * r_in:
-            fate[i] = 1
+        fate[i] = _fate(pos, i, r_in, r_out, separation)
+        if fate[i] != 0:
             removed += 1
-        elif r2 > r_out * r_out or s2 < r_in * r_in:
-            fate[i] = 2
+    return removed
+
+
+@njit(cache=True)
+def classify_rows(pos, n, rows, r_in, r_out, separation, fate):
+    """``classify`` for the particles ``rows`` only; fate 0 for every other of the first n."""
+    fate[:n] = 0
+    removed = 0
+    for a in range(rows.shape[0]):
+        i = rows[a]
+        fate[i] = _fate(pos, i, r_in, r_out, separation)
+        if fate[i] != 0:
             removed += 1
-        else:
-            fate[i] = 0
     return removed
 
 
@@ -119,14 +137,34 @@ class ShellBoundary:
 
     def apply(self, sim) -> int:
         """Remove the particles that crossed a boundary; returns how many."""
-        p = sim.p
-        n = p.n
+        fate = self._fates(sim.p)
+        removed = classify(sim.p.pos, sim.p.n, self.r_in, self.r_out, self.binary.separation, fate)
+        self._remove(sim, fate, removed)
+        return removed
+
+    def remove_rows(self, sim, rows):
+        """Block steps, at a tick: remove those of ``rows`` (particles whose step has just ended,
+        so their state is synchronised and books as at a step's end) that crossed a boundary.
+        Returns the fate of each of the first n before the compaction, or None if none crossed."""
+        fate = self._fates(sim.p)
+        n = sim.p.n
+        removed = classify_rows(sim.p.pos, n, rows, self.r_in, self.r_out, self.binary.separation, fate)
+        if removed == 0:
+            return None
+        self._remove(sim, fate, removed, exact_rows=rows)
+        return fate[:n].copy()
+
+    def _fates(self, p):
         if self._fate.shape[0] < p.capacity:
             self._fate = np.zeros(p.capacity, dtype=np.int8)
-        fate = self._fate
-        removed = classify(p.pos, n, self.r_in, self.r_out, self.binary.separation, fate)
+        return self._fate
+
+    def _remove(self, sim, fate, removed, exact_rows=None):
+        """Book (``Accounting``) and compact away the particles with fate != 0 of the first n."""
         if removed == 0:
-            return 0
+            return
+        p = sim.p
+        n = p.n
         b = self.binary
         for code, tally in ((1, self.accounting.accreted), (2, self.accounting.lost)):
             sel = np.flatnonzero(fate[:n] == code)
@@ -137,5 +175,4 @@ class ShellBoundary:
             arr = getattr(p, name)
             (_compact_3 if arr.ndim == 2 else _compact_1)(arr, fate, n)
         p.n = n - removed
-        sim.scheme.particles_removed(fate, n)
-        return removed
+        sim.scheme.particles_removed(fate, n, exact_rows)

@@ -1010,6 +1010,28 @@ def near_particles(pos, n, rows, nrows, reach, max_cells, out):
 
 
 @njit(cache=True)
+def survivor_ranks(fate, n, newidx):
+    """newidx[i] = the rank of particle i among the survivors (fate 0) of the first n, else -1."""
+    k = 0
+    for i in range(n):
+        newidx[i] = k if fate[i] == 0 else -1
+        k += fate[i] == 0
+
+
+@njit(cache=True, inline="always")
+def _carry_row(lists, counts, i, newidx):
+    """Row i to row newidx[i], renumbered, without the removed particles' entries."""
+    r = newidx[i]
+    c = 0
+    for a in range(counts[i]):
+        j = newidx[lists[i, a]]
+        if j >= 0:
+            lists[r, c] = j
+            c += 1
+    counts[r] = c
+
+
+@njit(cache=True)
 def compact_rows(lists, counts, fate, n, newidx):
     """The rows of the survivors (fate 0) of a stable compaction of n particles, renumbered.
 
@@ -1017,21 +1039,21 @@ def compact_rows(lists, counts, fate, n, newidx):
     entries; renumbering is monotonic, so ascending rows stay ascending. In place: row i is
     written at or above where it is read, after every row above it was read.
     """
-    k = 0
+    survivor_ranks(fate, n, newidx)
     for i in range(n):
-        newidx[i] = k if fate[i] == 0 else -1
-        k += fate[i] == 0
-    for i in range(n):
-        r = newidx[i]
-        if r < 0:
-            continue
-        c = 0
-        for a in range(counts[i]):
-            j = newidx[lists[i, a]]
-            if j >= 0:
-                lists[r, c] = j
-                c += 1
-        counts[r] = c
+        if newidx[i] >= 0:
+            _carry_row(lists, counts, i, newidx)
+
+
+@njit(cache=True)
+def compact_rows_of(lists, counts, fate, n, rows, newidx):
+    """``compact_rows`` for the rows ``rows`` (ascending) alone: the others are overwritten or
+    left as they were (a block-step tick's list, whose other rows nobody reads before they are
+    searched again). Row rows[a] is written at or above every row still to be read."""
+    survivor_ranks(fate, n, newidx)
+    for a in range(rows.shape[0]):
+        if newidx[rows[a]] >= 0:
+            _carry_row(lists, counts, rows[a], newidx)
 
 
 @njit(cache=True)
@@ -1252,9 +1274,12 @@ class NeighbourList:
         self._interval = since if math.isinf(self._interval) else 0.5 * (self._interval + since)
         self._since_invalidation = 0
 
-    def remove(self, fate, n):
+    def remove(self, fate, n, exact_rows=None):
         """Particles with ``fate[i] != 0`` left the first n by a stable compaction: the lists of
         the survivors are renumbered instead of searched afresh (``compact_rows``).
+
+        ``exact_rows`` (ascending; a block-step tick, where the list is not ``current``): the rows
+        that are exact, renumbered alone (``compact_rows_of``), so the tick can read them on.
 
         Nothing has moved since the lists were made, so an exact list stays exact, and a skin
         list keeps serving: its survivors' candidates still hold every pair within their margin
@@ -1268,6 +1293,8 @@ class NeighbourList:
         kept = n - int(np.count_nonzero(fate[:n]))
         if self.current:
             compact_rows(self.nbr, self.nnb, fate, n, self._newidx)
+        elif exact_rows is not None:
+            compact_rows_of(self.nbr, self.nnb, fate, n, exact_rows, self._newidx)
         if self._have_list and self.margin > 0.0 and self._built_n == n:
             compact_rows(self.cand, self.ncand, fate, n, self._newidx)
             self._nstale = compact_build_state(self.pos0, self.h0, self.stale, self._newidx, n)

@@ -509,11 +509,12 @@ class Scheme:
                           ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
 
-    def particles_removed(self, fate, n) -> None:
+    def particles_removed(self, fate, n, exact_rows=None) -> None:
         """A stable compaction removed the particles with ``fate[i] != 0`` of the first n: the
-        lists are renumbered, not searched afresh (``NeighbourList.remove``)."""
+        lists are renumbered, not searched afresh (``NeighbourList.remove``; ``exact_rows``: the
+        rows a block-step tick made exact)."""
         self.grid_valid = False
-        self.neighbours.remove(fate, n)
+        self.neighbours.remove(fate, n, exact_rows)
 
     def particles_added(self, p, first: int) -> None:
         """Particles ``first..p.n-1`` were appended (``NeighbourList.add``)."""

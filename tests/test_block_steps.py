@@ -152,3 +152,66 @@ def test_levels_from_dt_is_the_largest_power_of_two_below_each_step():
             k += 1
         expected.append(k)
     assert level.tolist() == expected
+
+
+def test_a_particle_falling_through_r_in_mid_cycle_leaves_within_its_step():
+    """A particle falling radially onto the primary from r = 0.05 crosses R_in = 0.01 at a tick
+    between synchronisations (L = 4; its steps shrink as r^1.5, a quiet particle at r = 0.5 keeps
+    the cycle long). It is removed at the end of the step in which it crossed, as the global step
+    removes it, and books about the Jacobi constant it started with (v^2/2 + Phi, conserved by the
+    fall in the rotating frame): within 3 %, the global step's own error on this fall being 2.0 %
+    (-10.41 against -10.63; L = 4 books -10.52). Before, it fell on until the cycle's end: here
+    into the star, its step below time.dt_min (a HealthError); in the paper case to r ~ 1e-3
+    (L = 4: energy-budget error 0.265 at t = 6)."""
+    from engine.binary import Binary
+    from engine.domain import Accounting, ShellBoundary
+    from engine.particles import Particles
+    from engine.physics.external import roche_potential
+    from engine.scheme import Physics
+
+    physics = Physics(dissipation="none", binary=(0.5, 0.5, 1.0), block_levels=4)
+    b = Binary(0.5, 0.5, 1.0)
+    accounting = Accounting()
+    shell = ShellBoundary(0.01, 1.0, b, accounting)
+    p = Particles(2, effects=physics.effects())
+    pos = np.array([[0.05, 0.0, 0.0], [-0.5, 0.0, 0.0]])
+    vel = np.zeros((2, 3))
+    vel[0, 1] = -b.omega * 0.05  # at rest in the inertial frame: a radial fall onto the primary
+    p.add(pos, vel, 1e-9, 1e-3, 1e-12, 1e-3)
+    jacobi = 0.5 * vel[0] @ vel[0] + roche_potential(*pos[0], b.m1, b.m2, b.separation, b.omega)
+    sim = Simulation(physics, p, effects=[shell], dt_empty=1.0)
+    while accounting.accreted.count == 0 and sim.t < 0.05:
+        sim.step()
+    assert accounting.accreted.count == 1 and sim.p.n == 1
+    assert sim.blocks.removed == 1  # at a tick, not by the cycle end's boundary pass
+    booked = accounting.accreted.energy / accounting.accreted.mass - 1e-3  # minus the thermal energy
+    assert booked == pytest.approx(jacobi, rel=0.03)
+
+
+def test_removal_at_a_tick_renumbers_the_active_rows():
+    """``ShellBoundary.remove_rows`` removes only those of the given rows that crossed (a crossing
+    particle outside them stays for its own step's end) and carries the exact rows of the others,
+    renumbered, so the tick's limiter and wake-up read them on (``compact_rows_of``)."""
+    from engine.binary import Binary
+    from engine.domain import Accounting, ShellBoundary
+    from engine.particles import Particles
+    from engine.scheme import Physics
+
+    physics = Physics(dissipation="none", binary=(0.5, 0.5, 1.0), block_levels=3)
+    shell = ShellBoundary(0.01, 1.0, Binary(0.5, 0.5, 1.0), Accounting())
+    # 0: inside R_in, active; 1, 2: active neighbours of 0 and of each other; 3: inside, not active; 4 far
+    pos = np.array([[0.009, 0.0, 0.0], [0.0105, 0.0, 0.0], [0.012, 0.0, 0.0], [-0.005, 0.0, 0.0], [0.3, 0, 0]])
+    p = Particles(5, effects=physics.effects())
+    p.add(pos, np.zeros((5, 3)), 1e-9, 1e-3, 1e-12, 1e-3)
+    sim = Simulation(physics, p, effects=[shell], dt_empty=1.0)
+    nl = sim.scheme.neighbours
+    nl.update(p.pos, p.h, p.n, p.permute)
+    ids = p.ids[:5].copy()
+    act = np.array([0, 1, 2])
+    nl.current = False  # as after a tick's row update: only the active rows are exact
+    nl.nnb[3:5] = 7     # rows nobody may read
+    fate = shell.remove_rows(sim, act)
+    assert list(fate) == [1, 0, 0, 0, 0]
+    assert sim.p.n == 4 and list(sim.p.ids[:4]) == [ids[1], ids[2], ids[3], ids[4]]
+    # Rows of the old 1 and 2, now 0 and 1: each other, without the removed particle.
+    assert list(nl.nbr[0, :nl.nnb[0]]) == [1] and list(nl.nbr[1, :nl.nnb[1]]) == [0]
