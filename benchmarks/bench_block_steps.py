@@ -26,6 +26,7 @@ scale alike.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 import tempfile
 import time
@@ -100,6 +101,10 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", action="store_true",
                     help="time the C reference step before and after (machine speed of the day)")
     args = ap.parse_args(argv)
+    # The runs' progress lines (``lmcb.run``), as `lmcb run` prints them: a paper-profile
+    # configuration runs for many minutes.
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s",
+                        datefmt="%H:%M:%S")
     rows = []
     reference = []
     with tempfile.TemporaryDirectory() as tmp:
