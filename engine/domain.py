@@ -44,14 +44,16 @@ def classify(pos, n, r_in, r_out, separation, fate):
 
 @njit(cache=True)
 def classify_rows(pos, n, rows, r_in, r_out, separation, fate):
-    """``classify`` for the particles ``rows`` only; fate 0 for every other of the first n."""
-    fate[:n] = 0
+    """``classify`` for the particles ``rows`` only, fate 0 for every other of the first n; fate
+    is written only when one of them crossed (a block-step tick calls this: no O(n) pass then)."""
     removed = 0
     for a in range(rows.shape[0]):
-        i = rows[a]
-        fate[i] = _fate(pos, i, r_in, r_out, separation)
-        if fate[i] != 0:
+        if _fate(pos, rows[a], r_in, r_out, separation) != 0:
             removed += 1
+    if removed:
+        fate[:n] = 0
+        for a in range(rows.shape[0]):
+            fate[rows[a]] = _fate(pos, rows[a], r_in, r_out, separation)
     return removed
 
 
