@@ -4,9 +4,14 @@ A cone with its apex at L1 and its axis along -x (towards the primary), full ope
 ``opening`` and height ``height``, holds a fixed lattice of native sites of spacing delta
 (the creation radius), aligned on the apex; the apex itself is not a site. At every step a
 site with no particle within delta receives one: position = the site, velocity = v_inj along
-the unit vector from the apex to the site (the stream opens as in the paper), density
-rho_inj, thermal energy eps(T_inj, gamma), mass m = rho_inj delta^3 and the case's h. Ids
-are never reused (``Particles.next_id``).
+the unit vector from the apex to the site (``velocity="radial"``: the stream opens as in the
+paper) or along the axis (``"axial"``), density rho_inj, thermal energy eps(T_inj, gamma), mass
+m = rho_inj delta^3 and the case's h. Ids are never reused (``Particles.next_id``).
+
+The stream rate follows from the geometry: a site is refilled once the particle it made has
+moved delta away, so the cone's widest cross-section, the base layer of ``base_sites`` sites,
+feeds about base_sites * v_inj / delta particles per unit time (sites further up the cone are
+shadowed by the particles streaming out of the apex through them).
 """
 from __future__ import annotations
 
@@ -16,6 +21,19 @@ import numpy as np
 from numba import njit
 
 from engine.physics.external import roche_acceleration, roche_potential
+
+
+def full_opening(opening_rad: float, measure: str) -> float:
+    """The cone's full apex angle from the scene's ``opening_rad`` read as ``measure``
+    (``full``: the apex angle itself, SPEC §1; ``half``: the axis-to-rim angle)."""
+    if measure not in ("full", "half"):
+        raise ValueError(f"injection.opening_measure: {measure!r} is not one of 'full', 'half'")
+    return opening_rad if measure == "full" else 2.0 * opening_rad
+
+
+def base_sites(sites: np.ndarray) -> int:
+    """The number of sites in the cone's base layer (its widest cross-section)."""
+    return int(np.isclose(sites[:, 0], sites[:, 0].min()).sum())
 
 
 def native_sites(apex_x: float, delta: float, opening: float, height: float, dim: int) -> np.ndarray:
@@ -105,15 +123,23 @@ class L1Injector:
         Full opening angle (rad) and height of the cone.
     dim : int
     accounting : engine.domain.Accounting
+    velocity : {"radial", "axial"}
+        Direction of the new particles' velocity: from the apex through the site, or along -x.
     """
 
-    def __init__(self, binary, delta, v_inj, rho_inj, eint_inj, h, opening, height, dim, accounting):
+    def __init__(self, binary, delta, v_inj, rho_inj, eint_inj, h, opening, height, dim, accounting,
+                 velocity="radial"):
         self.binary = binary
         self.apex = np.array([binary.l1, 0.0, 0.0])
         self.delta = float(delta)
         self.sites = native_sites(binary.l1, delta, opening, height, dim)
-        rel = self.sites - self.apex
-        self.directions = rel / np.linalg.norm(rel, axis=1)[:, None]
+        if velocity == "radial":
+            rel = self.sites - self.apex
+            self.directions = rel / np.linalg.norm(rel, axis=1)[:, None]
+        elif velocity == "axial":
+            self.directions = np.tile([-1.0, 0.0, 0.0], (len(self.sites), 1))
+        else:
+            raise ValueError(f"injection.velocity: {velocity!r} is not one of 'radial', 'axial'")
         self.v_inj, self.rho_inj, self.eint_inj, self.h = float(v_inj), float(rho_inj), float(eint_inj), float(h)
         self.mass = self.rho_inj * self.delta**3
         self.accounting = accounting
@@ -157,3 +183,58 @@ class L1Injector:
         phi = np.array([roche_potential(*x, b.m1, b.m2, b.separation, b.omega) for x in pos])
         self.accounting.injected.add(np.full(k, self.mass), vel, np.full(k, self.eint_inj), phi)
         return k
+
+
+
+def ballistic_stream_rate(sites: np.ndarray, directions: np.ndarray, v_inj: float, delta: float,
+                          dt: float, t_end: float, binary=None, t_skip: float | None = None,
+                          jitter: float = 0.5, seed: int = 0) -> float:
+    """Injection rate (particles per unit time) that the cone's geometry sets, without SPH forces.
+
+    The free-site rule applied every ``dt`` to test particles: straight lines at v_inj, or, with
+    ``binary``, orbits in the co-rotating Roche field (gravity, centrifugal and Coriolis terms,
+    leapfrog): near L1 the saddle accelerates the stream by ~25 % across the cone's height and the
+    Coriolis term shifts it sideways by about a site spacing, which changes how often a site is
+    shadowed. A particle stops mattering once it leaves the sites' bounding box widened by delta.
+    The rate is counted after ``t_skip`` (default: twice the time to cross that box), so it is the
+    steady rate a run's ``rates.csv`` shows before the stream meets anything.
+
+    The sites are a lattice and are refilled in step, so a fixed step resonates with the time a
+    particle takes to clear its site (delta / v_inj): at delta = 5e-3 the rate of one fixed dt
+    differs from the next by up to 30 %. A run's steps vary from one to the next, so each step
+    here is drawn uniformly from dt (1 +- ``jitter``) (seeded: the same answer every call).
+    """
+    from scipy.spatial import cKDTree  # a test of the geometry, not the step: kept out of import time
+
+    lo, hi = sites.min(axis=0) - delta, sites.max(axis=0) + delta
+    t_skip = 2.0 * (hi[0] - lo[0]) / v_inj if t_skip is None else t_skip
+    pos, vel = np.empty((0, 3)), np.empty((0, 3))
+    made, t = 0, 0.0
+
+    def accel(x, v):
+        a = np.zeros_like(x)
+        if binary is not None and len(x):
+            roche_acceleration(x, np.arange(len(x)), binary.m1, binary.m2, binary.separation, binary.omega, a)
+            a[:, 0] += 2.0 * binary.omega * v[:, 1]
+            a[:, 1] -= 2.0 * binary.omega * v[:, 0]
+        return a
+
+    rng = np.random.default_rng(seed)
+    while t < t_end:
+        step = dt * (1.0 + jitter * (2.0 * rng.random() - 1.0))
+        if len(pos):
+            dist, _ = cKDTree(pos).query(sites, distance_upper_bound=delta)
+            free = ~(dist < delta)
+        else:
+            free = np.ones(len(sites), dtype=bool)
+        if t >= t_skip:
+            made += int(free.sum())
+        pos = np.concatenate([pos, sites[free]])
+        vel = np.concatenate([vel, v_inj * directions[free]])
+        vel = vel + 0.5 * step * accel(pos, vel)
+        pos = pos + vel * step
+        vel = vel + 0.5 * step * accel(pos, vel)
+        t += step
+        keep = np.all((pos >= lo) & (pos <= hi), axis=1)
+        pos, vel = pos[keep], vel[keep]
+    return made / (t - t_skip)

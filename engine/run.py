@@ -45,7 +45,7 @@ from engine.scheme import Physics
 from engine.simulation import Simulation
 from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
 from engine.domain import Accounting, ShellBoundary
-from engine.injection import L1Injector
+from engine.injection import L1Injector, full_opening
 from engine.kernels import KERNELS
 from engine.physics.smoothing import asph_h_of_number_density
 from engine.merging import PairMerging
@@ -123,7 +123,8 @@ def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) ->
         effects.append(L1Injector(
             binary, inj["delta"], units.velocity_from_km_s(inj["v_km_s"]), units.density_from_cgs(inj["rho_g_cm3"]),
             units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), h_inj,
-            inj["opening_rad"], inj["height"], scene["dimension"], accounting))
+            full_opening(inj["opening_rad"], inj["opening_measure"]), inj["height"], scene["dimension"], accounting,
+            velocity=inj["velocity"]))
     if "domain" in scene:
         effects.append(ShellBoundary(scene["domain"]["r_in"], scene["domain"]["r_out"], binary, accounting))
     return effects

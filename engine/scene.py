@@ -9,6 +9,7 @@ then the defaults, validated, with the combination rules of SPEC §7 checked. Er
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 
 import jsonschema
@@ -259,7 +260,17 @@ SCHEMA = {
                 "h": {"type": "number", "exclusiveMinimum": 0.0, "default": 5.0e-3,
                       "description": "Smoothing length of injected particles (constant-h runs) [r0]."},
                 "opening_rad": {"type": "number", "exclusiveMinimum": 0.0, "exclusiveMaximum": 3.14159,
-                                "default": 1.0, "description": "Full opening angle of the cone [rad]."},
+                                "default": 1.0, "description": "Opening angle of the cone [rad]; "
+                                "`opening_measure` says which angle it is."},
+                "opening_measure": {"enum": ["full", "half"], "default": "full",
+                                    "description": "How `opening_rad` is read (paper §2: 'spreading of the order "
+                                                   "of 1 radian'): `full` the apex angle (rim to rim, SPEC §1), "
+                                                   "`half` the angle between the axis and the rim (docs/physics.md, "
+                                                   "the calibration)."},
+                "velocity": {"enum": ["radial", "axial"], "default": "radial",
+                             "description": "Direction of a new particle's velocity: `radial` from the apex "
+                                            "through its site (the stream opens, SPEC §1), `axial` along the "
+                                            "cone's axis, -x (a collimated stream)."},
                 "height": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.03,
                            "description": "Height of the cone along -x from L1 [r0]."},
             },
@@ -381,6 +392,10 @@ def _check_combinations(scene: dict) -> None:
     if "injection" in scene and scene["injection"]["height"] < scene["injection"]["delta"]:
         raise SceneError(f"injection.height: {scene['injection']['height']!r} holds no site of spacing "
                          f"injection.delta = {scene['injection']['delta']!r}")
+    if "injection" in scene and scene["injection"]["opening_measure"] == "half" \
+            and not scene["injection"]["opening_rad"] < 0.5 * math.pi:
+        raise SceneError(f"injection.opening_rad: {scene['injection']['opening_rad']!r} read as a half-angle "
+                         "(injection.opening_measure: half) must be below pi/2 (a cone, not a half-space)")
     if b["periodic"]:
         for key in ("box_lo", "box_hi"):
             if len(b[key]) < dim:

@@ -6,7 +6,7 @@ import pytest
 
 from engine.binary import Binary
 from engine.domain import Accounting, ShellBoundary
-from engine.injection import L1Injector, native_sites
+from engine.injection import L1Injector, ballistic_stream_rate, full_opening, native_sites
 from engine.particles import Particles
 from engine.run import run_scene
 from engine.scheme import Physics
@@ -86,6 +86,41 @@ def test_native_sites_lie_in_the_cone():
     assert len(native_sites(0.5, 5e-3, 1.0, 0.03, 2)) < len(sites)
     with pytest.raises(ValueError, match="injection"):
         native_sites(0.5, 0.05, 1.0, 0.03, 3)
+
+
+@pytest.mark.parametrize("measure, velocity", [("full", "radial"), ("half", "radial"), ("full", "axial")])
+def test_each_stream_reading_injects_at_the_rate_its_geometry_sets(tmp_path, measure, velocity):
+    """The calibration's stream readings (injection.opening_measure, injection.velocity) against the
+    ballistic model of the cone (test particles in the Roche field, the free-site rule, steps drawn
+    around the run's mean step): a short run at delta = h = 0.01, rate counted over t = 0.2-1.
+
+    Measured: SPH/model 0.970 (full radial), 0.936 (half radial), 0.969 (full axial): the run is a few
+    per cent lower because the stream's own pressure pushes new particles towards neighbouring sites,
+    which the model leaves out; 8 % bounds it. The half-angle cone injects 4.7x the full one's rate here.
+    """
+    res = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=[
+        ("injection.opening_measure", measure), ("injection.velocity", velocity), ("injection.delta", 0.01),
+        ("injection.h", 0.01), ("time.t_end", 1.0), ("output.dt_snapshot", 1.0), ("output.dt_rates", 0.05)])
+    assert res["status"] == "completed"
+    rows = [r for r in csv.DictReader((tmp_path / "rates.csv").open()) if float(r["time"]) >= 0.2]
+    t = np.array([float(r["time"]) for r in rows])
+    rate = np.polyfit(t, [int(r["injected"]) for r in rows], 1)[0]
+    sites = native_sites(BINARY.l1, 0.01, full_opening(1.0, measure), 0.03, 3)
+    rel = sites - [BINARY.l1, 0.0, 0.0]
+    directions = rel / np.linalg.norm(rel, axis=1)[:, None] if velocity == "radial" else np.tile([-1.0, 0, 0], (len(sites), 1))
+    model = ballistic_stream_rate(sites, directions, 0.25227, 0.01, 1.0 / res["steps"], 1.5, binary=BINARY)
+    assert rate == pytest.approx(model, rel=0.08)
+    assert rate > (1000 if measure == "half" else 150)  # 1029 and ~220 measured: the half cone's wider base
+
+
+def test_half_angle_reading_is_refused_beyond_a_right_angle(tmp_path):
+    from engine.scene import SceneError, load_scene
+
+    with pytest.raises(SceneError, match="injection.opening_rad.*pi/2"):
+        load_scene(SCENES / "lmcb.yaml", [("injection.opening_measure", "half"), ("injection.opening_rad", 1.6)])
+    with pytest.raises(SceneError, match="opening_measure"):
+        load_scene(SCENES / "lmcb.yaml", [("injection.opening_measure", "quarter")])
+    assert full_opening(1.0, "half") == 2.0 and full_opening(1.0, "full") == 1.0
 
 
 def test_stream_off_injects_nothing_and_the_books_balance(tmp_path):
