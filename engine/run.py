@@ -70,6 +70,13 @@ def units_of_scene(scene: dict):
     return UnitSystem(b["m1_msun"], b["m2_msun"], b["separation_cm"])
 
 
+def _eos_count_mass(scene: dict) -> float:
+    """The mass of what B.41's n counts (``Physics.eos_count_mass``): 0 for SPH particles."""
+    if scene["physics"]["eos_damping"]["number_density"] == "particles":
+        return 0.0
+    return units_of_scene(scene).molecule_mass(scene["physics"]["mu"])
+
+
 def physics_from_scene(scene: dict) -> Physics:
     """The engine's ``Physics`` of a resolved scene."""
     ph = scene["physics"]
@@ -91,6 +98,7 @@ def physics_from_scene(scene: dict) -> Physics:
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
                    eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
+                   eos_count_mass=_eos_count_mass(scene),
                    asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
                    asph_symmetrisation=ph["asph"]["symmetrisation"], asph_grad_h=ph["asph"]["grad_h"],
                    asph_tol=ph["asph"]["tol"],

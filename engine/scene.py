@@ -75,6 +75,11 @@ PHYSICS_SCHEMA = {
                 "k": {"type": "number", "minimum": 0.0, "default": 2.0e3, "description": "K (paper §3.1: 2e3)."},
                 "r": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e3,
                       "description": "R >> 1 of arccot(R x) (SPEC [decision]: 1e3)."},
+                "number_density": {"enum": ["particles", "molecules"], "default": "particles",
+                                   "description": "n of x = n^(-1/3) div v / (3c) (B.41): `particles`, the SPH "
+                                                  "particle number density rho/m (SPEC §4), or `molecules`, the "
+                                                  "gas's own rho N_A / mu (needs `binary` for the units; "
+                                                  "docs/physics.md, the calibration)."},
             },
         },
         "asph": {
@@ -384,6 +389,9 @@ def _check_combinations(scene: dict) -> None:
         raise SceneError("physics.conduction: model 'viscous' takes kappa from the viscosity (D.29) and needs "
                          "physics.viscosity.model 'constant' or 'turbulent'; allowed without viscosity: "
                          "'none', 'constant'")
+    if ph["eos_damping"]["number_density"] == "molecules" and "binary" not in scene:
+        raise SceneError("physics.eos_damping.number_density: 'molecules' needs the `binary` section (its units "
+                         "turn rho into a molecular number density)")
     if "binary" in scene and b["periodic"]:
         raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
     if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:

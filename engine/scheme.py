@@ -140,6 +140,9 @@ class Physics:
     mm_c: float = 0.2
     eos_k: float = 2.0e3
     eos_r: float = 1.0e3
+    #: Mass of what B.41's n counts, in code mass: 0 for the SPH particle (n = rho/m_i), or
+    #: mu / N_A / M0 for the gas's molecules (physics.eos_damping.number_density: molecules).
+    eos_count_mass: float = 0.0
     asph_n_p: float = 40.0
     asph_h_max: float = 0.1
     asph_symmetrisation: str = "h_mean"
@@ -484,7 +487,8 @@ class Scheme:
             # overshoots: engine.step_loops.velocity_divergence).
             self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
                                            p.divv)
-            damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)
+            damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, ph.eos_count_mass,
+                            p.exrho2, p.cstar)
             signal_cs = p.cstar
         if ph.viscosity == "constant":
             p.nu_s[:n] = ph.nu_shear

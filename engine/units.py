@@ -110,6 +110,11 @@ class UnitSystem:
         """
         return particles_per_time * particle_mass * self.mass_g / self.time_s
 
+    def molecule_mass(self, mu: float = 1.0) -> float:
+        """The mass of one gas molecule, mu / N_A grams, in code mass units (B.41's n as the gas's
+        molecular number density rho N_A / mu)."""
+        return mu / AVOGADRO / self.mass_g
+
     def viscosity_bracket(self, mu: float = 1.0, cross_section_cm2: float | None = None) -> float:
         """D.13's dimensionless bracket N_A rho0 s r0 / mu per unit M (SPEC §6).
 

@@ -123,7 +123,7 @@ def test_damped_eos_formula_in_compression_and_identity_in_expansion():
     cs = np.full(n, 1.5)
     divv = np.array([-0.3, -1e-4, 0.0, 0.7])
     ex, cstar = np.empty(n), np.empty(n)
-    damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, ex, cstar)
+    damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, 0.0, ex, cstar)
     for i in range(n):
         if divv[i] >= 0:
             assert ex[i] == 0.0 and cstar[i] == cs[i]
@@ -135,6 +135,37 @@ def test_damped_eos_formula_in_compression_and_identity_in_expansion():
         assert cstar[i] == pytest.approx(cs[i] * (1 - c * x), rel=1e-12)
     # Strong compression: C -> K.
     assert damping_factor(-1.0, k, r) == pytest.approx(1 + k * (1 - 1 / (math.pi * r)), rel=1e-6)
+    # n counting something lighter than the particle (count_mass): the spacing is (count_mass/rho)^(1/3).
+    ex2, cstar2 = np.empty(n), np.empty(n)
+    damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, 2.0e-6, ex2, cstar2)  # spacing 1e-2
+    x = 1e-2 * divv[0] / (3 * 1.5)
+    c = k / math.pi * (math.pi / 2 - math.atan(r * x))
+    assert cstar2[0] == pytest.approx(cs[0] * (1 - c * x), rel=1e-12)
+
+
+def test_damped_eos_counting_molecules_barely_damps_the_paper_binary():
+    """B.41's n read as the gas's molecular density (physics.eos_damping.number_density: molecules):
+    at rho_inj = 1e-14 g/cm^3 a molecule of mu = 1 is 3.5e-4 cm apart, 3.5e-15 r0, so for a
+    compression with div v ~ -1/h = -200 and c ~ 0.02 (T = 1e4 K) x ~ -1.2e-11 and p*/p - 1 ~ 2 K |x|
+    ~ 5e-8: the paper's 'p*/p - 1 ~ 1e-6 - 1e-5' is reached only where |div v| / c is 20-200x larger."""
+    from engine.run import physics_from_scene
+    from engine.scene import load_scene
+    from engine.units import UnitSystem
+
+    scene = load_scene(SCENES / "lmcb.yaml", [("physics.dissipation", "eos_damping"),
+                                              ("physics.eos_damping.number_density", "molecules")])
+    ph = physics_from_scene(scene)
+    units = UnitSystem()
+    assert ph.eos_count_mass == pytest.approx(1.0 / 6.02214076e23 / units.mass_g, rel=1e-12)
+    rho = units.density_from_cgs(1e-14)
+    spacing_cm = (ph.eos_count_mass / rho) ** (1 / 3) * units.length_cm
+    assert spacing_cm == pytest.approx((1e-14 * 6.02214076e23) ** (-1 / 3), rel=1e-9)  # 3.5e-4 cm
+    ex, cstar = np.empty(1), np.empty(1)
+    pres, cs = np.array([rho * 4e-4]), np.array([0.02])
+    damped_pressure(np.array([rho]), np.array([1.0]), pres, cs, np.array([-200.0]), 1, 3, 2e3, 1e3,
+                    ph.eos_count_mass, ex, cstar)
+    assert 1e-8 < ex[0] * rho**2 / pres[0] < 1e-7
+    assert physics_from_scene(load_scene(SCENES / "lmcb.yaml")).eos_count_mass == 0.0
 
 
 def test_sod_with_eos_damping_alone_finishes_and_its_error_is_reported(tmp_path):

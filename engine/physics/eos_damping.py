@@ -25,14 +25,18 @@ def damping_factor(x, k, r):
 
 
 @njit(cache=True, **PRANGE)
-def damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, exrho2, cstar):
-    """Excess (p* - p)/rho^2 and damped signal speed c (1 - C x) of every particle."""
+def damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, count_mass, exrho2, cstar):
+    """Excess (p* - p)/rho^2 and damped signal speed c (1 - C x) of every particle.
+
+    ``count_mass``: the mass of what n counts (n = rho / count_mass); 0 counts SPH particles
+    (n_i = rho_i / m_i, SPEC §4), mu / N_A in code units the gas's molecules.
+    """
     for i in prange(n):
         if divv[i] >= 0.0 or cs[i] <= 0.0:
             exrho2[i] = 0.0
             cstar[i] = cs[i]
             continue
-        spacing = (mass[i] / rho[i]) ** (1.0 / dim)
+        spacing = ((mass[i] if count_mass <= 0.0 else count_mass) / rho[i]) ** (1.0 / dim)
         x = spacing * divv[i] / (3.0 * cs[i])
         g = damping_factor(x, k, r)
         exrho2[i] = pres[i] * (g * g - 1.0) / (rho[i] * rho[i])
