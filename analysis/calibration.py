@@ -1,0 +1,192 @@
+"""The stream calibration: each reading of the paper's set-up beside the paper's own numbers.
+
+``experiments/calibration.yaml`` names the readings (sets of scene keys), the cases each runs and
+the targets (a diagnostic of a case's last snapshot and the paper's range for it, with the
+sentence it comes from). This module resolves a reading's scene and turns the reduced runs into
+the calibration table: one row per reading and target, the value beside the paper's range, and per
+reading how many targets it meets and how far it lies from the rest (in units of each range's
+width), so that the closest reading is named even when none meets every target.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from analysis.tables import mean_rates, write_table
+from engine import scene as scene_mod
+
+SCHEMA = {
+    "type": "object", "additionalProperties": False,
+    "required": ["profile", "cases", "readings", "targets"],
+    "properties": {
+        "profile": {"type": "string"},
+        "scene": {"type": "object"},
+        "cases": {"type": "array", "minItems": 1, "items": {"type": "string"}},
+        "readings": {"type": "object", "minProperties": 1, "additionalProperties": {
+            "type": "object", "additionalProperties": False, "required": ["description", "scene"],
+            "properties": {"description": {"type": "string"}, "scene": {"type": "object"},
+                           "cases": {"type": "array", "items": {"type": "string"}}}}},
+        "targets": {"type": "array", "minItems": 1, "items": {
+            "type": "object", "additionalProperties": False, "required": ["metric", "case", "range", "source"],
+            "properties": {"metric": {"type": "string"}, "case": {"type": "string"}, "versus": {"type": "string"},
+                           "range": {"type": "array", "minItems": 2, "maxItems": 2, "items": {"type": "number"}},
+                           "source": {"type": "string"}}}},
+    },
+}
+
+
+class CalibrationError(ValueError):
+    """A calibration file that cannot be used, naming the key."""
+
+
+def load(path) -> dict:
+    """The calibration file, validated; every target's case must be one the readings run."""
+    path = Path(path)
+    if not path.is_file():
+        raise CalibrationError(f"calibration file {str(path)!r} does not exist")
+    spec = scene_mod.load_yaml(path.read_text())
+    try:
+        jsonschema.validate(spec, SCHEMA)
+    except jsonschema.ValidationError as exc:
+        where = ".".join(map(str, exc.absolute_path)) or "(top level)"
+        raise CalibrationError(f"calibration file: {where}: {exc.message}") from None
+    for t in spec["targets"]:
+        if t["metric"] not in METRICS and t["metric"] not in DIAGNOSTICS:
+            raise CalibrationError(f"calibration file: targets: metric {t['metric']!r} is not one of "
+                                   f"{', '.join(sorted(set(METRICS) | set(DIAGNOSTICS)))}")
+        for key in ("case", "versus"):
+            if key in t and t[key] not in spec["cases"]:
+                raise CalibrationError(f"calibration file: targets: {key} {t[key]!r} is not in cases "
+                                       f"({', '.join(spec['cases'])})")
+    return spec
+
+
+def cases_of(spec: dict, reading: str) -> list[str]:
+    return spec["readings"][reading].get("cases", spec["cases"])
+
+
+def runs(spec: dict) -> list[tuple[str, str]]:
+    """Every (reading, case) pair the calibration runs."""
+    return [(r, c) for r in spec["readings"] for c in cases_of(spec, r)]
+
+
+def reading_scene(grid, spec: dict, reading: str, case: str) -> dict:
+    """The resolved scene of one case under one reading: the case at the calibration profile, the
+    shared keys, then the reading's."""
+    if reading not in spec["readings"]:
+        raise CalibrationError(f"reading {reading!r} does not exist; allowed: {', '.join(spec['readings'])}")
+    scene = grid.scene(case, spec["profile"])
+    for key, value in {**spec.get("scene", {}), **spec["readings"][reading]["scene"]}.items():
+        scene_mod.set_key(scene, key, value)
+    scene["description"] += f" Calibration reading {reading!r}: {spec['readings'][reading]['description']}."
+    return scene_mod.validate(scene)
+
+
+# -- metrics ------------------------------------------------------------------------------------
+#: Disc diagnostics of analysis.reduce, read at the last snapshot.
+DIAGNOSTICS = ("n_total", "disc_n", "disc_radius", "disc_thickness", "torus_peak", "kepler_deviation", "s_fit",
+               "nn_median")
+
+
+def _final(ds: xr.Dataset, name: str) -> float:
+    v = ds[name].values
+    return float(v[-1]) if v.size else math.nan
+
+
+def _disc_n_ratio(ds, versus):
+    d = _final(versus, "disc_n")
+    return _final(ds, "disc_n") / d if d else math.nan
+
+
+def _rates_ordered(ds, versus=None):
+    """1 when the mean rates over the last third are ordered injected > accreted > lost, else 0."""
+    r = mean_rates(ds)
+    values = (r["injected_per_t"], r["accreted_per_t"], r["lost_per_t"])
+    if not all(np.isfinite(values)):
+        return math.nan
+    return float(values[0] > values[1] > values[2])
+
+
+#: Quantities derived from one case (and the case named by ``versus``).
+METRICS = {"disc_n_ratio": _disc_n_ratio, "rates_ordered": _rates_ordered}
+
+
+def measure(target: dict, datasets: dict) -> float:
+    """A target's value from the reduced datasets of one reading ({case: Dataset})."""
+    ds = datasets.get(target["case"])
+    versus = datasets.get(target.get("versus")) if "versus" in target else None
+    if ds is None or ("versus" in target and versus is None):
+        return math.nan
+    if target["metric"] in METRICS:
+        return METRICS[target["metric"]](ds, versus)
+    return _final(ds, target["metric"])
+
+
+def distance(value: float, lo: float, hi: float) -> float:
+    """How far a value lies outside [lo, hi], in units of the range's width (0 inside; a point range
+    counts its value as the unit)."""
+    if not np.isfinite(value):
+        return math.inf
+    width = hi - lo if hi > lo else max(abs(hi), 1.0)
+    return max(lo - value, value - hi, 0.0) / width
+
+
+def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(rows, summary): one row per reading and target; one summary row per reading with its
+    stream rate, the targets it meets and its summed distance from the others.
+
+    ``dataset_paths``: {(reading, case): profiles.nc path}; a missing run gives NaN values.
+    """
+    rows, summary = [], []
+    for reading in spec["readings"]:
+        datasets = {}
+        for case in cases_of(spec, reading):
+            path = dataset_paths.get((reading, case))
+            if path is not None and Path(path).is_file():
+                with xr.open_dataset(path) as ds:
+                    datasets[case] = ds.load()
+        met, far = 0, 0.0
+        for t in spec["targets"]:
+            value = measure(t, datasets)
+            lo, hi = t["range"]
+            d = distance(value, lo, hi)
+            met += d == 0.0
+            far += d
+            rows.append({"reading": reading, "metric": t["metric"], "case": t["case"] + (
+                f" / {t['versus']}" if "versus" in t else ""), "value": value, "paper": f"{lo:g} - {hi:g}",
+                "meets": "yes" if d == 0.0 else ("no run" if not np.isfinite(value) else "no"),
+                "distance": d, "source": t["source"]})
+        first = datasets.get(spec["cases"][0])
+        rate = mean_rates(first)["injected_per_t"] if first is not None else math.nan
+        t_reached = {c: float(ds.attrs.get("t_reached", math.nan)) for c, ds in datasets.items()}
+        summary.append({"reading": reading, "description": spec["readings"][reading]["description"],
+                        "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
+                        "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items())})
+    return pd.DataFrame(rows), pd.DataFrame(summary)
+
+
+def closest(summary: pd.DataFrame) -> str:
+    """The reading meeting most targets; among equals the one nearest the rest."""
+    ranked = summary.sort_values(["targets_met", "distance"], ascending=[False, True])
+    return str(ranked.iloc[0]["reading"])
+
+
+def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """calibration.{csv,md} (every row) and calibration_summary.{csv,md} (one row per reading)."""
+    out_dir = Path(out_dir)
+    rows, summary = table(spec, dataset_paths)
+    best = closest(summary)
+    note = (f"Each reading runs {', '.join(spec['cases'])} at the `{spec['profile']}` profile; values at the "
+            f"last snapshot (rates over the last third). Distance: how far outside the paper's range, in units "
+            f"of its width. Closest reading: **{best}** ({summary.set_index('reading').loc[best, 'targets_met']} of "
+            f"{len(spec['targets'])} targets).")
+    write_table(rows, out_dir / "calibration.csv", out_dir / "calibration.md",
+                "The L1 stream's calibration against the paper's numbers", note)
+    write_table(summary, out_dir / "calibration_summary.csv", out_dir / "calibration_summary.md",
+                "Calibration readings", note)
+    return rows, summary
