@@ -17,18 +17,18 @@ Accuracy measures (each at three resolutions; convergence order = least-squares 
 log error against log resolution, :func:`convergence_order`):
 
 * Table A.1 (App. A.2): E = 1 - sum_j W(|x_j|) dx over the kernel's support, dx/h as in the
-  study file (:func:`analysis.kernel_products.summation_error`).
+  study file (:func:`lmcb.analysis.kernel_products.summation_error`).
 * Sod (1D): L1 of rho, v, p against the exact Riemann solution on |x| < 0.5
-  (:func:`analysis.verification.sod_errors`).
+  (:func:`lmcb.analysis.verification.sod_errors`).
 * Sedov-Taylor (3D): |R_shock / R_exact - 1| and |rho_peak / rho_peak_exact - 1| with
-  rho_peak_exact = (gamma + 1)/(gamma - 1) rho (:func:`analysis.verification.sedov_shock`).
+  rho_peak_exact = (gamma + 1)/(gamma - 1) rho (:func:`lmcb.analysis.verification.sedov_shock`).
 * Keplerian ring (2D): L1(Sigma) / M against Lynden-Bell & Pringle at tau = tau0 + 12 nu t / R0^2
   (:func:`ring_l1`, the measure of ``tests/test_ring.py``).
 
 Cost measures: loop wall time (``wall_s - compile_s`` of the run record, after the warm-up),
 wall time per particle-step, mean neighbours per particle (the snapshot's ``NeighbourCount``),
 the benchmark's time per particle-step and per pair, and the LMCB case's time to t_end from the
-results database (``analysis.db``), when it has been run.
+results database (``lmcb.analysis.db``), when it has been run.
 
 A resolution is particles per unit length throughout: ``n_per_length`` (Sod), ``n_side`` of the
 unit box (Sedov), 1 / spacing (ring), h / dx (Table A.1).
@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.atomic import jsonable, write_text_atomic
+from lmcb.engine.atomic import jsonable, write_text_atomic
 
 log = logging.getLogger("lmcb.accuracy_cost")
 
@@ -94,7 +94,7 @@ def load_study(path=STUDY_FILE) -> dict:
     """
     import yaml
 
-    from engine.kernels import KERNELS
+    from lmcb.engine.kernels import KERNELS
 
     path = Path(path)
     try:
@@ -223,7 +223,7 @@ def scene_overrides(study: dict, choice_name: str, problem: str, resolution, pro
 
 def _scene_times(study: dict, problem: str) -> dict:
     """t_end and the output cadence (min of dt_snapshot, dt_rates) of the problem's own scene."""
-    from engine.scene import load_yaml
+    from lmcb.engine.scene import load_yaml
 
     scene = load_yaml(scene_path(study, problem).read_text())
     out = scene.get("output") or {}
@@ -257,8 +257,8 @@ def ring_l1(path, r_lo: float = 0.3, r_hi: float = 1.9, n_grid: int = 161) -> di
     """
     import yaml
 
-    from analysis.exact.lbp import surface_density
-    from engine.snapshots import read_snapshot
+    from lmcb.analysis.exact.lbp import surface_density
+    from lmcb.engine.snapshots import read_snapshot
 
     snap = read_snapshot(path)
     scene = yaml.safe_load(snap["config_yaml"])
@@ -280,7 +280,7 @@ def ring_l1(path, r_lo: float = 0.3, r_hi: float = 1.9, n_grid: int = 161) -> di
 
 def problem_errors(problem: str, path, resolution=None) -> dict:
     """The problem's error measures (the study's ``metrics``) of a final snapshot."""
-    from analysis.verification import sedov_shock, sod_errors
+    from lmcb.analysis.verification import sedov_shock, sod_errors
 
     if problem == "sod":
         e = sod_errors(path)
@@ -303,7 +303,7 @@ def problem_errors(problem: str, path, resolution=None) -> dict:
 
 
 def _neighbours(path) -> dict:
-    from engine.snapshots import read_snapshot
+    from lmcb.engine.snapshots import read_snapshot
 
     snap = read_snapshot(path)
     nn = np.asarray(snap["fields"]["NeighbourCount"], dtype=float)
@@ -321,10 +321,10 @@ def run_job(study: dict, choice_name: str, problem: str, resolution, profile: st
     the engine, is a result: its status and message go into the JSON (and the table). A scene
     the engine refuses (a combination it does not allow) is recorded as ``refused``.
     """
-    from engine.provenance import code_version
-    from engine.run import Run
-    from engine.scene import SceneError, load_scene
-    from engine.snapshots import list_snapshots
+    from lmcb.engine.provenance import code_version
+    from lmcb.engine.run import Run
+    from lmcb.engine.scene import SceneError, load_scene
+    from lmcb.engine.snapshots import list_snapshots
 
     out_json = Path(out_json)
     run_dir = out_json.with_suffix("")
@@ -400,9 +400,9 @@ def _bench_simulation(study: dict, choice: Choice, n_side: int):
     eps, so every choice is timed on the same state (equal particles, equal neighbours per
     kernel) at a fixed tiny step; returns ``(simulation, dt)``.
     """
-    from engine.run import particles_from_scene, physics_from_scene
-    from engine.scene import load_scene
-    from engine.simulation import Simulation
+    from lmcb.engine.run import particles_from_scene, physics_from_scene
+    from lmcb.engine.scene import load_scene
+    from lmcb.engine.simulation import Simulation
 
     prob = study["problems"]["sedov"]
     overrides = [(k, v) for k, v in (prob.get("set") or {}).items()]
@@ -434,7 +434,7 @@ def cost_bench(study: dict, profile: str, out_json=None, choices=None) -> dict:
     (steps x N). A choice that fails (a health error) is reported with
     its message and left out of the ratios.
     """
-    from engine.provenance import code_version
+    from lmcb.engine.provenance import code_version
 
     spec = profile_spec(study, profile)["bench"]
     n_side, rounds, steps = int(spec["n_side"]), int(spec["rounds"]), int(spec["steps"])
@@ -486,8 +486,8 @@ def cost_bench(study: dict, profile: str, out_json=None, choices=None) -> dict:
 # --- Table A.1 ----------------------------------------------------------------------------------------
 def table_a1_errors(kernel: str, spacings) -> dict:
     """E(dx/h) of Table A.1 over the kernel's whole support (Werf: 4h), keyed by dx/h."""
-    from analysis.kernel_products import summation_error
-    from engine.kernels import get_kernel
+    from lmcb.analysis.kernel_products import summation_error
+    from lmcb.engine.kernels import get_kernel
 
     window = float(get_kernel(kernel).support)
     return {float(dx): summation_error(kernel, float(dx), window) for dx in spacings}
@@ -532,7 +532,7 @@ def lmcb_case_ids(choice: Choice, gammas) -> list[str]:
 
 
 def _run_summary(run: dict) -> dict:
-    from analysis.db import loop_cost
+    from lmcb.analysis.db import loop_cost
 
     loop, steps = loop_cost(run)
     return {"case_id": run.get("case_id"), "profile": run.get("profile"), "status": run.get("status"),
@@ -547,7 +547,7 @@ def lmcb_runs(db_url: str | None, case_lists: dict, profiles) -> tuple[dict, str
     Returns ``({key: summary or None}, problem)``; ``problem`` says why nothing could be read
     (no database, unreadable) and is None otherwise. Reading never creates a database.
     """
-    from analysis.db import DatabaseError, connect
+    from lmcb.analysis.db import DatabaseError, connect
 
     found = {key: None for key in case_lists}
     try:
@@ -1056,10 +1056,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """``python -m analysis.accuracy_cost {jobs,run,bench,collect} ...`` (= ``lmcb accuracy-cost ...``)."""
+    """``python -m lmcb.analysis.accuracy_cost {jobs,run,bench,collect} ...`` (= ``lmcb accuracy-cost ...``)."""
     import sys
 
-    parser = argparse.ArgumentParser(prog="python -m analysis.accuracy_cost", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m lmcb.analysis.accuracy_cost", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     _add_subcommands(parser.add_subparsers(dest="ac_command", required=True))

@@ -39,7 +39,7 @@ def _werf_min_neighbours() -> float:
     the support S h (S = 4: 33.5). The quick profile's Werf discs have a median of 7 (a spacing
     of ~3.4 h: weights ~1e-5).
     """
-    from engine.kernels import KERNELS
+    from lmcb.engine.kernels import KERNELS
 
     return 4.0 * math.pi / 3.0 * (KERNELS["erf"].support / 2.0) ** 3
 
@@ -141,7 +141,7 @@ class CaseData:
     def integration_note(self) -> str:
         """The cases read whose time integration changed on a resume (record.json's
         ``integration_changes``), and from when: a mixed run is said so beside its verdicts."""
-        from analysis.db import integration_changes
+        from lmcb.analysis.db import integration_changes
 
         notes = [note for case, got in sorted(self._cache.items()) if got is not None
                  for note in integration_changes(case, got[1])]
@@ -153,7 +153,7 @@ class CaseData:
     def cost(self, case) -> tuple[float, int]:
         """(wall seconds per particle-step without the start-up and compilation, particle-steps):
         from the database's row when there is one, else from the record."""
-        from analysis.db import DatabaseError, loop_cost
+        from lmcb.analysis.db import DatabaseError, loop_cost
 
         run = self.get(case)[1]
         if self.db is not None:
@@ -358,7 +358,7 @@ def _c10(data):
     problem = data.problem(cases)
     ratios = {}
     if data.measurable(cases):
-        from analysis.tables import mean_rates
+        from lmcb.analysis.tables import mean_rates
         for a, b in pairs:
             ra, rb = mean_rates(data.dataset(a))["accreted_per_t"], mean_rates(data.dataset(b))["accreted_per_t"]
             ratios[f"{a} / {b}"] = ra / rb if rb else math.inf
@@ -424,7 +424,7 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
     import base64
     import html
 
-    from analysis.tables import write_table
+    from lmcb.analysis.tables import write_table
 
     out_dir = Path(out_dir)
     df = claims_frame(verdicts)

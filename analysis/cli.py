@@ -17,8 +17,8 @@ log = logging.getLogger("lmcb.analysis")
 
 
 def _cmd_reduce(args) -> int:
-    from analysis.reduce import case_axes_coords, reduce_run, write_dataset
-    from engine.grid import Grid, GridError
+    from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
+    from lmcb.engine.grid import Grid, GridError
 
     run_dir = Path(args.run_dir)
     axes = None
@@ -35,7 +35,7 @@ def _cmd_reduce(args) -> int:
 
 
 def _cmd_combine(args) -> int:
-    from analysis.reduce import combine, write_dataset
+    from lmcb.analysis.reduce import combine, write_dataset
 
     ds = combine(args.datasets)
     write_dataset(ds.reset_index("case"), args.out)  # netCDF stores the case axes as plain coordinates
@@ -46,7 +46,7 @@ def _cmd_combine(args) -> int:
 def _cmd_figure(args) -> int:
     import xarray as xr
 
-    from analysis.figures import draw_figure, load_figure_specs
+    from lmcb.analysis.figures import draw_figure, load_figure_specs
 
     specs = load_figure_specs(args.figures)
     datasets = {}
@@ -59,7 +59,7 @@ def _cmd_figure(args) -> int:
 
 
 def _cmd_rates_table(args) -> int:
-    from analysis.tables import write_rates_table
+    from lmcb.analysis.tables import write_rates_table
 
     df = write_rates_table(args.datasets, args.out)
     print(f"{args.out}/rates.csv, rates.md: {len(df)} runs")
@@ -67,8 +67,8 @@ def _cmd_rates_table(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from analysis.compare import resolve_items, write_report
-    from engine.scene import load_yaml
+    from lmcb.analysis.compare import resolve_items, write_report
+    from lmcb.engine.scene import load_yaml
 
     reports = load_yaml(Path(args.reports).read_text()) if Path(args.reports).is_file() else {}
     items = resolve_items(args.items, args.profile, args.results, args.db_url, reports)
@@ -83,8 +83,8 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_claims(args) -> int:
-    from analysis import claims
-    from analysis.db import connect
+    from lmcb.analysis import claims
+    from lmcb.analysis.db import connect
 
     db = connect(args.db_url or f"sqlite:///{args.results}/lmcb.sqlite")
     if args.versus:

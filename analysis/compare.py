@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-from analysis.tables import mean_rates  # noqa: E402
+from lmcb.analysis.tables import mean_rates  # noqa: E402
 
 # metric: (relative tolerance, reason). The run-to-run differences the study cares about.
 TOLERANCES = {
@@ -71,7 +71,7 @@ def _open_db(db_url):
     if not db_url:
         return None
     try:
-        from analysis.db import connect
+        from lmcb.analysis.db import connect
     except ImportError:
         return None
     try:
@@ -167,7 +167,7 @@ def _final(item: Item, name: str):
 
 
 def summary_table(items) -> pd.DataFrame:
-    from analysis.db import loop_cost
+    from lmcb.analysis.db import loop_cost
 
     rows = []
     for it in items:

@@ -68,7 +68,7 @@ def _command(handler, create: bool):
     """Wrap a handler: open the database, run it, turn database errors into a message and status 2."""
 
     def run(args) -> int:
-        from analysis.db import DatabaseError, connect
+        from lmcb.analysis.db import DatabaseError, connect
 
         try:
             with connect(args.url, create=create) as db:

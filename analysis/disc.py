@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.binary import Binary
-from engine.physics.external import roche_potential_array
+from lmcb.engine.binary import Binary
+from lmcb.engine.physics.external import roche_potential_array
 
 
 def disc_mask(pos: np.ndarray, binary: Binary) -> np.ndarray:

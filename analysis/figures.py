@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
-from engine.yamlio import load_yaml  # noqa: E402
+from lmcb.engine.yamlio import load_yaml  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 FIGURES_FILE = REPO / "experiments" / "figures.yaml"

@@ -7,7 +7,7 @@
   in 3D (Fig. A.41, which also shows the profiles multiplied by 4 pi r^2 h^-2).
 * :func:`write_table_a1` and :func:`write_kernel_figures` write the products atomically.
 
-All kernels come from the engine registry (:mod:`engine.kernels`), so the products show
+All kernels come from the engine registry (:mod:`lmcb.engine.kernels`), so the products show
 the kernels the engine integrates with, not a re-implementation. Throughout h = 1, so r = q
 and every tabulated quantity is in units of the matching power of h (stored as units "1").
 
@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from engine.kernels import get_kernel
+from lmcb.engine.kernels import get_kernel
 
 #: Grid spacings dx/h of the rows of Table A.1 (0.0333... is printed as 0.0\bar{3}).
 TABLE_A1_SPACINGS = (0.5, 0.2, 0.1, 0.05, 1.0 / 30.0, 0.025, 0.01)
@@ -248,7 +248,7 @@ def table_a1_notes(df: pd.DataFrame) -> list[str]:
         f"printed 4.744e-3 (four-term series: {_erfc_asymptotic(2.0, 4):.4e}). As dx -> 0 the "
         "Werf 2h column tends to erfc(2) - dx W(2) + (2/3) dx^2 W(2) (end points at full weight).",
         "(d) Setup: h = 1, x_j = j dx for j = -J..J with J = round(window/dx), end points "
-        "included, two-sided sum of the engine's normalised 1D kernels (engine.kernels), "
+        "included, two-sided sum of the engine's normalised 1D kernels (lmcb.engine.kernels), "
         "accumulated in float64 with math.fsum.",
     ]
 
@@ -373,7 +373,7 @@ def kernel_profiles(dim: int, q=None) -> xr.Dataset:
             "kernel": ("kernel", labels, {"long_name": "kernel label of the paper"}),
             "q": ("q", q, {"long_name": "q = r/h", "units": "1"}),
             "registry_name": ("kernel", [k.name for k in kernels],
-                              {"long_name": "engine.kernels registry name"}),
+                              {"long_name": "lmcb.engine.kernels registry name"}),
             "equation": ("kernel", [k.equation for k in kernels],
                          {"long_name": "paper equation"}),
         },
@@ -383,7 +383,7 @@ def kernel_profiles(dim: int, q=None) -> xr.Dataset:
             "dimension": dim,
             "h": 1.0,
             "Conventions": "CF-1.8",
-            "source": "analysis.kernel_products.kernel_profiles (engine.kernels registry)",
+            "source": "lmcb.analysis.kernel_products.kernel_profiles (lmcb.engine.kernels registry)",
         },
     )
     if dim == 3:

@@ -17,7 +17,7 @@ import datetime
 import json
 from pathlib import Path
 
-from engine.atomic import write_text_atomic
+from lmcb.engine.atomic import write_text_atomic
 
 BEGIN = "<!-- generated: claims begin -->"
 END = "<!-- generated: claims end -->"
@@ -56,7 +56,7 @@ def _versions(profile_dir: Path) -> str:
     """The code versions of a profile's runs (record.json), with how many cases ran at each, and
     every case whose time integration changed on a resume (``integration_changes``), and when, and
     every case whose legs (``legs``) ran at more than one code version."""
-    from analysis.db import integration_changes  # here: sqlalchemy is slow to import for every `lmcb` command
+    from lmcb.analysis.db import integration_changes  # here: sqlalchemy is slow to import for every `lmcb` command
 
     counts = collections.Counter()
     changed = []

@@ -1,11 +1,11 @@
 """Reduce one run's snapshots to its profile dataset (SPEC §8), and combine datasets across cases.
 
-``reduce_run(run_dir)`` reads every *finished* snapshot of a run (``engine.snapshots`` writes
+``reduce_run(run_dir)`` reads every *finished* snapshot of a run (``lmcb.engine.snapshots`` writes
 them atomically; a file that does not open as a complete snapshot — a job killed while copying,
 a truncated disk — is skipped with a warning and listed in the ``skipped_snapshots``
 attribute, never used) and returns an ``xarray.Dataset`` with
 
-- ``time``: disc diagnostics per snapshot (SPEC §8 [decision] definitions, ``analysis.disc``):
+- ``time``: disc diagnostics per snapshot (SPEC §8 [decision] definitions, ``lmcb.analysis.disc``):
   ``n_total``, ``disc_n``, ``disc_mass``, ``disc_radius`` (95th percentile of r_xy),
   ``disc_thickness`` (90th percentile of |z|/r_xy), ``torus_peak`` (r_xy of the maximum of the
   binned mean density), ``kepler_deviation`` (median |v/v_K − 1| for r_xy < 0.15),
@@ -33,9 +33,9 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from analysis.disc import disc_mask
-from engine.binary import Binary
-from engine.snapshots import SnapshotError, list_snapshots, read_snapshot
+from lmcb.analysis.disc import disc_mask
+from lmcb.engine.binary import Binary
+from lmcb.engine.snapshots import SnapshotError, list_snapshots, read_snapshot
 
 log = logging.getLogger("lmcb.reduce")
 
@@ -271,7 +271,7 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
                     skipped_snapshots=",".join(skipped), wall_s=float(record["wall_s"]),
                     particle_steps=int(record["particle_steps"]), steps=int(record["steps"]),
                     Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
-                    source="analysis.reduce from the run's snapshots, rates.csv and record.json")
+                    source="lmcb.analysis.reduce from the run's snapshots, rates.csv and record.json")
     if axes is not None:
         ds = ds.assign_coords({k: v for k, v in axes.items()})
     return ds
@@ -287,7 +287,7 @@ def write_dataset(ds: xr.Dataset, path) -> None:
 
 
 def case_axes_coords(axes) -> dict:
-    """Scalar coordinates of a case (``engine.grid.CaseAxes``) for its dataset."""
+    """Scalar coordinates of a case (``lmcb.engine.grid.CaseAxes``) for its dataset."""
     return {"kernel": axes.kernel, "adaptive": axes.adaptive, "dissipation": axes.dissipation,
             "refine": int(axes.refine), "xsph": int(axes.xsph), "gamma": float(axes.gamma),
             "viscosity": axes.m_viscosity, "case_id": axes.case_id}

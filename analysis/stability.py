@@ -28,8 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.yamlio import load_yaml
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.engine.yamlio import load_yaml
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 SUITE = Path(__file__).resolve().parents[1] / "experiments" / "stability.yaml"
 CASE_KEYS = {"what", "base", "scene", "set", "energy_bound", "check", "long", "expect_error"}
@@ -53,7 +53,7 @@ class HardCase:
 
     def scene(self, root: Path) -> dict:
         """The resolved scene (validated like any scene file)."""
-        from engine import scene as scene_mod  # the engine (numba) only where a scene is resolved
+        from lmcb.engine import scene as scene_mod  # the engine (numba) only where a scene is resolved
 
         if self.base is not None:
             path = root / self.base
@@ -131,7 +131,7 @@ def collision_compresses(scene: dict, record: dict, out: Path) -> tuple[bool, st
     lengths of spread front and for the plateau constant h cannot resolve at gamma = 1.01 (peak
     rho 26 against 165 at Mach 30). Measured: heat / exact 1.02-1.07.
     """
-    from analysis.exact import riemann
+    from lmcb.analysis.exact import riemann
 
     snap = _snapshots(out)[-1]
     f = snap["fields"]
@@ -157,7 +157,7 @@ def collision_compresses(scene: dict, record: dict, out: Path) -> tuple[bool, st
 
 def sedov_contrast(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
     """The deposit's eps is >= 1e6 x the ambient one, and the shock radius is within 12 % of R(t)."""
-    from analysis.verification import sedov_shock
+    from lmcb.analysis.verification import sedov_shock
 
     paths = list_snapshots(out)
     eint0 = read_snapshot(paths[0])["fields"]["InternalEnergy"]
@@ -173,7 +173,7 @@ def sedov_contrast(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
 def sod_matches_riemann(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
     """L1(rho) on |x| < 0.5 against the exact solution below 0.04 (2x the 0.019 measured at 400 per length;
     the ordinary Sod tube gives 0.006 there: the stronger shock is smeared over more of the window)."""
-    from analysis.verification import sod_errors
+    from lmcb.analysis.verification import sod_errors
 
     err = sod_errors(list_snapshots(out)[-1])
     ok = err["L1_rho"] < 0.04 and err["min_eint"] > 0.0
@@ -214,7 +214,7 @@ def both_shells_crossed(scene: dict, record: dict, out: Path) -> tuple[bool, str
 
 def ballistic(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
     """x(t) = x0 + v0 t, v constant, rho constant (summation: its self term m W(0)); to round-off."""
-    from engine.kernels import KERNELS
+    from lmcb.engine.kernels import KERNELS
 
     snaps = _snapshots(out)
     first, last = snaps[0]["fields"], snaps[-1]["fields"]
@@ -313,7 +313,7 @@ def _row(case: HardCase, record: dict, health: dict) -> dict:
 
 def run_case(case: HardCase, out: Path, root: Path | None = None) -> dict:
     """Run one hard case into ``out`` (fresh) and judge it."""
-    from engine.run import Run
+    from lmcb.engine.run import Run
 
     root = root or SUITE.parents[1]
     scene = case.scene(root)
@@ -325,7 +325,7 @@ def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
     """stability.csv (every column) and stability.md (the health columns), each written atomically."""
     import pandas as pd  # here: every `lmcb` command builds this module's parser, few need pandas
 
-    from engine.atomic import write_text_atomic
+    from lmcb.engine.atomic import write_text_atomic
 
     df = pd.DataFrame(rows)
     note = ("One row per hard case of experiments/stability.yaml (docs/stability.md). *stable*: the run "

@@ -2,8 +2,8 @@
 
 ``run_verification(out)`` runs the verification scenes (Sod at three resolutions for
 gamma = 1.4 and 5/3, Sedov-Taylor in 3D), compares them with the exact solutions of
-``analysis.exact`` and writes figures and a summary table (Table A.1 and Figs. A.40/A.41
-come from ``analysis.kernel_products``).
+``lmcb.analysis.exact`` and writes figures and a summary table (Table A.1 and Figs. A.40/A.41
+come from ``lmcb.analysis.kernel_products``).
 
 Measures
 --------
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.exact import riemann, sedov
-from engine.run import run_scene
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.exact import riemann, sedov
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 log = logging.getLogger("lmcb.verify")
 SCENES = Path(__file__).resolve().parent.parent / "experiments" / "scenes"

@@ -2,7 +2,7 @@
 
 Runs one grid case with the global step (as the engine does now) and, every ``--every`` steps,
 takes each particle's own limit dt_i = min(Courant, force, orbital) — the quantities the global
-step is the minimum of (``engine.integrate.timestep_limits``, ``engine.physics.external``). In a
+step is the minimum of (``lmcb.engine.integrate.timestep_limits``, ``lmcb.engine.physics.external``). In a
 power-of-two hierarchy (Gadget, Phantom: bin k holds dt_min 2^k <= dt_i) a particle is evaluated
 once per 2^k substeps, so the force work of one largest step relative to the global step is
 
@@ -19,20 +19,18 @@ only lower it. Also reported: the share of particles each limit binds, and the b
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def per_particle_limits(sim) -> tuple[np.ndarray, np.ndarray]:
     """(dt_i, index of the binding limit: 0 Courant, 1 force, 2 orbital) of the live particles."""
-    from engine.integrate import timestep_limits
-    from engine.physics.external import orbital_timestep
+    from lmcb.engine.integrate import timestep_limits
+    from lmcb.engine.physics.external import orbital_timestep
 
     p, ph = sim.p, sim.physics
     n = p.n
@@ -64,11 +62,11 @@ def main(argv=None) -> int:
     ap.add_argument("--every", type=int, default=500)
     args = ap.parse_args(argv)
 
-    from engine import scene as scene_mod
-    from engine.domain import Accounting
-    from engine.grid import Grid
-    from engine.run import Run, effects_from_scene, particles_from_scene, physics_from_scene
-    from engine.simulation import Simulation
+    from lmcb.engine import scene as scene_mod
+    from lmcb.engine.domain import Accounting
+    from lmcb.engine.grid import Grid
+    from lmcb.engine.run import Run, effects_from_scene, particles_from_scene, physics_from_scene
+    from lmcb.engine.simulation import Simulation
 
     grid = Grid.load(ROOT / "experiments" / "grid.yaml")
     scene = scene_mod.validate(scene_mod.load_yaml(grid.scene_yaml(args.case, args.profile)))

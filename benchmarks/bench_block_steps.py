@@ -5,7 +5,7 @@ with the global step and once per ``--configs`` entry ``L:s`` (``time.block_leve
 and force factors scaled by s; L = 0 is the global step). Reported per run: the loop's wall time
 and particle-steps (evaluations: the work measure that machine noise does not touch), the energy
 budget error of record.json, and the disc at t_end (particles, radius, angular thickness, median
-neighbours: analysis.reduce.disc_diagnostics), with ratios to the first configuration. Runs are
+neighbours: lmcb.analysis.reduce.disc_diagnostics), with ratios to the first configuration. Runs are
 sequential, so wall-time ratios carry the machine's noise; particle-step ratios do not.
 
     python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid] [--profile quick]
@@ -27,13 +27,11 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def _continue_from(run_dir, scene, span, out):
@@ -44,7 +42,7 @@ def _continue_from(run_dir, scene, span, out):
     import h5py
     import numpy as np
 
-    from engine import scene as scene_mod
+    from lmcb.engine import scene as scene_mod
 
     out.mkdir(parents=True)
     shutil.copy(Path(run_dir) / "checkpoint.h5", out / "checkpoint.h5")
@@ -59,11 +57,11 @@ def _continue_from(run_dir, scene, span, out):
 
 
 def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None):
-    from analysis.reduce import binary_of_config, disc_diagnostics
-    from engine import scene as scene_mod
-    from engine.grid import Grid
-    from engine.run import Run
-    from engine.snapshots import list_snapshots, read_snapshot
+    from lmcb.analysis.reduce import binary_of_config, disc_diagnostics
+    from lmcb.engine import scene as scene_mod
+    from lmcb.engine.grid import Grid
+    from lmcb.engine.run import Run
+    from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
     if run_dir is not None:
         scene = scene_mod.load_yaml((Path(run_dir) / "scene.yaml").read_text())

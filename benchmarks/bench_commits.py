@@ -31,15 +31,9 @@ def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> d
     import hashlib
     import time
 
-    sys.path.insert(0, str(root))
     import numpy as np
 
-    import engine
-    from engine import scene as scene_mod
-    from engine.grid import Grid
-    from engine.run import Run
-    from engine.snapshots import list_snapshots, read_snapshot
-
+    engine, scene_mod, Grid, Run, list_snapshots, read_snapshot = _import_engine(root)
     if Path(engine.__file__).resolve().parent.parent != root.resolve():
         raise SystemExit(f"imported {engine.__file__}, not the engine of {root}")
     scene = scene_mod.load_yaml(Grid.load(root / "experiments" / "grid.yaml").scene_yaml(case, profile))
@@ -59,6 +53,33 @@ def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> d
         digest.update(np.ascontiguousarray(fields[name]).tobytes())
     return {"status": record["status"], "wall_s": wall, "cpu_s": cpu, "steps": record["steps"],
             "particle_steps": record["particle_steps"], "digest": digest.hexdigest()}
+
+
+def _import_engine(root: Path):
+    """The engine of the checkout ``root``, imported in this process (no install needed): the one
+    package ``lmcb`` (folders mapped as pyproject.toml maps them), or a revision from before it,
+    whose top-level packages were ``engine`` and ``analysis``."""
+    import importlib
+    import importlib.util
+
+    if (root / "lmcb" / "__init__.py").is_file():
+        folders = {"lmcb": root / "lmcb", "lmcb.engine": root / "engine", "lmcb.analysis": root / "analysis"}
+
+        class CheckoutFinder:  # ahead of any installed lmcb (this venv's editable one included)
+            @staticmethod
+            def find_spec(name, path=None, target=None):
+                if name not in folders:
+                    return None
+                return importlib.util.spec_from_file_location(
+                    name, folders[name] / "__init__.py", submodule_search_locations=[str(folders[name])])
+
+        sys.meta_path.insert(0, CheckoutFinder)
+        names = ("lmcb.engine", "lmcb.engine.scene", "lmcb.engine.grid", "lmcb.engine.run", "lmcb.engine.snapshots")
+    else:
+        sys.path.insert(0, str(root))
+        names = ("engine", "engine.scene", "engine.grid", "engine.run", "engine.snapshots")
+    engine, scene_mod, grid, run, snapshots = (importlib.import_module(n) for n in names)
+    return engine, scene_mod, grid.Grid, run.Run, snapshots.list_snapshots, snapshots.read_snapshot
 
 
 def run_in(root: Path, cache: Path, args) -> dict:

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 VARIANTS = {
     "minimal (all off)": dict(dissipation="none", curl=False),
@@ -35,9 +34,9 @@ VARIANTS = {
 
 
 def _simulation(n, options):
-    from engine.particles import Particles
-    from engine.scheme import Physics
-    from engine.simulation import Simulation
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.scheme import Physics
+    from lmcb.engine.simulation import Simulation
 
     rng = np.random.default_rng(1)
     pos = rng.random((n, 3))

@@ -8,7 +8,7 @@ than ``--block`` seconds (small N), they are repeated from a copy of the round's
 and the median is taken, so that the small-N timings are not a few milliseconds long. Three runs
 per N, bit-identical to each other and advanced in interleaved rounds (round-robin over N and
 run, so the machine's noise hits all alike): the default skin with the partial refresh of the
-neighbour list (``engine.neighbours.PARTIAL_REFRESH``), the default skin rebuilt whenever the
+neighbour list (``lmcb.engine.neighbours.PARTIAL_REFRESH``), the default skin rebuilt whenever the
 fastest particle has used it (the list before the partial refresh), and skin 0 (a fresh search
 at every step). Reported: particle-steps/s (the mean over a round's steps, the median over
 rounds), steps per full rebuild, stale rows refreshed per step, the ratios, and the time of the
@@ -46,7 +46,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 #: The runs per N: (label, skin is the default, partial refresh).
@@ -57,9 +56,9 @@ def vortex_simulation(n, skin, mach=0.1):
     """A cubic lattice of round(n^(1/3))^3 particles in the periodic unit box (h = 1.2 dx, cubic
     kernel, AV, eps = 1) with the Taylor-Green velocity v = A (sin x cos y cos z, -cos x sin y cos z, 0)
     (2 pi x etc.), A = ``mach`` c_s."""
-    from engine.particles import Particles
-    from engine.scheme import Physics
-    from engine.simulation import Simulation
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.scheme import Physics
+    from lmcb.engine.simulation import Simulation
 
     side = max(2, int(round(n ** (1 / 3))))
     g = (np.arange(side) + 0.5) / side
@@ -80,8 +79,8 @@ def vortex_simulation(n, skin, mach=0.1):
 def relaxed_field_simulations(n, skins, warmup, field="random", mach=0.1):
     """One run per skin of ``field``, all continuing bit-identically from one state after ``warmup`` steps."""
     from bench_skin import relaxed_simulations
-    from engine.particles import Particles
-    from engine.simulation import Simulation
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.simulation import Simulation
 
     if field == "random":
         return relaxed_simulations(n, skins, warmup)
@@ -120,7 +119,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import numba
 
-    from engine.neighbours import DEFAULT_SKIN
+    from lmcb.engine.neighbours import DEFAULT_SKIN
 
     if args.threads:
         numba.set_num_threads(args.threads)

@@ -8,14 +8,14 @@ steps (the Courant step of the state, as a run takes them):
    the same state (after ``--warmup`` steps: the random start relaxes first), advanced in
    interleaved rounds (round-robin; the machine's noise hits all
    alike) so that every one sees the same flow. The runs are bit-identical whatever the skin
-   (engine.neighbours), so the columns compare exactly the same work. Reported: particle-steps/s
+   (lmcb.engine.neighbours), so the columns compare exactly the same work. Reported: particle-steps/s
    (mean over a round's steps, median over rounds), relative to skin 0, evaluations per search;
 2. the parts, at the default skin, timed on one state (medians of ``--repeats``): a search at
    the support alone (B0) and with the skin (Bs), the filter that makes the exact list from the
    candidates (F), and the density + force loops over the exact list and over the candidates.
    The last is what a list without the filter would cost at best (masking non-neighbours in
    every pair loop can only add to it); Bs / (B0 - F) is the life (evaluations) below which a
-   skin list costs more than a fresh exact search, ``engine.neighbours.MIN_LIFETIME``.
+   skin list costs more than a fresh exact search, ``lmcb.engine.neighbours.MIN_LIFETIME``.
 
     python benchmarks/bench_skin.py [--n 100000] [--rounds 5] [--steps 6] [--warmup 40] [--threads 2]
 """
@@ -30,16 +30,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 SKINS = (0.0, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0)
 
 
 def bench_simulation(n, skin, seed=1, speed=0.1):
     """bench_step.py's scene: h = 1.2 N^(-1/3) (57.9 neighbours), eps = 1, velocities speed (U - 1/2)."""
-    from engine.particles import Particles
-    from engine.scheme import Physics
-    from engine.simulation import Simulation
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.scheme import Physics
+    from lmcb.engine.simulation import Simulation
 
     rng = np.random.default_rng(seed)
     pos = rng.random((n, 3))
@@ -58,8 +57,8 @@ def relaxed_simulations(n, skins, warmup):
     the gas and the displacements per step double, then decay (measured, N = 2e4); a run's
     steady stepping starts after that. The first run is stepped, the others copy its state.
     """
-    from engine.particles import Particles
-    from engine.simulation import Simulation
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.simulation import Simulation
 
     base = bench_simulation(n, skins[0])
     for _ in range(warmup):
@@ -94,7 +93,7 @@ def _median_time(fn, repeats):
 
 def parts(sim, skin, repeats):
     """Times of a search at the support (B0) and with the skin (Bs), the filter, and the pair loops."""
-    from engine import neighbours as nb
+    from lmcb.engine import neighbours as nb
 
     p, sc = sim.p, sim.scheme
     n, support = p.n, sc.neighbours.support
@@ -141,7 +140,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import numba
 
-    from engine.neighbours import DEFAULT_SKIN
+    from lmcb.engine.neighbours import DEFAULT_SKIN
 
     if args.threads:
         numba.set_num_threads(args.threads)

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 
 
 def ring(n, seed=1):
@@ -49,7 +48,7 @@ def snapshot(path):
 
 def build_times(pos, h, repeats):
     """Best build time (s) with the sparse grid and with the dense fallback, and whether the lists agree."""
-    import engine.neighbours as nb
+    import lmcb.engine.neighbours as nb
 
     n = pos.shape[0]
     lists, best = {}, {}

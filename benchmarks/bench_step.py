@@ -8,7 +8,7 @@ measured side by side mean anything), in interleaved rounds (C, numba, engine, C
 - the engine: cubic kernel, constant h, Monaghan AV, periodic unit box, N random particles
   with h = 1.2 N^(-1/3) (about 57.9 neighbours, as the references), stepped as a run steps it:
   leapfrog steps of the Courant length, the neighbour list kept across steps (Verlet skin,
-  ``engine.neighbours``), timed after ``--warmup`` steps (random positions relax violently
+  ``lmcb.engine.neighbours``), timed after ``--warmup`` steps (random positions relax violently
   first; the displacements per step double and decay within ~40 steps). The same engine with skin 0 (a fresh search every step) runs in the
   same process, interleaved step block by step block, so the gain from reuse is a ratio
   measured side by side; both runs are bit-identical, so they do the same work,
@@ -109,7 +109,7 @@ def _engine_worker(n: int, threads: int, warmup: int) -> None:
     numba.set_num_threads(threads)
     from bench_skin import relaxed_simulations
 
-    from engine.neighbours import DEFAULT_SKIN
+    from lmcb.engine.neighbours import DEFAULT_SKIN
 
     relaxed = relaxed_simulations(n, (DEFAULT_SKIN, 0.0), warmup)
     sims = {ENGINE: relaxed[DEFAULT_SKIN], ENGINE_SKIN0: relaxed[0.0]}
@@ -207,8 +207,7 @@ def main(argv=None) -> int:
 
 
 def _skin():
-    sys.path.insert(0, str(ROOT))
-    from engine.neighbours import DEFAULT_SKIN
+    from lmcb.engine.neighbours import DEFAULT_SKIN
 
     return f"{DEFAULT_SKIN:g}"
 

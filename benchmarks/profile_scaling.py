@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
 PARTS = ("sort", "reuse", "rebuild", "filter", "density", "forces", "integrate", "dt", "health")
@@ -37,10 +36,10 @@ def instrument():
     The wrappers add into ``TIMING["acc"]`` when it is set; deep copies of a simulation are
     timed alike (the wrappers are on the classes, not on the objects).
     """
-    import engine.simulation as simmod
-    from engine.neighbours import NeighbourList
-    from engine.scheme import Scheme
-    from engine.simulation import Simulation
+    import lmcb.engine.simulation as simmod
+    from lmcb.engine.neighbours import NeighbourList
+    from lmcb.engine.scheme import Scheme
+    from lmcb.engine.simulation import Simulation
 
     if getattr(NeighbourList, "_timed", False):
         return
@@ -68,7 +67,7 @@ def instrument():
 
 def _load_filter(sim):
     """Load the filter from numba's cache (a run whose relaxation never kept a skin list has not called it)."""
-    from engine.neighbours import filter_neighbours
+    from lmcb.engine.neighbours import filter_neighbours
 
     nl = sim.scheme.neighbours
     cand = np.zeros((2, 2), dtype=np.int32)
@@ -97,7 +96,7 @@ def main(argv=None) -> int:
     import numba
 
     from bench_scaling import relaxed_field_simulations
-    from engine.neighbours import DEFAULT_SKIN
+    from lmcb.engine.neighbours import DEFAULT_SKIN
 
     skin = DEFAULT_SKIN if args.skin is None else args.skin
     rows = []

@@ -19,9 +19,9 @@ import numpy as np
 import yaml
 from scipy.integrate import quad
 
-from analysis.exact.lbp import surface_density
-from engine.run import run_scene
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.exact.lbp import surface_density
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 SCENE = pathlib.Path(__file__).resolve().parents[1] / "experiments" / "scenes" / "ring.yaml"
 EDGES = np.linspace(0.3, 1.9, 41)

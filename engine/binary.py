@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from engine.physics.external import roche_potential
+from lmcb.engine.physics.external import roche_potential
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ when an output or the injection cadence comes first), cut into 2^30 ticks (``TIC
 particle of level k steps 2^k ticks, the largest its own limits allow (Courant, force, orbital:
 those of the global step, ``Simulation.particle_dt``), so it can shorten its step at any time
 down to the tick while others keep theirs. Its step is the global
-scheme's kick-drift-kick (``engine.integrate``) with its own dt (Price et al. 2018, §2.3.2):
+scheme's kick-drift-kick (``lmcb.engine.integrate``) with its own dt (Price et al. 2018, §2.3.2):
 the first half kick when its step starts, a drift of every particle at every tick that
 something happens, the prediction v* = v^1/2 + (t - t_mid) a for everyone, an evaluation of the
 particles whose steps end, and their closing half kick. At the cycle's end every step ends
@@ -38,9 +38,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.health import HealthError
-from engine.integrate import kick_row, rotating_kick_row
-from engine.jitopts import PRANGE
+from lmcb.engine.health import HealthError
+from lmcb.engine.integrate import kick_row, rotating_kick_row
+from lmcb.engine.jitopts import PRANGE
 
 #: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
 #: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
@@ -137,7 +137,7 @@ def half_kick(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv
 
 @njit(cache=True, **PRANGE)
 def half_kick_rotating(idx, tick_start, tick_end, delta, vel, acc, eint, deint, rho, divv, continuity, omega):
-    """The closing half kick with the implicit Coriolis term (``engine.integrate.final_kick_rotating``)."""
+    """The closing half kick with the implicit Coriolis term (``lmcb.engine.integrate.final_kick_rotating``)."""
     for a in prange(idx.shape[0]):
         i = idx[a]
         dt = (tick_end[i] - tick_start[i]) * delta
@@ -264,7 +264,7 @@ class BlockCycle:
 
     def _remove_crossed(self, sim, act):
         """The domain boundary's removal of the particles whose step ends at this tick
-        (``remove_rows`` of the effects that have one: ``engine.domain.ShellBoundary``); returns
+        (``remove_rows`` of the effects that have one: ``lmcb.engine.domain.ShellBoundary``); returns
         the active rows left, renumbered. Between synchronisations only those particles have a
         whole state to book; without this, one falling through R_in early in a cycle plunges on
         towards the star until the cycle's end, on ever shorter steps."""

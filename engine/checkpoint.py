@@ -10,7 +10,7 @@ its predecessor. Restoring every array exactly makes a resumed run bit-identical
 uninterrupted one (``tests/test_restart.py``).
 
 A checkpoint resumes only the scene it was written by, unless the caller's ``accepts`` admits
-the difference (``engine.scene.resumable_changes``: a change of the time integration). The
+the difference (``lmcb.engine.scene.resumable_changes``: a change of the time integration). The
 block-step fields (``PER_CYCLE``) are set afresh at every cycle's start, and a checkpoint is
 always written between cycles: a checkpoint of the global step resumes with block steps.
 """

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from engine.physics.external import roche_potential
+from lmcb.engine.physics.external import roche_potential
 
 
 @njit(cache=True, inline="always")
@@ -124,7 +124,7 @@ class ShellBoundary:
     ----------
     r_in, r_out : float
         Inner (accretion) and outer (outflow) radii about the primary.
-    binary : engine.binary.Binary
+    binary : lmcb.engine.binary.Binary
         For the secondary's position and the Roche potential of removed particles.
     accounting : Accounting
     """

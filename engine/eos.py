@@ -3,7 +3,7 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PRANGE
+from lmcb.engine.jitopts import PRANGE
 
 
 @njit(cache=True, **PRANGE)

@@ -2,7 +2,7 @@
 
     lmcb export SNAPSHOT --format phantom --out PATH
 
-:func:`export_phantom` converts one snapshot (``engine.snapshots``, SPEC §10) into Phantom's
+:func:`export_phantom` converts one snapshot (``lmcb.engine.snapshots``, SPEC §10) into Phantom's
 native binary dump, written by sarracen's ``write_phantom``, so that splash and sarracen open
 it.  The dump is double precision (default real = real*8, default int = int*4): positions,
 velocities, h, u and rho are the snapshot's float64 values unchanged (h scaled when the
@@ -63,11 +63,11 @@ from typing import Any
 import h5py
 import numpy as np
 
-from engine.snapshots import read_snapshot
+from lmcb.engine.snapshots import read_snapshot
 
 __all__ = ["ExportError", "add_parser", "export_phantom", "phantom_frame", "yt_load_kwargs"]
 
-EXIT_CONFIG = 2  # as engine.cli: refused before anything was written
+EXIT_CONFIG = 2  # as lmcb.cli: refused before anything was written
 
 # Phantom's header and array tags are 16-character records.
 _TAG_LEN = 16
@@ -78,14 +78,14 @@ class ExportError(ValueError):
 
 
 def _scene(config_yaml: str) -> dict:
-    from engine.scene import load_yaml
+    from lmcb.engine.scene import load_yaml
 
     scene = load_yaml(config_yaml) if config_yaml.strip() else {}
     return scene if isinstance(scene, dict) else {}
 
 
 def _kernel_support(scene: dict) -> tuple[str, float]:
-    from engine.kernels import KERNELS
+    from lmcb.engine.kernels import KERNELS
 
     name = (scene.get("physics") or {}).get("kernel", "cubic")  # the schema's default
     if name not in KERNELS:
@@ -94,7 +94,7 @@ def _kernel_support(scene: dict) -> tuple[str, float]:
 
 
 def _gamma(scene: dict) -> float:
-    from engine.scene import SCHEMA
+    from lmcb.engine.scene import SCHEMA
 
     gamma = (scene.get("physics") or {}).get("gamma")
     if gamma is None:
@@ -121,7 +121,7 @@ def phantom_frame(snapshot_path: str | os.PathLike):
     Parameters
     ----------
     snapshot_path : path-like
-        A snapshot written by :func:`engine.snapshots.write_snapshot`.
+        A snapshot written by :func:`lmcb.engine.snapshots.write_snapshot`.
 
     Returns
     -------
@@ -130,7 +130,7 @@ def phantom_frame(snapshot_path: str | os.PathLike):
 
     Raises
     ------
-    FileNotFoundError, engine.snapshots.SnapshotError
+    FileNotFoundError, lmcb.engine.snapshots.SnapshotError
         The snapshot is missing or unreadable.
     ExportError
         No particles, non-finite values, or a scene the export cannot interpret.
@@ -235,7 +235,7 @@ def export_phantom(snapshot_path: str | os.PathLike, out_path: str | os.PathLike
 
     Raises
     ------
-    FileNotFoundError, engine.snapshots.SnapshotError, ExportError
+    FileNotFoundError, lmcb.engine.snapshots.SnapshotError, ExportError
         See :func:`phantom_frame`.
     ImportError
         sarracen (or scikit-learn, which it imports) is not installed.
@@ -313,7 +313,7 @@ FORMATS = ("phantom",)
 def _cmd_export(args) -> int:
     import sys
 
-    from engine.snapshots import SnapshotError
+    from lmcb.engine.snapshots import SnapshotError
 
     try:
         out = export_phantom(args.snapshot, args.out)

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import jsonschema
 
-from engine import scene as scene_mod
-from engine.cases import case_id as case_id_of_scene
+from lmcb.engine import scene as scene_mod
+from lmcb.engine.cases import case_id as case_id_of_scene
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_GRID = REPO / "experiments" / "grid.yaml"

@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from engine.physics.external import roche_acceleration, roche_potential
+from lmcb.engine.physics.external import roche_acceleration, roche_potential
 
 
 def native_sites(apex_x: float, delta: float, opening: float, height: float, dim: int) -> np.ndarray:
@@ -96,7 +96,7 @@ class L1Injector:
 
     Parameters
     ----------
-    binary : engine.binary.Binary
+    binary : lmcb.engine.binary.Binary
     delta : float
         Site spacing and creation radius.
     v_inj, rho_inj, eint_inj, h : float
@@ -104,7 +104,7 @@ class L1Injector:
     opening, height : float
         Full opening angle (rad) and height of the cone.
     dim : int
-    accounting : engine.domain.Accounting
+    accounting : lmcb.engine.domain.Accounting
     """
 
     def __init__(self, binary, delta, v_inj, rho_inj, eint_inj, h, opening, height, dim, accounting):

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PRANGE
+from lmcb.engine.jitopts import PRANGE
 
 
 @njit(cache=True, **PRANGE)
@@ -72,7 +72,7 @@ def final_kick_rotating(vel, acc, eint, deint, rho, divv, n, dt, continuity, ome
     """Second kick in a frame rotating at Omega about z, the Coriolis term implicit.
 
     Solves v^1 = v^1/2 + dt/2 (a^1 - 2 Omega x v^1) exactly for v^1. With the explicit
-    Coriolis term of the first kick (``engine.physics.external.add_coriolis`` before
+    Coriolis term of the first kick (``lmcb.engine.physics.external.add_coriolis`` before
     ``kick_drift_predict``) this is the trapezoidal rule for the rotation, a Cayley
     transform that preserves |v| exactly: the Coriolis force does no work and the step
     stays time-reversible, so the Jacobi constant does not drift (tests/test_binary.py).

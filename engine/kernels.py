@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from engine.jitopts import FASTMATH
+from lmcb.engine.jitopts import FASTMATH
 
 DIMENSIONS = (1, 2, 3)
 #: Surface of the unit sphere in d dimensions (two points in 1D).

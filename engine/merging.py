@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from engine.domain import _compact_1, _compact_3
+from lmcb.engine.domain import _compact_1, _compact_3
 
 
 @njit(cache=True)

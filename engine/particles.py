@@ -2,14 +2,14 @@
 
 All arrays have the same leading capacity; the first ``n`` rows are live. Vectors are
 stored N x 3 whatever the scene's dimension (unused components stay zero), so one compiled
-loop serves 1D, 2D and 3D. Values are dimensionless (``engine.units``).
+loop serves 1D, 2D and 3D. Values are dimensionless (``lmcb.engine.units``).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PRANGE
+from lmcb.engine.jitopts import PRANGE
 
 #: name -> (dtype, components, meaning [units]); every per-particle array the engine keeps.
 FIELDS = {

@@ -16,7 +16,7 @@ half-written file under a final name. Checkpoints are written at every snapshot,
 ``output.checkpoint_every_s`` seconds of wall time and when SIGINT or SIGTERM stops the
 run; ``--resume`` continues from the newest valid one and reaches the same final state,
 bit for bit, as a run that was never interrupted. A resume may change how the run is
-integrated, and nothing else (``engine.scene.RESUMABLE_KEYS``: ``--resume --set
+integrated, and nothing else (``lmcb.engine.scene.RESUMABLE_KEYS``: ``--resume --set
 time.block_levels=3`` continues a global-step run with block steps); record.json lists each such
 change under ``integration_changes`` with the time and step it took effect, and each invocation
 under ``legs`` with its code version and where it took the run up.
@@ -32,24 +32,24 @@ from pathlib import Path
 
 import numpy as np
 
-from engine import checkpoint
-from engine.atomic import jsonable, write_text_atomic
-from engine import scene as scene_mod
-from engine.health import HealthError
-from engine.ics import make_initial_conditions
-from engine.particles import Particles
-from engine.physics.external import roche_potential_array
-from engine.progress import Progress
-from engine.provenance import code_version
-from engine.scheme import Physics
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots, snapshot_path, write_snapshot
-from engine.domain import Accounting, ShellBoundary
-from engine.injection import L1Injector
-from engine.kernels import KERNELS
-from engine.physics.smoothing import asph_h_of_number_density
-from engine.merging import PairMerging
-from engine.units import CODE_UNITS, UnitSystem
+from lmcb.engine import checkpoint
+from lmcb.engine.atomic import jsonable, write_text_atomic
+from lmcb.engine import scene as scene_mod
+from lmcb.engine.health import HealthError
+from lmcb.engine.ics import make_initial_conditions
+from lmcb.engine.particles import Particles
+from lmcb.engine.physics.external import roche_potential_array
+from lmcb.engine.progress import Progress
+from lmcb.engine.provenance import code_version
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots, snapshot_path, write_snapshot
+from lmcb.engine.domain import Accounting, ShellBoundary
+from lmcb.engine.injection import L1Injector
+from lmcb.engine.kernels import KERNELS
+from lmcb.engine.physics.smoothing import asph_h_of_number_density
+from lmcb.engine.merging import PairMerging
+from lmcb.engine.units import CODE_UNITS, UnitSystem
 
 log = logging.getLogger("lmcb.run")
 
@@ -142,7 +142,7 @@ def particles_from_scene(scene: dict, physics: Physics) -> Particles:
     dim = scene["dimension"]
     ic = scene["initial_conditions"]
     if ic["type"] == "particles" and ic["rho"] == "kernel_sum":
-        from engine.ics import kernel_sum_density
+        from lmcb.engine.ics import kernel_sum_density
 
         arrays["rho"] = kernel_sum_density(arrays["pos"], arrays["mass"], arrays["h"],
                                            KERNELS[scene["physics"]["kernel"]], dim)
@@ -172,7 +172,7 @@ class Run:
     Parameters
     ----------
     scene : dict
-        A resolved scene (``engine.scene.load_scene``).
+        A resolved scene (``lmcb.engine.scene.load_scene``).
     out : path
         Output directory.
     resume : bool or "if-same"
@@ -306,7 +306,7 @@ class Run:
                          effects=effects_from_scene(self.scene, physics, self.accounting),
                          dt_empty=self._dt_empty(physics))
         if particles.n:
-            from engine.domain import Tally
+            from lmcb.engine.domain import Tally
 
             self.accounting.initial = Tally()
             phi = np.zeros(particles.n)

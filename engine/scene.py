@@ -14,9 +14,9 @@ from pathlib import Path
 import jsonschema
 import yaml
 
-from engine.ics import IC_DIMENSIONS, IC_SCHEMAS
-from engine.kernels import KERNELS
-from engine.yamlio import SceneLoader, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
+from lmcb.engine.ics import IC_DIMENSIONS, IC_SCHEMAS
+from lmcb.engine.kernels import KERNELS
+from lmcb.engine.yamlio import SceneLoader, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
 
 NUMBER = {"type": "number"}
 
@@ -266,7 +266,7 @@ SCHEMA = {
         },
         "initial_conditions": {
             "type": "object", "required": ["type"],
-            "description": "Initial particle set: `type` names a generator of engine.ics.",
+            "description": "Initial particle set: `type` names a generator of lmcb.engine.ics.",
             "properties": {"type": {"enum": sorted(IC_SCHEMAS)}},
         },
     },

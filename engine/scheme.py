@@ -1,7 +1,7 @@
 """The scheme: which effects a scene turns on, and the specialised step built from them.
 
 ``Physics`` is the engine-side description of a scene's physics (plain values, validated);
-``Scheme`` turns it into the compile-time constants of one ``engine.step_loops`` variant,
+``Scheme`` turns it into the compile-time constants of one ``lmcb.engine.step_loops`` variant,
 owns the neighbour list and evaluates the derivatives. Nothing here runs per pair: the
 loops are in the generated variant; this file only decides and orchestrates.
 """
@@ -11,17 +11,17 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from engine import step_loops
-from engine.eos import ideal_gas, pressure_factor
-from engine.physics.conduction import d29_factor, viscous_diffusivity
-from engine.physics.eos_damping import damped_pressure
-from engine import neighbours as neighbours_default
-from engine.physics.smoothing import asph_eta, asph_smoothing_length, gradh_newton_step
-from engine.physics.switches import balsara_switch, mm_alpha_rate
-from engine.kernels import get_kernel
-from engine.neighbours import DEFAULT_SKIN, NeighbourList
-from engine.physics.external import point_mass_acceleration, roche_acceleration
-from engine.variants import load_variant
+from lmcb.engine import step_loops
+from lmcb.engine.eos import ideal_gas, pressure_factor
+from lmcb.engine.physics.conduction import d29_factor, viscous_diffusivity
+from lmcb.engine.physics.eos_damping import damped_pressure
+from lmcb.engine import neighbours as neighbours_default
+from lmcb.engine.physics.smoothing import asph_eta, asph_smoothing_length, gradh_newton_step
+from lmcb.engine.physics.switches import balsara_switch, mm_alpha_rate
+from lmcb.engine.kernels import get_kernel
+from lmcb.engine.neighbours import DEFAULT_SKIN, NeighbourList
+from lmcb.engine.physics.external import point_mass_acceleration, roche_acceleration
+from lmcb.engine.variants import load_variant
 
 DENSITY_MODES = ("summation", "continuity", "shepard")
 DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step_loops.AV_BALSARA,
@@ -45,7 +45,7 @@ class Physics:
     dim : int
         1, 2 or 3.
     kernel : str
-        A name of ``engine.kernels.KERNELS``.
+        A name of ``lmcb.engine.kernels.KERNELS``.
     adaptive : str
         ``constant`` (h fixed per particle).
     density : str
@@ -104,12 +104,12 @@ class Physics:
     point_mass : float or None
         Mass of a central point mass at the origin, inertial frame (the Keplerian ring).
     skin : float
-        Verlet skin of the neighbour list in units of h (``engine.neighbours.DEFAULT_SKIN``;
+        Verlet skin of the neighbour list in units of h (``lmcb.engine.neighbours.DEFAULT_SKIN``;
         0 searches afresh every evaluation). A speed setting only: results are bit-identical
-        for every value (``engine.neighbours``).
+        for every value (``lmcb.engine.neighbours``).
     block_levels : int
         Individual time steps in a hierarchy of this many halvings below the cycle's step
-        (``engine.blocksteps``); 0 is the global step.
+        (``lmcb.engine.blocksteps``); 0 is the global step.
     """
 
     dim: int = 3
@@ -242,8 +242,8 @@ class Physics:
         kernel = self.kernel_obj
         f_name, df_name = kernel.profiles[self.dim]
         return {
-            "kernel_f": ("import", "engine.kernels", f_name),
-            "kernel_df": ("import", "engine.kernels", df_name),
+            "kernel_f": ("import", "lmcb.engine.kernels", f_name),
+            "kernel_df": ("import", "lmcb.engine.kernels", df_name),
             "DIM": int(self.dim),
             "KERNEL_NORM": float(kernel.norm(self.dim)),
             "SELF_TERM": bool(kernel.finite_self_term),
@@ -304,7 +304,7 @@ class Physics:
 
     @property
     def binary_obj(self):
-        from engine.binary import Binary
+        from lmcb.engine.binary import Binary
 
         return None if self.binary is None else Binary(*self.binary)
 
@@ -325,9 +325,9 @@ class Scheme:
 
     def __post_init__(self):
         ph = self.physics
-        self.loops = load_variant("engine.step_loops", ph.variant_constants())
+        self.loops = load_variant("lmcb.engine.step_loops", ph.variant_constants())
         # C.7's pair test is this module's own; C.8 and grad-h use the support * max(h_i, h_j) variant.
-        self.neighbour_module = (load_variant("engine.neighbours", {"PAIR_H_MAX": True}) if ph.pair_h_max
+        self.neighbour_module = (load_variant("lmcb.engine.neighbours", {"PAIR_H_MAX": True}) if ph.pair_h_max
                                  else neighbours_default)
         self.neighbours = self.neighbour_module.NeighbourList(
             ph.dim, ph.kernel_obj.support, self.capacity, ph.periodic, np.array(ph.box_lo, float),
@@ -360,7 +360,7 @@ class Scheme:
         ``acc``, ``deint``, ``drho``, ``divv``, ``curlv``, ``vsig``, ``nnb``, ``pres``, ``cs``.
         The particles may be reordered (when the memory order has lost its locality).
 
-        With ``tick`` (block steps, ``engine.blocksteps``) only the particles whose step ends at
+        With ``tick`` (block steps, ``lmcb.engine.blocksteps``) only the particles whose step ends at
         that tick are evaluated: the pair loops and the external field run over their rows, and
         the others keep what their last evaluation wrote. Everyone's pressure is recomputed from
         the last density and the predicted energy, which is what the evaluated particles' forces
@@ -481,7 +481,7 @@ class Scheme:
             dcoef = p.alphapred
         elif ph.dissipation == "eos_damping":
             # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
-            # overshoots: engine.step_loops.velocity_divergence).
+            # overshoots: lmcb.engine.step_loops.velocity_divergence).
             self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
                                            p.divv)
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, p.exrho2, p.cstar)

@@ -1,21 +1,21 @@
 """A simulation: particles, a scheme, the clock, and one leapfrog step at a time.
 
 Orchestration only (plain Python): the per-particle work happens in the compiled kernels
-of ``engine.integrate``, ``engine.eos`` and the scheme's step variant.
+of ``lmcb.engine.integrate``, ``lmcb.engine.eos`` and the scheme's step variant.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from engine.eos import ideal_gas
-from engine.health import VIOLATIONS, HealthError, first_violation
-from engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, particle_timesteps, timestep_limits
-from engine.blocksteps import BlockCycle
-from engine.physics.conduction import conduction_timestep, length_factor
-from engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
-from engine.physics.switches import advance_alpha, kick_predict_alpha
-from engine.particles import Particles
-from engine.scheme import Physics, Scheme
+from lmcb.engine.eos import ideal_gas
+from lmcb.engine.health import VIOLATIONS, HealthError, first_violation
+from lmcb.engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, particle_timesteps, timestep_limits
+from lmcb.engine.blocksteps import BlockCycle
+from lmcb.engine.physics.conduction import conduction_timestep, length_factor
+from lmcb.engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
+from lmcb.engine.physics.switches import advance_alpha, kick_predict_alpha
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics, Scheme
 
 
 class Simulation:
@@ -35,8 +35,8 @@ class Simulation:
         Evaluate the derivatives of the initial state (False when the state, derivatives
         included, comes from a checkpoint).
     effects : list
-        Per-step effects that add or remove particles (``engine.injection.L1Injector``,
-        ``engine.domain.ShellBoundary``), applied in order after each step.
+        Per-step effects that add or remove particles (``lmcb.engine.injection.L1Injector``,
+        ``lmcb.engine.domain.ShellBoundary``), applied in order after each step.
     dt_empty : float
         Step used while the domain holds no particle (before the first injection).
     """
@@ -95,7 +95,7 @@ class Simulation:
         dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
                                       ph.c_visc, self._dtc, self._dtf)
         dto = self._orbital_dt()
-        # Explicit heat diffusion: C_cond h^2 / kappa (engine.physics.conduction).
+        # Explicit heat diffusion: C_cond h^2 / kappa (lmcb.engine.physics.conduction).
         dtk = (conduction_timestep(p.hdt, p.kappa, p.n, ph.c_cond, self._cond_ell, self._dtf) if ph.conduction != "none"
                else np.inf)
         dt = min(dtc, dtf, dto, dtk, self.dt_max)
@@ -134,7 +134,7 @@ class Simulation:
         return dt
 
     def _orbital_dt(self) -> float:
-        """The external field's own limit (``engine.physics.external.orbital_timestep``), or inf."""
+        """The external field's own limit (``lmcb.engine.physics.external.orbital_timestep``), or inf."""
         ph = self.physics
         if self.binary is not None:
             b = self.binary
@@ -144,7 +144,7 @@ class Simulation:
         return np.inf
 
     def step(self, dt: float | None = None) -> float:
-        """Advance by one leapfrog step (``engine.integrate``); returns the dt used.
+        """Advance by one leapfrog step (``lmcb.engine.integrate``); returns the dt used.
 
         With a stiff dissipation (``eos_damping``, whose pressure can grow by orders of
         magnitude within one step at a shock) the step is rejected and retried with the new

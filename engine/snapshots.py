@@ -18,7 +18,7 @@ one output time of the gas particles::
         GADGET aliases UnitLength_in_cm, UnitMass_in_g,
         UnitVelocity_in_cm_per_s, UnitTime_in_s, UnitEnergy_in_cgs (pynbody
         reads them; yt's Gadget frontend takes them through
-        ``yt.load(path, unit_base=...)``, see engine.export.yt_load_kwargs)
+        ``yt.load(path, unit_base=...)``, see lmcb.engine.export.yt_load_kwargs)
     /Config      attribute yaml (str): the resolved scene
     /PartType0   datasets, all of length N = NumPart_ThisFile[0]
         ParticleIDs (int64), Coordinates and Velocities (float64, N x 3; lower

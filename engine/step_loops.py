@@ -1,6 +1,6 @@
 """The pair loops of one SPH step, written once and specialised per scene at compile time.
 
-This file is a template: ``engine.variants`` copies it into a module of its own for each
+This file is a template: ``lmcb.engine.variants`` copies it into a module of its own for each
 combination of effects a scene asks for, replacing only the block between the
 ``variant-header`` markers with that scene's constants. numba freezes module globals as
 compile-time constants, so ``if DISSIPATION == AV:`` is decided by the compiler and an
@@ -10,18 +10,18 @@ docs/design.md). The header below is the default variant (3D cubic, summation de
 ``av``) and keeps this file importable and testable as it stands.
 
 Every pair loop runs over the particles ``rows`` (int64 indices) and writes only their rows:
-all of them for the global step, those whose step ends for block steps (``engine.blocksteps``),
+all of them for the global step, those whose step ends for block steps (``lmcb.engine.blocksteps``),
 whose other particles keep what their last evaluation wrote.
 
 Sign conventions (SPEC §3): r_ij = r_i - r_j, v_ij = v_i - v_j,
 grad_i W_ij = (dW/dr)(r_ij, h_ij) r_ij / r_ij, h_ij = (h_i + h_j)/2 (C.7).
 
-Two ASPH options change the pair kernel (``engine.physics.smoothing``, docs/physics.md):
+Two ASPH options change the pair kernel (``lmcb.engine.physics.smoothing``, docs/physics.md):
 PAIR_KERNEL == KERNEL_MEAN averages the kernels instead of the h's (C.8),
 W_ij = (W(r_ij, h_i) + W(r_ij, h_j))/2 and likewise grad W; GRAD_H is the conservative
 grad-h form (C.11-C.13), whose reversible terms use each particle's own kernel W(r_ij, h_i)
 and whose density is ``gradh_density``. Both need the neighbour variant that pairs within
-support * max(h_i, h_j) (``engine.neighbours``); a kernel is zero beyond its support, so the
+support * max(h_i, h_j) (``lmcb.engine.neighbours``); a kernel is zero beyond its support, so the
 extra pairs contribute nothing to a C.7 term.
 
 References
@@ -33,9 +33,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import FASTMATH, PARALLEL
-from engine.kernels import erf_self_weight
-from engine.physics.dissipation import av_eta, m97_pi, m97_signal
+from lmcb.engine.jitopts import FASTMATH, PARALLEL
+from lmcb.engine.kernels import erf_self_weight
+from lmcb.engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
 # Values of the DISSIPATION constant (SPEC §4).
 NONE = 0
@@ -50,7 +50,7 @@ H_MEAN = 0       # C.6-C.7: W_ij = W(r_ij, (h_i + h_j)/2)
 KERNEL_MEAN = 1  # C.8: W_ij = (W(r_ij, h_i) + W(r_ij, h_j))/2
 
 # <variant-header>
-from engine.kernels import cubic_f as kernel_f, cubic_df as kernel_df  # noqa: E402,F401
+from lmcb.engine.kernels import cubic_f as kernel_f, cubic_df as kernel_df  # noqa: E402,F401
 DIM = 3
 KERNEL_NORM = 0.3183098861837907
 SELF_TERM = True
@@ -226,7 +226,7 @@ def gradh_density(pos, mass, h, nbr, nnb, rows, box, rho, drhodh):
         dW(r, h)/dh = -(C_d / h^(d+1)) (d F(q) + q F'(q)),   W = C_d F(q) / h^d, q = r/h,
 
     self term included (j = i: q = 0). The h of each particle is the root of
-    h_i = eta (m_i / rho_i(h_i))^(1/d) (``engine.physics.smoothing.gradh_newton_step``); the
+    h_i = eta (m_i / rho_i(h_i))^(1/d) (``lmcb.engine.physics.smoothing.gradh_newton_step``); the
     neighbour list must hold every j within support * h_i (the PAIR_H_MAX neighbour variant).
     Compact kernels only (q_min plays no part: there is no divergence to floor).
     """
@@ -288,7 +288,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     exactly (SPEC §5: the drift is reported). S_i = sum_j (m_j/rho_j) W_ij runs over j = 1..N
     as A.37 writes it, i included: V_i W(0) for a kernel with a finite self term, and for Werf,
     whose W(0) diverges, its weight inside the particle's own volume V_i = m_i/rho_i, erf(a_i/h)
-    (``engine.kernels.erf_self_weight``). Without it a Werf particle whose neighbours sit in the
+    (``lmcb.engine.kernels.erf_self_weight``). Without it a Werf particle whose neighbours sit in the
     kernel's Gaussian tail has S_i -> 0, and the normalisation turns the tail's vanishing
     contributions into full-strength gradients (docs/physics.md: the binary's time-step collapse).
 
@@ -298,12 +298,12 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij (A.10) and its heating ``vheat``.
 
     With DISSIPATION == MONAGHAN97 the dissipative term is Monaghan's (1997) Pi_ij of B.14
-    (``engine.physics.dissipation.m97_pi``; K = ``k97``, v_sig = c_i + c_j - ``b97`` w_ij) in place
+    (``lmcb.engine.physics.dissipation.m97_pi``; K = ``k97``, v_sig = c_i + c_j - ``b97`` w_ij) in place
     of eta_ij (p_i/rho_i^2 + p_j/rho_j^2); the same split then gives the thermal part of B.15,
     (1/2) sum_j m_j Pi_ij v_ij . grad_i W_ij >= 0 (docs/physics.md derives it from B.15's e*_ij term).
     Its Courant speed is v_sig itself (``_pair_signal``).
 
-    With CONDUCTION the heat diffusion of ``engine.physics.conduction`` (Brookshaw 1985, Cleary &
+    With CONDUCTION the heat diffusion of ``lmcb.engine.physics.conduction`` (Brookshaw 1985, Cleary &
     Monaghan 1999) adds sum_j m_j (kappa_i/rho_j + kappa_j/rho_i)(eps_i - eps_j) r_ij . grad_i W_ij
     / r_ij^2 to deps_i/dt, ``eps`` the predicted specific thermal energy and ``kappa`` the diffusivities.
 
@@ -319,7 +319,7 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     with Pi_ij the dissipative term of the scene (eta_ij (pr_i + pr_j), m97's Pi_ij, the damped EoS's
     excess) and W_ij the symmetric kernel of PAIR_KERNEL; C.13 is the total-energy form of the same
     equations (the engine evolves eps, SPEC §3). div v, curl v, XSPH, viscosity and conduction keep
-    the symmetric kernel. REFINE and CONTINUITY are refused with GRAD_H (``engine.scheme.Physics``).
+    the symmetric kernel. REFINE and CONTINUITY are refused with GRAD_H (``lmcb.engine.scheme.Physics``).
 
     The signal speed of the Courant limit is the largest over the neighbours of
     c_ij (1 + eta_ij / 2) + max(0, -v_ij . r_ij / r_ij): the effective sound speed of the

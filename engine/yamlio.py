@@ -1,5 +1,5 @@
 """The YAML loader of scenes, grids and figure specs: a module of its own, so that a process that
-only reads YAML (a figure, a table) does not import the engine and numba with ``engine.scene``."""
+only reads YAML (a figure, a table) does not import the engine and numba with ``lmcb.engine.scene``."""
 import re
 
 import yaml

@@ -19,7 +19,7 @@ def make_particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None)
     evaluation without a step); mass ``rho / n`` unless given."""
     import numpy as np
 
-    from engine.particles import Particles
+    from lmcb.engine.particles import Particles
 
     n = pos.shape[0]
     p = Particles(n, effects=physics.effects())

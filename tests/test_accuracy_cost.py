@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import accuracy_cost as ac
+from lmcb.analysis import accuracy_cost as ac
 from conftest import ROOT
 
 
@@ -99,7 +99,7 @@ def test_verdict_band_edges_and_missing_werf(study):
 
 # --- the study file ---------------------------------------------------------------------------------------
 def test_h_scale_is_the_grids_constant_h_ratio(study):
-    from engine.scene import load_yaml
+    from lmcb.engine.scene import load_yaml
 
     grid = load_yaml((ROOT / "experiments" / "grid.yaml").read_text())
     h = grid["constant_h"]
@@ -109,7 +109,7 @@ def test_h_scale_is_the_grids_constant_h_ratio(study):
 
 @pytest.mark.parametrize("profile", ["smoke", "quick", "paper"])
 def test_every_job_scene_is_valid(study, profile):
-    from engine.scene import load_scene
+    from lmcb.engine.scene import load_scene
 
     jobs = ac.jobs(study, profile)
     assert len(jobs) == len(set(jobs))
@@ -243,10 +243,10 @@ def test_snakemake_dry_run_lists_the_smoke_jobs(study):
 def test_ring_l1_is_zero_at_the_sampled_start_and_sees_a_wrong_tau(tmp_path, study):
     """The smoothed estimator of :func:`ring_l1` on the initial rings (d = 1/71, where a plain
     histogram aliases): ~0 at tau0, and clearly not 0 against a profile twice as spread."""
-    from engine.ics import make_initial_conditions
-    from engine.scene import dump, load_scene
-    from engine.snapshots import write_snapshot
-    from engine.units import CODE_UNITS
+    from lmcb.engine.ics import make_initial_conditions
+    from lmcb.engine.scene import dump, load_scene
+    from lmcb.engine.snapshots import write_snapshot
+    from lmcb.engine.units import CODE_UNITS
 
     overrides = ac.scene_overrides(study, "cubic-const-none", "ring", 71, "quick")
     scene = load_scene(ac.scene_path(study, "ring"), overrides)

@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from engine.binary import Binary
-from engine.particles import Particles
-from engine.physics.external import roche_potential
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.binary import Binary
+from lmcb.engine.particles import Particles
+from lmcb.engine.physics.external import roche_potential
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 
 def test_l1_equal_masses_and_mass_ratio_half():

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.verification import sedov_shock, sod_errors
-from engine import blocksteps as bs
-from engine import scene as scene_mod
-from engine.run import particles_from_scene, physics_from_scene, run_scene
-from engine.scene import SceneError
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots
+from lmcb.analysis.verification import sedov_shock, sod_errors
+from lmcb.engine import blocksteps as bs
+from lmcb.engine import scene as scene_mod
+from lmcb.engine.run import particles_from_scene, physics_from_scene, run_scene
+from lmcb.engine.scene import SceneError
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots
 
 from conftest import SCENES
 
@@ -163,11 +163,11 @@ def test_a_particle_falling_through_r_in_mid_cycle_leaves_within_its_step():
     (-10.41 against -10.63; L = 4 books -10.52). Before, it fell on until the cycle's end: here
     into the star, its step below time.dt_min (a HealthError); in the paper case to r ~ 1e-3
     (L = 4: energy-budget error 0.265 at t = 6)."""
-    from engine.binary import Binary
-    from engine.domain import Accounting, ShellBoundary
-    from engine.particles import Particles
-    from engine.physics.external import roche_potential
-    from engine.scheme import Physics
+    from lmcb.engine.binary import Binary
+    from lmcb.engine.domain import Accounting, ShellBoundary
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.physics.external import roche_potential
+    from lmcb.engine.scheme import Physics
 
     physics = Physics(dissipation="none", binary=(0.5, 0.5, 1.0), block_levels=4)
     b = Binary(0.5, 0.5, 1.0)
@@ -192,10 +192,10 @@ def test_removal_at_a_tick_renumbers_the_active_rows():
     """``ShellBoundary.remove_rows`` removes only those of the given rows that crossed (a crossing
     particle outside them stays for its own step's end) and carries the exact rows of the others,
     renumbered, so the tick's limiter and wake-up read them on (``compact_rows_of``)."""
-    from engine.binary import Binary
-    from engine.domain import Accounting, ShellBoundary
-    from engine.particles import Particles
-    from engine.scheme import Physics
+    from lmcb.engine.binary import Binary
+    from lmcb.engine.domain import Accounting, ShellBoundary
+    from lmcb.engine.particles import Particles
+    from lmcb.engine.scheme import Physics
 
     physics = Physics(dissipation="none", binary=(0.5, 0.5, 1.0), block_levels=3)
     shell = ShellBoundary(0.01, 1.0, Binary(0.5, 0.5, 1.0), Accounting())

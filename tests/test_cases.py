@@ -2,8 +2,8 @@
 import pytest
 import yaml
 
-from engine.cases import case_id
-from engine.scene import dump, load_scene
+from lmcb.engine.cases import case_id
+from lmcb.engine.scene import dump, load_scene
 
 from conftest import SCENES
 

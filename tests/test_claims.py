@@ -4,9 +4,9 @@ import json
 import numpy as np
 import pytest
 
-from analysis import claims
-from analysis.reduce import case_axes_coords, reduce_run, write_dataset
-from engine.grid import Grid
+from lmcb.analysis import claims
+from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
+from lmcb.engine.grid import Grid
 from test_reduce import keplerian_ring, write_run
 
 

@@ -11,9 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from engine.particles import Particles
-from engine.scheme import Physics, Scheme
-from engine.simulation import Simulation
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.simulation import Simulation
 
 SIGMA0 = 0.05
 EPS0 = 1e-8
@@ -125,8 +125,8 @@ def test_viscous_mode_in_2d_gives_d29_diffusivity_and_the_laplacian():
 
 def test_scene_keys_reach_the_engine():
     """physics.conduction and physics.monaghan97 of a scene file become the engine's Physics."""
-    from engine.run import physics_from_scene
-    from engine.scene import load_scene
+    from lmcb.engine.run import physics_from_scene
+    from lmcb.engine.scene import load_scene
 
     from conftest import SCENES
 

@@ -10,10 +10,10 @@ exactly, so its error is the time integrator's and must fall as dt^2.
 import numpy as np
 import pytest
 
-from engine.ics import blob
-from engine.particles import Particles
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.ics import blob
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 IC = {"type": "blob", "n": 1500, "radius": 0.5, "mass": 1.0, "eint": 0.05, "omega": [0.2, 0.0, 0.5],
       "v_bulk": [0.1, -0.05, 0.02], "centre": [0.0, 0.0, 0.0], "h_factor": 1.2, "seed": 4}

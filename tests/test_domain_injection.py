@@ -4,14 +4,14 @@ import csv
 import numpy as np
 import pytest
 
-from engine.binary import Binary
-from engine.domain import Accounting, ShellBoundary
-from engine.injection import L1Injector, native_sites
-from engine.particles import Particles
-from engine.run import run_scene
-from engine.scheme import Physics
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.engine.binary import Binary
+from lmcb.engine.domain import Accounting, ShellBoundary
+from lmcb.engine.injection import L1Injector, native_sites
+from lmcb.engine.particles import Particles
+from lmcb.engine.run import run_scene
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 
@@ -113,7 +113,7 @@ def test_smoke_binary_run_forms_a_keplerian_disc(tmp_path):
     Measured here: about 20 s, 1368 particles at t = 10 (2305 injected, 824 accreted, 113 lost),
     j / j_K = 0.83.
     """
-    from analysis.disc import kepler_check
+    from lmcb.analysis.disc import kepler_check
 
     res = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=[
         ("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 10.0), ("output.dt_snapshot", 2.0)])

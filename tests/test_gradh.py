@@ -16,20 +16,20 @@
 import numpy as np
 import pytest
 
-import engine.kernels as kmod
-import engine.neighbours as nbdef
-from analysis.verification import sod_errors
-from engine.cases import case_id
-from engine.ics import blob
-from engine.kernels import get_kernel
-from engine.particles import Particles
-from engine.physics.smoothing import asph_eta
-from engine.run import run_scene
-from engine.scene import SceneError, dump, validate
-from engine.scheme import Physics, Scheme
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots
-from engine.variants import load_variant
+import lmcb.engine.kernels as kmod
+import lmcb.engine.neighbours as nbdef
+from lmcb.analysis.verification import sod_errors
+from lmcb.engine.cases import case_id
+from lmcb.engine.ics import blob
+from lmcb.engine.kernels import get_kernel
+from lmcb.engine.particles import Particles
+from lmcb.engine.physics.smoothing import asph_eta
+from lmcb.engine.run import run_scene
+from lmcb.engine.scene import SceneError, dump, validate
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots
+from lmcb.engine.variants import load_variant
 
 from conftest import SCENES
 from conftest import make_particles as _particles
@@ -83,7 +83,7 @@ def test_max_h_neighbour_variant_matches_brute_force_while_h_changes():
     """Pairs |r_ij| < 2 max(h_i, h_j), h varying by ±30 % per particle and oscillating by ±15 % in
     time, particles drifting: the filtered list equals brute force at every step with the skin reused
     (the bound of ``skin_used`` with the full support on the growth of h)."""
-    nbv = load_variant("engine.neighbours", {"PAIR_H_MAX": True})
+    nbv = load_variant("lmcb.engine.neighbours", {"PAIR_H_MAX": True})
     rng = np.random.default_rng(5)
     n = 700
     pos = rng.random((n, 3))
@@ -374,7 +374,7 @@ def test_max_h_lists_with_a_skin_change_nothing(monkeypatch):
     run bit for bit (the max-h variant's filtered list is the fresh list, as the default's is)."""
     from test_skin import _scene_simulation
 
-    nbv = load_variant("engine.neighbours", {"PAIR_H_MAX": True})
+    nbv = load_variant("lmcb.engine.neighbours", {"PAIR_H_MAX": True})
     runs = {}
     for label, skin in (("none", 0.0), ("default", Physics().skin), ("forced", 1.0)):
         with monkeypatch.context() as m:

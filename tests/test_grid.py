@@ -4,9 +4,9 @@ import sys
 
 import pytest
 
-from engine import scene as scene_mod
-from engine.cases import case_id
-from engine.grid import Grid, GridError
+from lmcb.engine import scene as scene_mod
+from lmcb.engine.cases import case_id
+from lmcb.engine.grid import Grid, GridError
 
 SPEC_PAPER_CASES = """
 cubic-const-av-g1.1-inviscid              cubic-const-av-g1.01-inviscid
@@ -116,7 +116,7 @@ def test_typo_in_the_grid_file_fails_on_load(tmp_path):
 
 
 def _lmcb(*args):
-    return subprocess.run([sys.executable, "-m", "engine.cli", *args], capture_output=True, text=True)
+    return subprocess.run([sys.executable, "-m", "lmcb.cli", *args], capture_output=True, text=True)
 
 
 def test_cli_cases_and_case():

@@ -6,7 +6,7 @@ import sys
 
 import h5py
 
-from engine.progress import Progress
+from lmcb.engine.progress import Progress
 
 from conftest import ROOT, SCENES
 
@@ -14,7 +14,7 @@ from conftest import ROOT, SCENES
 def test_failing_run_names_particle_step_and_quantity_and_keeps_its_checkpoint(tmp_path):
     """Werf on random positions: close pairs blow up in the first step (a known hard case)."""
     out = tmp_path / "werf"
-    res = subprocess.run([sys.executable, "-m", "engine.cli", "run", str(SCENES / "blob.yaml"), "--out", str(out),
+    res = subprocess.run([sys.executable, "-m", "lmcb.cli", "run", str(SCENES / "blob.yaml"), "--out", str(out),
                           "--set", "physics.kernel=erf", "--set", "initial_conditions.n=1500",
                           "--set", "initial_conditions.seed=4"], cwd=ROOT, capture_output=True, text=True,
                          timeout=600)
@@ -77,7 +77,7 @@ def test_a_resumed_run_estimates_the_time_left_from_its_own_leg(caplog):
 def test_collapsing_time_step_stops_with_a_clear_error(tmp_path):
     """The damped EoS at its paper strength (K = 2e3) on a Sod shock: the step collapses (docs/physics.md);
     the run must stop with a message, not crawl on."""
-    from engine.run import run_scene
+    from lmcb.engine.run import run_scene
 
     record = run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("physics.dissipation", "eos_damping"),
                                                                  ("time.dt_min", 1e-6)])

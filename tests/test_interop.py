@@ -2,7 +2,7 @@
 
 SPEC §10: "Generic readers must open a snapshot unchanged: yt (Gadget HDF5 frontend) and
 pynbody at least -- tested."  Each snapshot here is written by the engine's own writer
-(engine.snapshots.write_snapshot) with a resolved scene as its Config, then read back by the
+(lmcb.engine.snapshots.write_snapshot) with a resolved scene as its Config, then read back by the
 other tool and compared with what was written.  The readers are test-only dependencies
 (pyproject's ``test`` extras); each test skips if its reader is missing.
 
@@ -21,8 +21,8 @@ import warnings
 import numpy as np
 import pytest
 
-from engine.scene import dump, load_scene
-from engine.snapshots import read_snapshot, write_snapshot
+from lmcb.engine.scene import dump, load_scene
+from lmcb.engine.snapshots import read_snapshot, write_snapshot
 from conftest import SCENES
 
 # Code units of the binary (solar radius, solar mass, and a time unit): every factor matters.
@@ -95,7 +95,7 @@ def test_yt_opens_unchanged_with_gadget_hdf5_frontend(snap):
 
 def test_yt_with_unit_base_gives_cgs(snap):
     yt = pytest.importorskip("yt")
-    from engine.export import yt_load_kwargs
+    from lmcb.engine.export import yt_load_kwargs
 
     path, fields = snap
     ds = yt.load(str(path), **yt_load_kwargs(path))
@@ -120,7 +120,7 @@ def test_yt_with_unit_base_gives_cgs(snap):
 
 def test_yt_periodic_box_off_the_origin(tmp_path):
     yt = pytest.importorskip("yt")
-    from engine.export import yt_load_kwargs
+    from lmcb.engine.export import yt_load_kwargs
 
     fields = _fields(lo=-0.5, hi=0.5)
     path = _write(tmp_path / "snap_00000.h5", fields, box_size=1.0,
@@ -179,7 +179,7 @@ def _read_phantom(path):
 
 def test_phantom_export_round_trip(snap, tmp_path):
     pytest.importorskip("sarracen")
-    from engine.export import export_phantom
+    from lmcb.engine.export import export_phantom
 
     path, fields = snap
     out = export_phantom(path, tmp_path / "dump_00001")
@@ -216,7 +216,7 @@ def test_phantom_export_round_trip(snap, tmp_path):
 
 def test_phantom_export_unequal_masses_and_kernel_support(tmp_path):
     pytest.importorskip("sarracen")
-    from engine.export import export_phantom
+    from lmcb.engine.export import export_phantom
 
     fields = _fields(equal_mass=False)
     path = _write(tmp_path / "snap_00002.h5", fields, overrides=["physics.kernel=wendland_c2"])
@@ -236,7 +236,7 @@ def test_phantom_export_unequal_masses_and_kernel_support(tmp_path):
 
 def test_phantom_export_periodic_box(tmp_path):
     pytest.importorskip("sarracen")
-    from engine.export import export_phantom
+    from lmcb.engine.export import export_phantom
 
     path = _write(tmp_path / "snap_00000.h5", _fields(lo=-0.5, hi=0.5), box_size=1.0,
                   overrides=["boundaries.periodic=true", "boundaries.box_lo=[-0.5,-0.5,-0.5]",
@@ -247,7 +247,7 @@ def test_phantom_export_periodic_box(tmp_path):
 
 def test_phantom_export_is_deterministic(snap, tmp_path):
     pytest.importorskip("sarracen")
-    from engine.export import export_phantom
+    from lmcb.engine.export import export_phantom
 
     path, _ = snap
     a = export_phantom(path, tmp_path / "a_00001").read_bytes()
@@ -257,7 +257,7 @@ def test_phantom_export_is_deterministic(snap, tmp_path):
 
 def test_export_cli(snap, tmp_path, capsys):
     pytest.importorskip("sarracen")
-    from engine import export
+    from lmcb.engine import export
 
     parser = argparse.ArgumentParser(prog="lmcb")
     export.add_parser(parser.add_subparsers(dest="command", required=True))
@@ -290,9 +290,9 @@ def test_engine_run_snapshot_in_all_three_readers(tmp_path):
     yt = pytest.importorskip("yt")
     pynbody = pytest.importorskip("pynbody")
     pytest.importorskip("sarracen")
-    from engine.export import export_phantom, yt_load_kwargs
-    from engine.run import run_scene
-    from engine.snapshots import list_snapshots
+    from lmcb.engine.export import export_phantom, yt_load_kwargs
+    from lmcb.engine.run import run_scene
+    from lmcb.engine.snapshots import list_snapshots
 
     record = run_scene(SCENES / "blob.yaml", tmp_path / "run",
                        overrides=["initial_conditions.n=300", "time.t_end=0.02", "output.dt_snapshot=0.02"])

@@ -1,4 +1,4 @@
-"""Tests of analysis.kernel_products: Table A.1 and the data of Figs. A.40/A.41."""
+"""Tests of lmcb.analysis.kernel_products: Table A.1 and the data of Figs. A.40/A.41."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from analysis import kernel_products as kp
+from lmcb.analysis import kernel_products as kp
 
 
 @pytest.fixture(scope="module")

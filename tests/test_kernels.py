@@ -1,4 +1,4 @@
-"""Tests of the kernel registry (engine.kernels): the kernels of Eqs. A.22–A.26 in 1D–3D.
+"""Tests of the kernel registry (lmcb.engine.kernels): the kernels of Eqs. A.22–A.26 in 1D–3D.
 
 The normalisation is checked by an independent quadrature of ``k.w`` (not by calling the
 engine's own ``radial_integral``), against closed-form constants, and, for Werf, against
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from engine.kernels import KERNELS, get_kernel
+from lmcb.engine.kernels import KERNELS, get_kernel
 
 DIMS = (1, 2, 3)
 #: Surface of the unit sphere in d dimensions (two end points in 1D: two-sided kernels).

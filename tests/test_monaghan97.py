@@ -1,17 +1,17 @@
 """Monaghan's (1997) signal-velocity viscosity, `monaghan97` (B.14-B.16, SPEC §4), against known answers.
 
 All runs are the 1D periodic Sod tube of experiments/scenes/sod.yaml (one compiled variant), with the
-exact Riemann solution of analysis.exact (Toro ch. 4) as the reference.
+exact Riemann solution of lmcb.analysis.exact (Toro ch. 4) as the reference.
 """
 import numpy as np
 import pytest
 
-from analysis.exact import riemann
-from analysis.verification import sod_errors
-from engine.particles import Particles
-from engine.run import run_scene
-from engine.scheme import Physics, Scheme
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.exact import riemann
+from lmcb.analysis.verification import sod_errors
+from lmcb.engine.particles import Particles
+from lmcb.engine.run import run_scene
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 

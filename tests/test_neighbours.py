@@ -3,7 +3,7 @@ without a skin, in a canonical order; the memory sort follows the current state 
 import numpy as np
 import pytest
 
-from engine.neighbours import (FORWARD_COLUMNS, MAX_CELLS_PER_PARTICLE, NeighbourList, bin_occupied, block_disorder,
+from lmcb.engine.neighbours import (FORWARD_COLUMNS, MAX_CELLS_PER_PARTICLE, NeighbourList, bin_occupied, block_disorder,
                                brute_force_pairs, column_runs, near_particles, plan_blocks, plan_grid, radix_order)
 
 
@@ -155,7 +155,7 @@ def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
     """A set too spread out for the dense budget is binned on its occupied cells (cells stay 2h
     wide instead of growing): the list is the brute force's and, row for row, the one the dense
     grid with grown cells gives (``SPARSE_MAX_CELLS = 0`` forces that fallback)."""
-    import engine.neighbours as neighbours
+    import lmcb.engine.neighbours as neighbours
 
     pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 40 + dim)
     n = pos.shape[0]
@@ -180,7 +180,7 @@ def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch)
     """Block steps' active rows (``update(..., active=)``) searched afresh on the occupied cells
     (``exact_rows`` with ``nocc`` > 0) are, row for row, the brute force's and the dense fallback's; the
     other rows keep what they held."""
-    import engine.neighbours as neighbours
+    import lmcb.engine.neighbours as neighbours
 
     pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 50 + dim)
     n = pos.shape[0]
@@ -282,7 +282,7 @@ def test_memory_is_sorted_by_blocks_and_exposed_for_injection():
     assert nl.sorts == 1 and len(arrays.orders) == 1  # a random order is sorted at once
     disorder, g = _disorder(nl, arrays.pos, n)
     assert disorder == 0 and nl.grid is not None
-    # cell_start[b] is the first row of block b (what engine.injection.free_sites relies on).
+    # cell_start[b] is the first row of block b (what lmcb.engine.injection.free_sites relies on).
     grid = nl.grid
     for b in range(int(np.prod(grid.ncell))):
         rows = arrays.pos[nl.cell_start[b]: nl.cell_start[b + 1]]

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from engine.particles import Particles
-from engine.physics.external import orbital_timestep
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.particles import Particles
+from lmcb.engine.physics.external import orbital_timestep
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 
 def test_orbital_timestep_is_the_shorter_kepler_time_of_the_two_stars():

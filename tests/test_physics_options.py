@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.verification import sod_errors
-from engine.physics.eos_damping import damped_pressure, damping_factor
-from engine.physics.switches import balsara_switch
-from engine.run import run_scene
-from engine.scheme import Physics, Scheme
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.verification import sod_errors
+from lmcb.engine.physics.eos_damping import damped_pressure, damping_factor
+from lmcb.engine.physics.switches import balsara_switch
+from lmcb.engine.run import run_scene
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 from conftest import make_particles as _particles
@@ -205,7 +205,7 @@ def test_refine_momentum_drift_is_reported(tmp_path):
 # -- XSPH (A.18-A.19) -----------------------------------------------------------------------------
 def test_xsph_correction_is_the_smoothed_velocity_difference():
     """A.19 against a direct evaluation; zero for a uniform flow; sum_i m_i dv_i = 0 (antisymmetric pairs)."""
-    from engine.kernels import get_kernel
+    from lmcb.engine.kernels import get_kernel
 
     pos = _lattice(10, box=1.0)
     ph = Physics(dissipation="none", xsph=True)

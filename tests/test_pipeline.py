@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 from conftest import ROOT, SESSION_OUTPUTS
-from engine.grid import Grid
+from lmcb.engine.grid import Grid
 
 PROFILE = "smoke"
 DATASET_VARIABLES = {"disc_n", "disc_radius", "disc_thickness", "torus_peak", "kepler_deviation", "s_fit",
@@ -94,7 +94,7 @@ def test_rerunning_one_case_touches_only_what_depends_on_it(smoke_results):
     assert case_outputs == {str(smoke_results / PROFILE / case / f) for f in
                             ("record.json", "profiles.nc", "ingested.json")}
     figures = {Path(o).stem for o in outputs if "/figures/" in o}
-    from analysis.figures import load_figure_specs
+    from lmcb.analysis.figures import load_figure_specs
     expected = {f for f, spec in load_figure_specs().items() if case in spec["cases"]}
     assert figures == expected and expected  # figs 1, 5, 8-10, 34, 37 show this case
     assert not any("/kernels/" in o or "/verification/" in o for o in outputs)

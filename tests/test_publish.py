@@ -2,7 +2,7 @@
 import pandas as pd
 import pytest
 
-from analysis import publish
+from lmcb.analysis import publish
 
 
 def _claims(root, profile, verdicts):

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from analysis import compare, figures, tables
-from analysis.reduce import (ReductionError, binary_of_config, combine, disc_diagnostics, emission_lines,
+from lmcb.analysis import compare, figures, tables
+from lmcb.analysis.reduce import (ReductionError, binary_of_config, combine, disc_diagnostics, emission_lines,
                              reduce_run, write_dataset)
-from engine.grid import Grid
-from engine.snapshots import snapshot_path, write_snapshot
+from lmcb.engine.grid import Grid
+from lmcb.engine.snapshots import snapshot_path, write_snapshot
 
 UNITS = {"length_cm": 1e11, "mass_g": 3.978e33, "time_s": 1941.0}
 OMEGA = 1.0
@@ -159,7 +159,7 @@ def two_cases(tmp_path, rng):
         run = tmp_path / "smoke" / case
         snaps = [(float(k), *keplerian_ring(800, radius, 0.05, 0.15, rng)) for k in range(2)]
         write_run(run, snaps, case=case)
-        from analysis.reduce import case_axes_coords
+        from lmcb.analysis.reduce import case_axes_coords
         ds = reduce_run(run, "smoke", case_axes_coords(grid.parse(case)))
         write_dataset(ds, run / "profiles.nc")
         paths[case] = run / "profiles.nc"

@@ -8,9 +8,9 @@ import time
 import numpy as np
 import pytest
 
-from engine import checkpoint
-from engine.run import run_scene
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.engine import checkpoint
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import ROOT, SCENES
 
@@ -76,7 +76,7 @@ def test_block_step_binary_resumes_bit_identically(tmp_path):
     assert first["accounting"]["injected"]["count"] > 0 and sum(removed.values()) > 0, removed
 
 def test_loop_cost_counts_the_particle_steps_the_timings_cover():
-    from analysis.db import loop_cost
+    from lmcb.analysis.db import loop_cost
 
     fresh = {"wall_s": 10.0, "compile_s": 2.0, "particle_steps": 800, "resumed_from": None,
              "timed_from": {"t": 0.0, "step": 0, "particle_steps": 0}}
@@ -103,7 +103,7 @@ def test_an_interrupted_run_keeps_its_record_when_the_pipeline_deletes_record_js
 
 def test_sigterm_interrupts_and_resume_completes(tmp_path):
     out = tmp_path / "run"
-    args = [sys.executable, "-m", "engine.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
+    args = [sys.executable, "-m", "lmcb.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
             "--set", "initial_conditions.n_side=20", "--set", "time.t_end=0.03"]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
@@ -115,7 +115,7 @@ def test_sigterm_interrupts_and_resume_completes(tmp_path):
     _, err = proc.communicate(timeout=300)
     record = json.loads((out / "record.json").read_text())
     # SIGTERM is sent at t = 0.01 of 0.03, seconds before the run could end.
-    assert proc.returncode == 3  # engine.cli.EXIT_INTERRUPTED
+    assert proc.returncode == 3  # lmcb.cli.EXIT_INTERRUPTED
     assert record["status"] == "interrupted" and "SIGTERM" in record["error"]
     assert checkpoint.exists(out)
     res = subprocess.run(args + ["--resume"], cwd=ROOT, capture_output=True, text=True, timeout=600)
@@ -139,7 +139,7 @@ def test_corrupt_checkpoint_falls_back_then_refuses(tmp_path):
     for name in (checkpoint.CURRENT, checkpoint.PREVIOUS):
         (out / name).write_bytes(b"not an HDF5 file")
     before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
-    res = subprocess.run([sys.executable, "-m", "engine.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
+    res = subprocess.run([sys.executable, "-m", "lmcb.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
                           "--resume"] + [f"--set={k}={v}" for k, v in SEDOV_SMALL],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 2
@@ -189,7 +189,7 @@ def test_resume_from_block_steps_back_to_the_global_step(tmp_path):
 
 
 def test_resumable_changes_admit_the_time_integration_only():
-    from engine.scene import dump, load_scene, resumable_changes
+    from lmcb.engine.scene import dump, load_scene, resumable_changes
 
     base = load_scene(SCENES / "sedov.yaml")
     block = load_scene(SCENES / "sedov.yaml", [("time.block_levels", 3)])

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from analysis.exact.lbp import radial_velocity, surface_density
-from engine.run import run_scene
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.exact.lbp import radial_velocity, surface_density
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 

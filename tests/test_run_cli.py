@@ -6,13 +6,13 @@ import sys
 
 import pytest
 
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import ROOT, SCENES
 
 
 def _lmcb(*args):
-    return subprocess.run([sys.executable, "-m", "engine.cli", *args], capture_output=True, text=True, cwd=ROOT,
+    return subprocess.run([sys.executable, "-m", "lmcb.cli", *args], capture_output=True, text=True, cwd=ROOT,
                           timeout=600)
 
 

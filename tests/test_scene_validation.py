@@ -6,8 +6,8 @@ import sys
 import pytest
 import yaml
 
-from engine.ics import IC_SCHEMAS
-from engine.scene import SCHEMA, SceneError, load_scene, validate
+from lmcb.engine.ics import IC_SCHEMAS
+from lmcb.engine.scene import SCHEMA, SceneError, load_scene, validate
 
 from conftest import ROOT, SCENES
 
@@ -105,7 +105,7 @@ def test_missing_file_and_invalid_yaml(tmp_path):
 
 def test_initial_conditions_outside_the_periodic_box_are_refused(tmp_path):
     """Caught when the particles are built, still before anything is written."""
-    res = subprocess.run([sys.executable, "-m", "engine.cli", "run", str(SCENES / "sod.yaml"), "--out",
+    res = subprocess.run([sys.executable, "-m", "lmcb.cli", "run", str(SCENES / "sod.yaml"), "--out",
                           str(tmp_path / "out"), "--set", "boundaries.box_hi=[0.5]"], cwd=ROOT,
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 2
@@ -143,8 +143,8 @@ def test_defaults_are_filled_and_the_resolved_scene_validates_again():
 
 
 def test_engine_physics_refuses_what_the_scene_schema_refuses():
-    """engine.scheme.Physics (the API below the scene files) names the key and the allowed values too."""
-    from engine.scheme import Physics
+    """lmcb.engine.scheme.Physics (the API below the scene files) names the key and the allowed values too."""
+    from lmcb.engine.scheme import Physics
 
     with pytest.raises(ValueError, match=r"dissipation: invalid value 'm97'; allowed: none, av, av_balsara, av_mm, "
                                          r"monaghan97, eos_damping"):

@@ -1,4 +1,4 @@
-"""Sedov-Taylor blast (3D) against the similarity solution (analysis.exact.sedov).
+"""Sedov-Taylor blast (3D) against the similarity solution (lmcb.analysis.exact.sedov).
 
 At t = 0.04 (shock at ~0.32 of a unit box, 32^3 particles, h = 1.2 dx) the half-height
 shock radius must match R = xi0 (E t^2 / rho)^(1/5) within 5 % (the issue's bound; the
@@ -6,9 +6,9 @@ engine measures +3.4 %), and the total energy E = 1 must hold within 1 %.
 """
 import pytest
 
-from analysis.verification import sedov_shock
-from engine.run import run_scene
-from engine.snapshots import list_snapshots
+from lmcb.analysis.verification import sedov_shock
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots
 
 from conftest import SCENES
 

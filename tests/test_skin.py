@@ -1,4 +1,4 @@
-"""Neighbour lists reused across steps with a Verlet skin (engine.neighbours, issue 7).
+"""Neighbour lists reused across steps with a Verlet skin (lmcb.engine.neighbours, issue 7).
 
 The candidates of a reused list must hold every pair within the kernel support, step after
 step, and the exact list filtered from them must be the one a fresh search gives. Since the
@@ -11,15 +11,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-import engine.neighbours as nbmod
-from engine.domain import Accounting
-from engine.injection import L1Injector
-from engine.neighbours import NeighbourList, brute_force_pairs, skin_used
-from engine.particles import Particles
-from engine.run import effects_from_scene, particles_from_scene, physics_from_scene
-from engine.scene import load_scene
-from engine.scheme import Physics
-from engine.simulation import Simulation
+import lmcb.engine.neighbours as nbmod
+from lmcb.engine.domain import Accounting
+from lmcb.engine.injection import L1Injector
+from lmcb.engine.neighbours import NeighbourList, brute_force_pairs, skin_used
+from lmcb.engine.particles import Particles
+from lmcb.engine.run import effects_from_scene, particles_from_scene, physics_from_scene
+from lmcb.engine.scene import load_scene
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 from conftest import SCENES
 
@@ -133,7 +133,7 @@ def test_rows_around_fast_particles_are_refreshed_and_the_rest_kept(periodic, va
 
 
 def _remove(moving, fate):
-    """The stable compaction of engine.domain, on the moving set."""
+    """The stable compaction of lmcb.engine.domain, on the moving set."""
     keep = fate == 0
     for name in ("pos", "vel", "h0", "h", "phase", "ids"):
         setattr(moving, name, getattr(moving, name)[keep].copy())
@@ -304,7 +304,7 @@ def test_run_with_skin_equals_run_without_bit_for_bit(case, monkeypatch):
     forced = runs["forced"].scheme.neighbours
     assert forced.rebuilds < 0.75 * forced.evaluations, (forced.rebuilds, forced.evaluations)
     if case in ("sod", "sedov"):
-        # Lists were kept by refreshing their stale rows (engine.neighbours, partial refresh), too.
+        # Lists were kept by refreshing their stale rows (lmcb.engine.neighbours, partial refresh), too.
         assert runs["default"].scheme.neighbours.refreshes > 0
     if case.startswith("binary"):
         acc = runs["forced"].effects[-1].accounting

@@ -1,4 +1,4 @@
-"""Tests of the HDF5 snapshot writer and reader (engine.snapshots)."""
+"""Tests of the HDF5 snapshot writer and reader (lmcb.engine.snapshots)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import h5py
 import numpy as np
 import pytest
 
-from engine import snapshots
-from engine.snapshots import (
+from lmcb.engine import snapshots
+from lmcb.engine.snapshots import (
     REQUIRED_FIELDS,
     FieldSpec,
     SnapshotError,

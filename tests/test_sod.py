@@ -7,9 +7,9 @@ a regression of the scheme without tripping on round-off.
 """
 import pytest
 
-from analysis.verification import sod_errors
-from engine.run import run_scene
-from engine.snapshots import list_snapshots
+from lmcb.analysis.verification import sod_errors
+from lmcb.engine.run import run_scene
+from lmcb.engine.snapshots import list_snapshots
 
 from conftest import SCENES
 

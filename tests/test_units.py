@@ -2,7 +2,7 @@
 
 import pytest
 
-from engine.units import PAPER_UNITS, UnitSystem, sound_speed
+from lmcb.engine.units import PAPER_UNITS, UnitSystem, sound_speed
 
 
 def test_normalisation_matches_spec_numbers():

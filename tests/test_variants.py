@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from engine.particles import Particles
-from engine.scheme import Physics, Scheme
-from engine.variants import load_variant, variant_dir
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.variants import load_variant, variant_dir
 
 from conftest import ROOT
 
@@ -31,12 +31,12 @@ def _lattice_particles(n_side=8):
 def test_variants_differ_by_constants_and_are_files():
     on = Physics(dissipation="av").variant_constants()
     off = Physics(dissipation="none").variant_constants()
-    mod_on = load_variant("engine.step_loops", on)
-    mod_off = load_variant("engine.step_loops", off)
+    mod_on = load_variant("lmcb.engine.step_loops", on)
+    mod_off = load_variant("lmcb.engine.step_loops", off)
     assert mod_on is not mod_off
     assert mod_on.DISSIPATION == 1 and mod_off.DISSIPATION == 0
     assert mod_on.__file__.startswith(str(variant_dir()))
-    assert load_variant("engine.step_loops", dict(on)) is mod_on  # same key, same module
+    assert load_variant("lmcb.engine.step_loops", dict(on)) is mod_on  # same key, same module
 
 
 def test_dissipation_off_runs_no_av_code():
@@ -56,7 +56,7 @@ import sys
 import numpy as np
 sys.path.insert(0, "tests")
 from test_variants import _lattice_particles
-from engine.scheme import Physics, Scheme
+from lmcb.engine.scheme import Physics, Scheme
 out = {}
 for diss, alpha, beta in (("av", 0.0, 0.0), ("none", 1.0, 2.0)):
     p = _lattice_particles()
@@ -88,7 +88,7 @@ def test_the_parallel_and_the_serial_build_compute_the_same(tmp_path):
     own with its own cache (numba's does not key on the flag), in the other agrees to the last bits
     (fast-math lets each build vectorise its sums its own way: 1e-13 relative bounds a few
     roundings of sums of ~30 terms)."""
-    from engine.jitopts import PARALLEL
+    from lmcb.engine.jitopts import PARALLEL
 
     other = "1" if PARALLEL else "0"
     env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache"), "LMCB_SERIAL_JIT": other, "PATH": "/usr/bin:/bin",
@@ -123,7 +123,7 @@ def test_zero_coefficients_equal_the_off_variant_bit_for_bit(tmp_path):
 def test_second_process_loads_the_variant_from_cache(tmp_path):
     """A fresh process compiles nothing for a variant already on disk (numba cache=True works)."""
     code = ("import time; t = time.perf_counter();"
-            "import numpy as np; from engine.scheme import Physics, Scheme;"
+            "import numpy as np; from lmcb.engine.scheme import Physics, Scheme;"
             "import sys; sys.path.insert(0, 'tests'); from test_variants import _lattice_particles;"
             "p = _lattice_particles(); Scheme(Physics(dim=3, kernel='wendland_c2'), capacity=p.capacity).derivatives(p);"
             "print(time.perf_counter() - t)")

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from engine.particles import Particles
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 N_SIDE = 40
 K = 2.0 * math.pi  # one wavelength across the unit box
@@ -65,7 +65,7 @@ def test_shear_wave_decays_at_the_viscous_rate_and_energy_is_conserved():
 
 def test_viscous_off_variant_never_runs_the_stress():
     """The viscosity pair term is compiled in only when the scene has viscosity."""
-    from engine.scheme import Scheme
+    from lmcb.engine.scheme import Scheme
 
     for visc, expect in (("constant", True), ("none", False)):
         sim = _shear_flow()
@@ -85,8 +85,8 @@ def test_mixing_length_and_d13_coefficient_on_analytic_fields():
     p/|grad p| = lam (the velocity terms have zero denominators and drop out); clipped to
     [h, L]. Then nu = M [N_A rho0 s r0 / mu] rho l^2 c_s.
     """
-    from engine.scheme import Physics, Scheme
-    from engine.units import PAPER_UNITS
+    from lmcb.engine.scheme import Physics, Scheme
+    from lmcb.engine.units import PAPER_UNITS
 
     lam = 0.3
     g = (np.arange(30) + 0.5) / 30 - 0.5

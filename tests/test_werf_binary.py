@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from engine.grid import Grid
-from engine.kernels import erf_self_weight, get_kernel
-from engine.particles import Particles
-from engine.run import Run, units_of_scene
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.grid import Grid
+from lmcb.engine.kernels import erf_self_weight, get_kernel
+from lmcb.engine.particles import Particles
+from lmcb.engine.run import Run, units_of_scene
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 
 def _lattice_shepard_sum(spacing, dim):
@@ -106,7 +106,7 @@ def test_werf_binary_smoke_case_completes(case_id, tmp_path):
 # -- the damped EoS's excess acts between approaching particles only (B.41; docs/physics.md) -------
 def _three_particles(k):
     """B rushes at A (q = 1, speed 1); C, 3.5 h beyond A, drifts away from it (speed 0.1)."""
-    from engine.scheme import Scheme
+    from lmcb.engine.scheme import Scheme
 
     h = 0.01
     ph = Physics(kernel="erf", dissipation="eos_damping", eos_k=k, gamma=1.1)

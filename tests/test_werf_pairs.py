@@ -3,10 +3,10 @@ by continuity stays positive, and the merging option conserves mass, momentum an
 import numpy as np
 import pytest
 
-from engine.merging import PairMerging
-from engine.particles import Particles
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.engine.merging import PairMerging
+from lmcb.engine.particles import Particles
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
 
 H = 0.01
 
@@ -14,7 +14,7 @@ H = 0.01
 def _pair(separation, speed, dissipation="av", effects=()):
     """Two particles of mass 1e-6, with the density the pair itself gives (self excluded, as Werf
     must): continuity then starts consistent with the kernel sum."""
-    from engine.kernels import get_kernel
+    from lmcb.engine.kernels import get_kernel
 
     ph = Physics(kernel="erf", dissipation=dissipation, gamma=5 / 3)
     p = Particles(2, effects=ph.effects())

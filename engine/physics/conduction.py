@@ -3,7 +3,7 @@
 The heat flux of the specific thermal energy, d eps/dt = (1/rho) div(rho kappa grad eps), with the
 thermal diffusivity kappa [r0 v0] (the paper's "thermal conductivity coefficient" c, which D.28 calls
 dimensionally identical to the kinematic viscosity nu). Its SPH form is the pair term of Brookshaw
-(1985) and Cleary & Monaghan (1999), compiled into ``engine.step_loops.forces``:
+(1985) and Cleary & Monaghan (1999), compiled into ``lmcb.engine.step_loops.forces``:
 
     d eps_i/dt = sum_j m_j (kappa_i/rho_j + kappa_j/rho_i) (eps_i - eps_j) (r_ij . grad_i W_ij) / r_ij^2,
 
@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from engine.jitopts import PRANGE
+from lmcb.engine.jitopts import PRANGE
 
 
 def d29_factor(gamma: float) -> float:

@@ -1,11 +1,11 @@
 """Dissipative pressure terms of the inviscid runs (paper App. B, SPEC §4).
 
-Pair functions only: they are called inside the pair loops of ``engine.step_loops`` and
+Pair functions only: they are called inside the pair loops of ``lmcb.engine.step_loops`` and
 compiled into them, so their cost is the arithmetic, not a call.
 """
 from numba import njit
 
-from engine.jitopts import FASTMATH
+from lmcb.engine.jitopts import FASTMATH
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

@@ -7,7 +7,7 @@ Origin on the primary (mass M1), secondary (M2) at r2 = (d, 0, 0), rotation Omeg
 r_cm = (M2 d / (M1 + M2), 0, 0). The primary is at rest in this frame, so no other fictitious
 force appears. ``roche_acceleration`` adds the position-dependent part (gravity and the
 centrifugal term); the Coriolis term is handled by the integrator, which applies it
-trapezoidally (explicit in the first kick, implicit in the second: ``engine.integrate``),
+trapezoidally (explicit in the first kick, implicit in the second: ``lmcb.engine.integrate``),
 so that it does no work and the Jacobi constant is conserved.
 
 The Roche effective potential Phi = -M1/|r| - M2/|r - r2| - Omega^2 [(x - x_cm)^2 + y^2]/2
@@ -17,7 +17,7 @@ import math
 
 from numba import njit, prange
 
-from engine.jitopts import PRANGE
+from lmcb.engine.jitopts import PRANGE
 
 
 @njit(cache=True, **PRANGE)

@@ -3,9 +3,9 @@ import os
 import sys
 from pathlib import Path
 
-from engine.grid import Grid, GridError
-from analysis.figures import load_figure_specs
-from engine.scene import load_yaml
+from lmcb.engine.grid import Grid, GridError
+from lmcb.analysis.figures import load_figure_specs
+from lmcb.engine.scene import load_yaml
 
 GRID = Grid.load(config["grid"])
 try:
@@ -20,7 +20,7 @@ FIGURES = load_figure_specs(config["figures"])
 REPORTS = load_yaml(Path(config["reports"]).read_text())
 DB_URL = config["db_url"] or f"sqlite:///{RESULTS}/lmcb.sqlite"
 
-from engine.provenance import code_version
+from lmcb.engine.provenance import code_version
 
 if code_version().endswith(".dirty"):
     # Runs record the code version; results of a tree with uncommitted edits cannot be traced to a commit.

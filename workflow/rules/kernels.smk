@@ -1,4 +1,4 @@
-# Kernel products of the paper (App. A.2): Table A.1 and Figs. A.40/A.41, from engine.kernels.
+# Kernel products of the paper (App. A.2): Table A.1 and Figs. A.40/A.41, from lmcb.engine.kernels.
 
 KERNEL_OUT = f"{RESULTS}/kernels"
 

@@ -19,9 +19,9 @@ EXIT_INTERRUPTED = 3  # SIGINT/SIGTERM: a checkpoint was written, --resume conti
 
 
 def _cmd_run(args) -> int:
-    from engine.checkpoint import CheckpointError
-    from engine.run import run_scene
-    from engine.scene import SceneError
+    from lmcb.engine.checkpoint import CheckpointError
+    from lmcb.engine.run import run_scene
+    from lmcb.engine.scene import SceneError
 
     try:
         resume = "if-same" if args.resume_if_same else args.resume
@@ -41,7 +41,7 @@ def _cmd_run(args) -> int:
 
 
 def _grid(args):
-    from engine.grid import Grid
+    from lmcb.engine.grid import Grid
 
     return Grid.load(args.grid)
 
@@ -75,14 +75,14 @@ def _cmd_rerun(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from analysis.verification import run_verification
+    from lmcb.analysis.verification import run_verification
 
     run_verification(args.out, quick=args.quick)
     return 0
 
 
 def _cmd_kernels(args) -> int:
-    from analysis.kernel_products import write_kernel_figures, write_table_a1
+    from lmcb.analysis.kernel_products import write_kernel_figures, write_table_a1
 
     write_table_a1(args.out)
     write_kernel_figures(args.out)
@@ -120,13 +120,13 @@ def build_parser() -> argparse.ArgumentParser:
             cmd.add_argument("--only", action="store_true", help="rerun the case alone, not what depends on it")
         cmd.set_defaults(func={"cases": _cmd_cases, "case": _cmd_case, "rerun": _cmd_rerun}[name])
 
-    from analysis.cli import add_commands
-    from analysis.db_cli import add_parser as add_db_parser
+    from lmcb.analysis.cli import add_commands
+    from lmcb.analysis.db_cli import add_parser as add_db_parser
 
-    from analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
-    from analysis.publish import add_parser as add_publish_parser
-    from analysis.stability import add_parser as add_stability_parser
-    from engine.export import add_parser as add_export_parser
+    from lmcb.analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
+    from lmcb.analysis.publish import add_parser as add_publish_parser
+    from lmcb.analysis.stability import add_parser as add_stability_parser
+    from lmcb.engine.export import add_parser as add_export_parser
 
     add_commands(sub)
     add_accuracy_cost_parser(sub)
@@ -149,16 +149,16 @@ def build_parser() -> argparse.ArgumentParser:
 def _refusals() -> tuple:
     """Refusals of the grid and the analysis commands: shown as a message, not a traceback.
     (Imported when an exception is raised: a command that needs none of them starts faster.)"""
-    from engine.grid import GridError
+    from lmcb.engine.grid import GridError
 
-    from analysis.compare import CompareError
-    from analysis.figures import FigureError
-    from analysis.reduce import ReductionError
+    from lmcb.analysis.compare import CompareError
+    from lmcb.analysis.figures import FigureError
+    from lmcb.analysis.reduce import ReductionError
 
-    from analysis.accuracy_cost import StudyError
-    from analysis.db import DatabaseError
-    from analysis.publish import PublishError
-    from analysis.stability import SuiteError
+    from lmcb.analysis.accuracy_cost import StudyError
+    from lmcb.analysis.db import DatabaseError
+    from lmcb.analysis.publish import PublishError
+    from lmcb.analysis.stability import SuiteError
 
     return GridError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
 
@@ -173,6 +173,3 @@ def main(argv=None) -> int:
         print(f"lmcb {args.command}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
 
-
-if __name__ == "__main__":
-    sys.exit(main())
