@@ -1,5 +1,5 @@
 """lmcb's analysis: run directories reduced to profile datasets, figures, tables, claims, reports
-and the results database."""
+and the results database. It reads what the engine wrote; the runs themselves belong to lmcb.study."""
 
 if __name__ != "lmcb.analysis":
     # The folder analysis/ is the package lmcb.analysis (pyproject.toml): one module, one name

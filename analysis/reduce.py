@@ -287,7 +287,7 @@ def write_dataset(ds: xr.Dataset, path) -> None:
 
 
 def case_axes_coords(axes) -> dict:
-    """Scalar coordinates of a case (``lmcb.engine.grid.CaseAxes``) for its dataset."""
+    """Scalar coordinates of a case (``lmcb.study.grid.CaseAxes``) for its dataset."""
     return {"kernel": axes.kernel, "adaptive": axes.adaptive, "dissipation": axes.dissipation,
             "refine": int(axes.refine), "xsph": int(axes.xsph), "gamma": float(axes.gamma),
             "viscosity": axes.m_viscosity, "case_id": axes.case_id}

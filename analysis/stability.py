@@ -1,101 +1,24 @@
-"""The stability suite of hard cases (issue 7; user demand 2): run each, judge it, tabulate it.
+"""The stability suite's judgement (issue 7; user demand 2): each hard case's own check, its verdict, the table.
 
-The cases are declared in ``experiments/stability.yaml``: a scene (a base file plus dotted
-overrides, or an inline scene), the energy bound it must keep and the name of its own check,
-a function of this module that compares the run with what the physics says must happen
-(a pair that recedes, a ballistic drift, the exact Riemann solution, the Sedov radius, ...).
+``lmcb.study.stability`` reads the suite (``experiments/stability.yaml``) and runs each case; a
+case names its check, a function of this module that compares the run with what the physics says
+must happen (a pair that recedes, a ballistic drift, the exact Riemann solution, the Sedov
+radius, ...), and :func:`judge` gives the verdict.
 
 A case is **stable** when its run completes, every value stays finite, rho > 0 and eps > 0
 (the engine's health check stops a run at the first violation, naming particle, step and
-quantity), the energy error stays within its bound and its check passes.
-
-    lmcb stability run [--long] [--only NAME ...] [--out results/stability] [--failure-ok]
-    snakemake stability
-    lmcb stability list
-
-write ``stability.csv`` and ``stability.md`` (one row per case, with the health counters of
-each record.json) and one run directory per case. ``tests/test_stability.py`` (marker ``hard``)
-runs the same cases in CI; the ``long`` variants are marked ``slow``.
+quantity), the energy error stays within its bound and its check passes. :func:`write_table`
+writes ``stability.csv`` and ``stability.md`` (one row per case, with the health counters of
+each record.json).
 """
 from __future__ import annotations
 
-import argparse
-import copy
 import math
-import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from lmcb.engine.yamlio import load_yaml
 from lmcb.engine.snapshots import list_snapshots, read_snapshot
-
-SUITE = Path(__file__).resolve().parents[1] / "experiments" / "stability.yaml"
-CASE_KEYS = {"what", "base", "scene", "set", "energy_bound", "check", "long", "expect_error"}
-
-
-class SuiteError(ValueError):
-    """A stability-suite file that cannot be used (the message names the case and key)."""
-
-
-@dataclass
-class HardCase:
-    name: str
-    what: str
-    energy_bound: float
-    check: str
-    base: str | None = None
-    inline: dict | None = None
-    overrides: dict = field(default_factory=dict)
-    long: bool = False
-    expect_error: str | None = None  # a limit the case crosses on purpose: it must stop with this message
-
-    def scene(self, root: Path) -> dict:
-        """The resolved scene (validated like any scene file)."""
-        from lmcb.engine import scene as scene_mod  # the engine (numba) only where a scene is resolved
-
-        if self.base is not None:
-            path = root / self.base
-            if not path.is_file():
-                raise SuiteError(f"stability case {self.name}: base scene {self.base!r} does not exist")
-            raw = scene_mod.load_yaml(path.read_text())
-        else:
-            raw = copy.deepcopy(self.inline)
-        for key, value in self.overrides.items():
-            scene_mod.set_key(raw, key, copy.deepcopy(value))
-        try:
-            return scene_mod.validate(raw)
-        except scene_mod.SceneError as exc:
-            raise SuiteError(f"stability case {self.name}: {exc}") from None
-
-
-def load_suite(path=SUITE) -> dict[str, HardCase]:
-    """Every case of the suite file, checked: known keys, one scene source, a known check."""
-    path = Path(path)
-    data = load_yaml(path.read_text())
-    if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
-        raise SuiteError(f"{path}: expected a mapping with a `cases` mapping")
-    cases = {}
-    for name, spec in data["cases"].items():
-        if not isinstance(spec, dict):
-            raise SuiteError(f"stability case {name}: expected a mapping")
-        extra = set(spec) - CASE_KEYS
-        if extra:
-            raise SuiteError(f"stability case {name}: unknown key(s) {sorted(extra)}; allowed: {sorted(CASE_KEYS)}")
-        if ("base" in spec) == ("scene" in spec):
-            raise SuiteError(f"stability case {name}: give exactly one of `base` (a scene file) or `scene` (inline)")
-        required = ("what",) if "expect_error" in spec else ("what", "energy_bound", "check")
-        for key in required:
-            if key not in spec:
-                raise SuiteError(f"stability case {name}: `{key}` is required")
-        if spec.get("check", "none") not in CHECKS:
-            raise SuiteError(f"stability case {name}: check {spec['check']!r} is unknown; allowed: {sorted(CHECKS)}")
-        cases[name] = HardCase(name=name, what=spec["what"], energy_bound=float(spec.get("energy_bound", math.inf)),
-                               check=spec.get("check", "none"), base=spec.get("base"), inline=spec.get("scene"),
-                               overrides=dict(spec.get("set", {})), long=bool(spec.get("long", False)),
-                               expect_error=spec.get("expect_error"))
-    return cases
 
 
 # -- the cases' own checks: (passed, what was measured) -------------------------------------
@@ -131,7 +54,7 @@ def collision_compresses(scene: dict, record: dict, out: Path) -> tuple[bool, st
     lengths of spread front and for the plateau constant h cannot resolve at gamma = 1.01 (peak
     rho 26 against 165 at Mach 30). Measured: heat / exact 1.02-1.07.
     """
-    from lmcb.analysis.exact import riemann
+    from lmcb.exact import riemann
 
     snap = _snapshots(out)[-1]
     f = snap["fields"]
@@ -274,8 +197,11 @@ CHECKS = {f.__name__: f for f in (none, pair_separates, collision_compresses, se
 
 
 # -- running and judging --------------------------------------------------------------------
-def judge(case: HardCase, scene: dict, record: dict, out: Path) -> dict:
-    """One table row: the record's health counters, the energy bound, the check, the verdict."""
+def judge(case, scene: dict, record: dict, out: Path) -> dict:
+    """One table row: the record's health counters, the energy bound, the check, the verdict.
+
+    ``case`` is a hard case of the suite (``lmcb.study.stability.HardCase``: its name, what, check,
+    energy_bound and expect_error)."""
     health = record.get("health") or {}
     if case.expect_error is not None:
         clear = record["status"] == "failed" and case.expect_error in record.get("error", "")
@@ -300,7 +226,7 @@ def judge(case: HardCase, scene: dict, record: dict, out: Path) -> dict:
             "check": case.check, "check_passed": check_ok, "check_detail": check_detail}
 
 
-def _row(case: HardCase, record: dict, health: dict) -> dict:
+def _row(case, record: dict, health: dict) -> dict:
     return {"case": case.name, "verdict": None, "status": record["status"],
             "t_reached": record.get("t_reached"), "t_end": record.get("t_end"), "steps": record.get("steps"),
             "particle_steps": record.get("particle_steps"), "wall_s": record.get("wall_s"),
@@ -309,16 +235,6 @@ def _row(case: HardCase, record: dict, health: dict) -> dict:
             "energy_bound": case.energy_bound, "rejected_steps": health.get("rejected_steps"),
             "min_dt": health.get("min_dt"), "merged_pairs": health.get("merged_pairs"),
             "error": record.get("error", ""), "what": case.what}
-
-
-def run_case(case: HardCase, out: Path, root: Path | None = None) -> dict:
-    """Run one hard case into ``out`` (fresh) and judge it."""
-    from lmcb.engine.run import Run
-
-    root = root or SUITE.parents[1]
-    scene = case.scene(root)
-    record = Run(scene, out).execute()
-    return judge(case, scene, record, out)
 
 
 def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
@@ -339,53 +255,3 @@ def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
     md = df[[c for c in cols if c in df]].to_markdown(index=False, floatfmt=".3g")
     write_text_atomic(out_dir / "stability.md", f"# Stability suite\n\n{note}\n\n{md}\n")
     return df
-
-
-def run_suite(out, names=None, long: bool = False, suite=SUITE) -> pd.DataFrame:
-    """Run the chosen cases (default: every case that is not a long variant) and write the table."""
-    import logging
-
-    log = logging.getLogger("lmcb.stability")
-    cases = load_suite(suite)
-    unknown = sorted(set(names or ()) - set(cases))
-    if unknown:
-        raise SuiteError(f"unknown stability case(s) {unknown}; allowed: {sorted(cases)}")
-    chosen = [c for c in cases.values() if (c.name in names if names else long or not c.long)]
-    out = Path(out)
-    rows = []
-    for k, case in enumerate(chosen, 1):
-        log.info("stability %d/%d: %s", k, len(chosen), case.name)
-        t0 = time.perf_counter()
-        row = run_case(case, out / case.name, Path(suite).resolve().parents[1])
-        log.info("  %s in %.1f s: %s", row["verdict"], time.perf_counter() - t0, row["check_detail"])
-        rows.append(row)
-    return write_table(rows, out)
-
-
-def add_parser(sub) -> None:
-    p = sub.add_parser("stability", help="the stability suite of hard cases (run, list)")
-    s = p.add_subparsers(dest="stability_cmd", required=True)
-    r = s.add_parser("run", help="run the hard cases and write stability.{csv,md}")
-    r.add_argument("--out", default="results/stability")
-    r.add_argument("--only", nargs="+", metavar="CASE", help="run only these cases")
-    r.add_argument("--long", action="store_true", help="also run the long variants (e.g. 50 orbits)")
-    r.add_argument("--suite", default=str(SUITE))
-    r.add_argument("--failure-ok", action="store_true",
-                   help="exit 0 even when a case is UNSTABLE (the table records it; the pipeline's use)")
-    r.set_defaults(func=_cmd_run)
-    ls = s.add_parser("list", help="list the hard cases")
-    ls.add_argument("--suite", default=str(SUITE))
-    ls.set_defaults(func=_cmd_list)
-
-
-def _cmd_run(args: argparse.Namespace) -> int:
-    df = run_suite(args.out, args.only, args.long, args.suite)
-    print(df[["case", "verdict", "energy_error", "check_detail"]].to_string(index=False))
-    print(f"{args.out}/stability.md")
-    return 0 if args.failure_ok or (df["verdict"] != "UNSTABLE").all() else 1
-
-
-def _cmd_list(args: argparse.Namespace) -> int:
-    for case in load_suite(args.suite).values():
-        print(f"{case.name:28s} {'(long) ' if case.long else ''}{case.what}")
-    return 0

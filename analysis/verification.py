@@ -1,9 +1,8 @@
-"""Verification of the engine against known answers: Sod, Sedov-Taylor and the kernel products.
+"""Verification measures: Sod and Sedov-Taylor snapshots against their exact solutions.
 
-``run_verification(out)`` runs the verification scenes (Sod at three resolutions for
-gamma = 1.4 and 5/3, Sedov-Taylor in 3D), compares them with the exact solutions of
-``lmcb.analysis.exact`` and writes figures and a summary table (Table A.1 and Figs. A.40/A.41
-come from ``lmcb.analysis.kernel_products``).
+``lmcb.study.verification.run_verification`` runs the verification scenes; this module measures
+their snapshots against the exact solutions of ``lmcb.exact``, draws them and writes the summary
+(Table A.1 and Figs. A.40/A.41 come from ``lmcb.analysis.kernel_products``).
 
 Measures
 --------
@@ -15,22 +14,13 @@ Measures
 from __future__ import annotations
 
 import json
-import logging
 import os
-import time
 from pathlib import Path
 
 import numpy as np
 
-from lmcb.analysis.exact import riemann, sedov
-from lmcb.engine.run import run_scene
-from lmcb.engine.snapshots import list_snapshots, read_snapshot
-
-log = logging.getLogger("lmcb.verify")
-SCENES = Path(__file__).resolve().parent.parent / "experiments" / "scenes"
-SOD_RESOLUTIONS = (200, 400, 800)
-SOD_GAMMAS = (1.4, 5.0 / 3.0)
-
+from lmcb.engine.snapshots import read_snapshot
+from lmcb.exact import riemann, sedov
 
 def _sorted_1d(snapshot: dict):
     f = snapshot["fields"]
@@ -97,7 +87,8 @@ def sedov_shock(path, nbins: int = 50) -> dict:
             "energy": energy, "profile_r": centres, "profile_rho": mean}
 
 
-def _plot_sod(runs: list, path: Path) -> None:
+def plot_sod(runs: list, path: Path) -> None:
+    """Density, velocity and pressure of each ``(label, snapshot path)`` beside the exact solution."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -127,7 +118,8 @@ def _plot_sod(runs: list, path: Path) -> None:
     _save(fig, path)
 
 
-def _plot_sedov(shock: dict, path: Path) -> None:
+def plot_sedov(shock: dict, path: Path) -> None:
+    """The binned density of a :func:`sedov_shock` result against the exact shock radius."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -155,41 +147,15 @@ def _save(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def run_verification(out, quick: bool = False) -> dict:
-    """Run every verification scene into ``out`` and write figures plus ``summary.json``/``.md``."""
+def write_summary(summary: dict, out) -> None:
+    """``summary.json`` and ``summary.md`` of the verification runs in ``out``."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    summary = {"sod": [], "sedov": None}
-    resolutions = SOD_RESOLUTIONS[:1] if quick else SOD_RESOLUTIONS
-    sod_plots = []
-    for gamma in SOD_GAMMAS:
-        for n in resolutions:
-            label = f"g{gamma:.4g}-n{n}"
-            run_dir = out / f"sod-{label}"
-            t0 = time.perf_counter()
-            record = run_scene(SCENES / "sod.yaml", run_dir,
-                               overrides=[("physics.gamma", gamma), ("initial_conditions.n_per_length", n)])
-            final = list_snapshots(run_dir)[-1]
-            err = sod_errors(final)
-            err.update(gamma=gamma, n_per_length=n, status=record["status"], wall_s=time.perf_counter() - t0)
-            summary["sod"].append(err)
-            log.info("Sod gamma=%.4g n=%d: L1 rho %.4g v %.4g p %.4g", gamma, n, err["L1_rho"], err["L1_v"], err["L1_p"])
-        sod_plots.append((f"gamma = {gamma:.4g}, n = {resolutions[-1]}", final))
-    _plot_sod(sod_plots, out / "sod.png")
-    record = run_scene(SCENES / "sedov.yaml", out / "sedov",
-                       overrides=[("initial_conditions.n_side", 24)] if quick else [])
-    shock = sedov_shock(list_snapshots(out / "sedov")[-1])
-    _plot_sedov(shock, out / "sedov.png")
-    summary["sedov"] = {k: v for k, v in shock.items() if not k.startswith("profile")}
-    summary["sedov"].update(status=record["status"], wall_s=record["wall_s"])
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "summary.md").write_text(_markdown(summary))
-    print(f"verification written to {out}: sod.png, sedov.png, summary.md")
-    print(_markdown(summary))
-    return summary
+    (out / "summary.md").write_text(markdown(summary))
 
 
-def _markdown(summary: dict) -> str:
+def markdown(summary: dict) -> str:
+    """The verification summary as Markdown: the Sod table and the Sedov paragraph."""
     lines = ["# Verification summary", "", "## Sod shock tube (t = 0.2, L1 on |x| < 0.5)", "",
              "| gamma | particles / length | L1 rho | L1 v | L1 p | min eps | wall s |", "|---|---|---|---|---|---|---|"]
     for e in summary["sod"]:

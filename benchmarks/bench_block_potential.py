@@ -64,7 +64,7 @@ def main(argv=None) -> int:
 
     from lmcb.engine import scene as scene_mod
     from lmcb.engine.domain import Accounting
-    from lmcb.engine.grid import Grid
+    from lmcb.study.grid import Grid
     from lmcb.engine.run import Run, effects_from_scene, particles_from_scene, physics_from_scene
     from lmcb.engine.simulation import Simulation
 

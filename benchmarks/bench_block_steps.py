@@ -59,7 +59,7 @@ def _continue_from(run_dir, scene, span, out):
 def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None):
     from lmcb.analysis.reduce import binary_of_config, disc_diagnostics
     from lmcb.engine import scene as scene_mod
-    from lmcb.engine.grid import Grid
+    from lmcb.study.grid import Grid
     from lmcb.engine.run import Run
     from lmcb.engine.snapshots import list_snapshots, read_snapshot
 

@@ -74,7 +74,7 @@ def _import_engine(root: Path):
                     name, folders[name] / "__init__.py", submodule_search_locations=[str(folders[name])])
 
         sys.meta_path.insert(0, CheckoutFinder)
-        names = ("lmcb.engine", "lmcb.engine.scene", "lmcb.engine.grid", "lmcb.engine.run", "lmcb.engine.snapshots")
+        names = ("lmcb.engine", "lmcb.engine.scene", "lmcb.study.grid", "lmcb.engine.run", "lmcb.engine.snapshots")
     else:
         sys.path.insert(0, str(root))
         names = ("engine", "engine.scene", "engine.grid", "engine.run", "engine.snapshots")

@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 from scipy.integrate import quad
 
-from lmcb.analysis.exact.lbp import surface_density
+from lmcb.exact.lbp import surface_density
 from lmcb.engine.run import run_scene
 from lmcb.engine.snapshots import list_snapshots, read_snapshot
 

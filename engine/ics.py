@@ -219,7 +219,7 @@ def blob(ic: dict, dim: int, gamma: float) -> dict:
 
 def keplerian_ring(ic: dict, dim: int, gamma: float) -> dict:
     """Concentric rings of particles, equally spaced, masses m = Sigma(R, tau0) x area per particle."""
-    from lmcb.analysis.exact.lbp import radial_velocity, surface_density
+    from lmcb.exact.lbp import radial_velocity, surface_density
 
     if dim != 2:
         raise ValueError(f"initial_conditions.type keplerian_ring is 2D only (dimension: {dim})")
@@ -249,7 +249,7 @@ def keplerian_ring(ic: dict, dim: int, gamma: float) -> dict:
 
 def _ring_v_phi(ic: dict, r: float, gamma: float) -> float:
     """Keplerian plus the pressure support of the ring at constant eps: v^2 = M/R + R (gamma - 1) eps dln Sigma/dR."""
-    from lmcb.analysis.exact.lbp import surface_density
+    from lmcb.exact.lbp import surface_density
 
     dr = 1e-5 * r
     dlns = (math.log(surface_density(r + dr, ic["tau0"], 1.0, ic["r0"]))
@@ -267,7 +267,7 @@ def _keplerian_ring_equal_mass(ic: dict, gamma: float) -> dict:
     """
     from scipy.integrate import quad
 
-    from lmcb.analysis.exact.lbp import radial_velocity, surface_density
+    from lmcb.exact.lbp import radial_velocity, surface_density
 
     tau0, r0, nu = ic["tau0"], ic["r0"], ic["nu"]
 

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lmcb.analysis import accuracy_cost as ac
+from lmcb.analysis import accuracy_cost as aca
+from lmcb.study import accuracy_cost as ac
 from conftest import ROOT
 
 
@@ -28,34 +29,34 @@ def study():
 @pytest.mark.parametrize("order", [0.5, 1.0, 2.0, 4.0])
 def test_convergence_order_recovers_a_known_slope(order):
     res = np.array([100.0, 141.0, 200.0])
-    assert ac.convergence_order(res, 3.0 * res**-order) == pytest.approx(order, rel=1e-12)
+    assert aca.convergence_order(res, 3.0 * res**-order) == pytest.approx(order, rel=1e-12)
 
 
 def test_convergence_order_is_least_squares_and_skips_bad_points():
     res = [10.0, 20.0, 40.0, 80.0]
     noisy = [1.0, 0.26, 0.0624, 0.0157]          # ~ r^-2 with scatter
     expected = -np.polyfit(np.log(res), np.log(noisy), 1)[0]
-    assert ac.convergence_order(res, noisy) == pytest.approx(expected)
+    assert aca.convergence_order(res, noisy) == pytest.approx(expected)
     # A failed run (None / NaN) and an exact zero are left out; the rest still fits.
-    assert ac.convergence_order(res, [1.0, None, float("nan"), 1.0 / 64]) == pytest.approx(2.0)
-    assert ac.convergence_order(res, [0.0, 0.25, 0.0625, 0.0]) == pytest.approx(2.0)
-    assert math.isnan(ac.convergence_order(res, [1.0, None, None, None]))
-    assert math.isnan(ac.convergence_order([1.0, 2.0], [1e-16, 1e-16], floor=1e-13))  # round-off: no order
+    assert aca.convergence_order(res, [1.0, None, float("nan"), 1.0 / 64]) == pytest.approx(2.0)
+    assert aca.convergence_order(res, [0.0, 0.25, 0.0625, 0.0]) == pytest.approx(2.0)
+    assert math.isnan(aca.convergence_order(res, [1.0, None, None, None]))
+    assert math.isnan(aca.convergence_order([1.0, 2.0], [1e-16, 1e-16], floor=1e-13))  # round-off: no order
 
 
 # --- Pareto front --------------------------------------------------------------------------------------
 def test_pareto_front_of_a_synthetic_set():
     costs = [1.0, 2.0, 3.0, 4.0, 2.0, float("nan"), 5.0, 4.0]
     errs = [5.0, 3.0, 4.0, 1.0, 3.5, 0.1, 1.0, 1.0]
-    front = ac.pareto_front(costs, errs)
+    front = aca.pareto_front(costs, errs)
     # (1,5) cheapest; (2,3) beats (3,4) and (2,3.5); (4,1) beats (5,1); a NaN cost is never on it;
     # the duplicate (4,1) points dominate neither each other.
     assert front.tolist() == [True, True, False, True, False, False, False, True]
 
 
 def test_pareto_front_handles_none_and_empty():
-    assert ac.pareto_front([], []).tolist() == []
-    assert ac.pareto_front([None, 1.0], [1.0, None]).tolist() == [False, False]
+    assert aca.pareto_front([], []).tolist() == []
+    assert aca.pareto_front([None, 1.0], [1.0, None]).tolist() == [False, False]
 
 
 # --- verdict --------------------------------------------------------------------------------------------
@@ -69,31 +70,31 @@ def _bench(werf_ns, w3_ns, w1_ns, werf_nn=460.0, compact_nn=56.0):
 
 
 def test_verdict_confirmed_when_ratios_lie_in_the_paper_range(study):
-    word, text = ac.verdict_paragraph(_bench(4500.0, 1000.0, 1100.0), study["claim"])
+    word, text = aca.verdict_paragraph(_bench(4500.0, 1000.0, 1100.0), study["claim"])
     assert word == "confirmed"
     assert "**Verdict: confirmed.**" in text and "not confirmed" not in text
     assert "4.50x W3" in text and "4.09x W1" in text
 
 
 def test_verdict_not_confirmed_above_and_below(study):
-    word, text = ac.verdict_paragraph(_bench(10600.0, 1000.0, 1000.0), study["claim"])
+    word, text = aca.verdict_paragraph(_bench(10600.0, 1000.0, 1000.0), study["claim"])
     assert word == "not confirmed" and "**Verdict: not confirmed.**" in text
     assert "10.60x W3" in text and "above the band" in text
-    word, text = ac.verdict_paragraph(_bench(2000.0, 1000.0, 1000.0), study["claim"])
+    word, text = aca.verdict_paragraph(_bench(2000.0, 1000.0, 1000.0), study["claim"])
     assert word == "not confirmed" and "below the band" in text
     # One compact kernel inside, one outside: not confirmed.
-    word, _ = ac.verdict_paragraph(_bench(5000.0, 1000.0, 500.0), study["claim"])
+    word, _ = aca.verdict_paragraph(_bench(5000.0, 1000.0, 500.0), study["claim"])
     assert word == "not confirmed"
 
 
 def test_verdict_band_edges_and_missing_werf(study):
-    lo, hi = ac.claim_band(study["claim"])
+    lo, hi = aca.claim_band(study["claim"])
     assert (lo, hi) == pytest.approx((3.0, 6.25))
-    assert ac.verdict_word([lo, hi], (lo, hi)) == "confirmed"
-    assert ac.verdict_word([hi * 1.01], (lo, hi)) == "not confirmed"
+    assert aca.verdict_word([lo, hi], (lo, hi)) == "confirmed"
+    assert aca.verdict_word([hi * 1.01], (lo, hi)) == "not confirmed"
     bench = _bench(5000.0, 1000.0, 1000.0)
     bench["choices"]["erf-const-av"] = {"status": "failed", "error": "HealthError: time step collapsed"}
-    word, text = ac.verdict_paragraph(bench, study["claim"])
+    word, text = aca.verdict_paragraph(bench, study["claim"])
     assert word == "cannot be judged" and "time step collapsed" in text
 
 
@@ -260,7 +261,7 @@ def test_ring_l1_is_zero_at_the_sampled_start_and_sees_a_wrong_tau(tmp_path, stu
         path = tmp_path / name
         write_snapshot(path, fields, time=t, step=0, dimension=2, case_id="ring", code_version="test",
                        config_yaml=dump(scene), units=dict(CODE_UNITS))
-        return ac.ring_l1(path)["L1_sigma"]
+        return aca.ring_l1(path)["L1_sigma"]
 
     assert l1_at(0.0, "start.h5") < 2e-3
     tau0, nu = scene["initial_conditions"]["tau0"], scene["physics"]["viscosity"]["nu_shear"]

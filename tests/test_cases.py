@@ -2,7 +2,7 @@
 import pytest
 import yaml
 
-from lmcb.engine.cases import case_id
+from lmcb.caseid import case_id
 from lmcb.engine.scene import dump, load_scene
 
 from conftest import SCENES

@@ -6,7 +6,7 @@ import pytest
 
 from lmcb.analysis import claims
 from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
-from lmcb.engine.grid import Grid
+from lmcb.study.grid import Grid
 from test_reduce import keplerian_ring, write_run
 
 

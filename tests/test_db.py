@@ -19,7 +19,7 @@ import pytest
 
 from lmcb.analysis import db as dbm
 from lmcb.analysis.db import DatabaseError, DatabaseLocked, RunDirError, RunNotFound, connect, run_id_of
-from lmcb.analysis.db_cli import add_parser
+from lmcb.cli.db import add_parser
 
 CASE = "erf-const-av-g1.1-inviscid"
 CODE_VERSION = "0.1.0+g338a134abcd.dirty"

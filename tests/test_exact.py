@@ -1,4 +1,4 @@
-"""Verification of the analytic reference solutions in ``lmcb.analysis.exact``.
+"""Verification of the analytic reference solutions in ``lmcb.exact``.
 
 The references are checked against published numbers (Toro 2009, Tables 4.2/4.3; Sedov's
 tables as reproduced by Kamm 2000; Landau & Lifshitz §106) and against the conservation
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from lmcb.analysis.exact import riemann, sedov
+from lmcb.exact import riemann, sedov
 
 GAMMA = 1.4
 SOD_LEFT, SOD_RIGHT = (1.0, 0.0, 1.0), (0.125, 0.0, 0.1)

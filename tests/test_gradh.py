@@ -19,7 +19,7 @@ import pytest
 import lmcb.engine.kernels as kmod
 import lmcb.engine.neighbours as nbdef
 from lmcb.analysis.verification import sod_errors
-from lmcb.engine.cases import case_id
+from lmcb.caseid import case_id
 from lmcb.engine.ics import blob
 from lmcb.engine.kernels import get_kernel
 from lmcb.engine.particles import Particles

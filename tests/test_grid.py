@@ -5,8 +5,8 @@ import sys
 import pytest
 
 from lmcb.engine import scene as scene_mod
-from lmcb.engine.cases import case_id
-from lmcb.engine.grid import Grid, GridError
+from lmcb.caseid import case_id
+from lmcb.study.grid import Grid, GridError
 
 SPEC_PAPER_CASES = """
 cubic-const-av-g1.1-inviscid              cubic-const-av-g1.01-inviscid

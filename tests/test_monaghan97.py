@@ -1,12 +1,12 @@
 """Monaghan's (1997) signal-velocity viscosity, `monaghan97` (B.14-B.16, SPEC §4), against known answers.
 
 All runs are the 1D periodic Sod tube of experiments/scenes/sod.yaml (one compiled variant), with the
-exact Riemann solution of lmcb.analysis.exact (Toro ch. 4) as the reference.
+exact Riemann solution of lmcb.exact (Toro ch. 4) as the reference.
 """
 import numpy as np
 import pytest
 
-from lmcb.analysis.exact import riemann
+from lmcb.exact import riemann
 from lmcb.analysis.verification import sod_errors
 from lmcb.engine.particles import Particles
 from lmcb.engine.run import run_scene

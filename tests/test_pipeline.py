@@ -16,7 +16,7 @@ import pytest
 import xarray as xr
 
 from conftest import ROOT, SESSION_OUTPUTS
-from lmcb.engine.grid import Grid
+from lmcb.study.grid import Grid
 
 PROFILE = "smoke"
 DATASET_VARIABLES = {"disc_n", "disc_radius", "disc_thickness", "torus_peak", "kepler_deviation", "s_fit",

@@ -10,7 +10,7 @@ import xarray as xr
 from lmcb.analysis import compare, figures, tables
 from lmcb.analysis.reduce import (ReductionError, binary_of_config, combine, disc_diagnostics, emission_lines,
                              reduce_run, write_dataset)
-from lmcb.engine.grid import Grid
+from lmcb.study.grid import Grid
 from lmcb.engine.snapshots import snapshot_path, write_snapshot
 
 UNITS = {"length_cm": 1e11, "mass_g": 3.978e33, "time_s": 1941.0}

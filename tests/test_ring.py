@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from lmcb.analysis.exact.lbp import radial_velocity, surface_density
+from lmcb.exact.lbp import radial_velocity, surface_density
 from lmcb.engine.run import run_scene
 from lmcb.engine.snapshots import list_snapshots, read_snapshot
 

@@ -1,4 +1,4 @@
-"""Sedov-Taylor blast (3D) against the similarity solution (lmcb.analysis.exact.sedov).
+"""Sedov-Taylor blast (3D) against the similarity solution (lmcb.exact.sedov).
 
 At t = 0.04 (shock at ~0.32 of a unit box, 32^3 particles, h = 1.2 dx) the half-height
 shock radius must match R = xi0 (E t^2 / rho)^(1/5) within 5 % (the issue's bound; the

@@ -11,7 +11,7 @@ import json
 import pandas as pd
 import pytest
 
-from lmcb.analysis import stability
+from lmcb.study import stability
 
 from conftest import SESSION_OUTPUTS
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from lmcb.engine.grid import Grid
+from lmcb.study.grid import Grid
 from lmcb.engine.kernels import erf_self_weight, get_kernel
 from lmcb.engine.particles import Particles
 from lmcb.engine.run import Run, units_of_scene

@@ -19,7 +19,7 @@ def test_reproduce_all_dry_run_lists_every_product():
     for rule in ("kernel_products", "run_verification", "reproduce_all", "rates_table", "claims", "combine_profiles"):
         assert rule in plan
     # every case of the paper selection runs, and every figure of the paper is drawn (issue 6)
-    from lmcb.engine.grid import Grid
+    from lmcb.study.grid import Grid
 
     for case in Grid.load().cases("paper"):
         assert f"results/quick/{case}/record.json" in plan, case

@@ -41,7 +41,7 @@ def _cmd_run(args) -> int:
 
 
 def _grid(args):
-    from lmcb.engine.grid import Grid
+    from lmcb.study.grid import Grid
 
     return Grid.load(args.grid)
 
@@ -75,7 +75,7 @@ def _cmd_rerun(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from lmcb.analysis.verification import run_verification
+    from lmcb.study.verification import run_verification
 
     run_verification(args.out, quick=args.quick)
     return 0
@@ -120,12 +120,12 @@ def build_parser() -> argparse.ArgumentParser:
             cmd.add_argument("--only", action="store_true", help="rerun the case alone, not what depends on it")
         cmd.set_defaults(func={"cases": _cmd_cases, "case": _cmd_case, "rerun": _cmd_rerun}[name])
 
-    from lmcb.analysis.cli import add_commands
-    from lmcb.analysis.db_cli import add_parser as add_db_parser
+    from lmcb.cli.analysis import add_commands
+    from lmcb.cli.db import add_parser as add_db_parser
 
-    from lmcb.analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
     from lmcb.analysis.publish import add_parser as add_publish_parser
-    from lmcb.analysis.stability import add_parser as add_stability_parser
+    from lmcb.cli.study import add_parser as add_accuracy_cost_parser
+    from lmcb.cli.study import add_stability_parser
     from lmcb.engine.export import add_parser as add_export_parser
 
     add_commands(sub)
@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _refusals() -> tuple:
     """Refusals of the grid and the analysis commands: shown as a message, not a traceback.
     (Imported when an exception is raised: a command that needs none of them starts faster.)"""
-    from lmcb.engine.grid import GridError
+    from lmcb.study.grid import GridError
 
     from lmcb.analysis.compare import CompareError
     from lmcb.analysis.figures import FigureError
@@ -158,7 +158,7 @@ def _refusals() -> tuple:
     from lmcb.analysis.accuracy_cost import StudyError
     from lmcb.analysis.db import DatabaseError
     from lmcb.analysis.publish import PublishError
-    from lmcb.analysis.stability import SuiteError
+    from lmcb.study.stability import SuiteError
 
     return GridError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
 

@@ -12,7 +12,7 @@
 # an input, so ingesting new LMCB runs does not rerun anything until the collect step is forced.
 import sys
 
-from lmcb.analysis.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
+from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
 
 AC_STUDY_FILE = "experiments/accuracy_cost.yaml"
 AC_STUDY = load_study(AC_STUDY_FILE)

@@ -3,7 +3,7 @@ import os
 import sys
 from pathlib import Path
 
-from lmcb.engine.grid import Grid, GridError
+from lmcb.study.grid import Grid, GridError
 from lmcb.analysis.figures import load_figure_specs
 from lmcb.engine.scene import load_yaml
 

@@ -21,9 +21,9 @@ from pathlib import Path
 import jsonschema
 
 from lmcb.engine import scene as scene_mod
-from lmcb.engine.cases import case_id as case_id_of_scene
+from lmcb.caseid import case_id as case_id_of_scene
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 DEFAULT_GRID = REPO / "experiments" / "grid.yaml"
 
 CASE_ID_RE = re.compile(

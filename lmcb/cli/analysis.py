@@ -18,7 +18,7 @@ log = logging.getLogger("lmcb.analysis")
 
 def _cmd_reduce(args) -> int:
     from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
-    from lmcb.engine.grid import Grid, GridError
+    from lmcb.study.grid import Grid, GridError
 
     run_dir = Path(args.run_dir)
     axes = None
