@@ -1,7 +1,7 @@
 """The paper's figure families (SPEC §8), drawn from the per-case profile datasets.
 
 ``experiments/figures.yaml`` says which family draws each of Figs. 1–39 and from which cases;
-``draw_figure(fig_id, datasets, out)`` draws one. Conventions of the paper:
+``draw_figure(fig_id, datasets, out, specs)`` draws one. Conventions of the paper:
 
 - xy and (r_xy, z) maps: a linear 16-colour scale, colour 1 dark grey (≤ min), colour 16 cyan
   (≥ max), 14 equal bins between; [min, max] and N printed on each panel. One range per figure
@@ -25,8 +25,6 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from lmcb.engine.yamlio import load_yaml  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
-FIGURES_FILE = REPO / "experiments" / "figures.yaml"
 FAMILIES = ("xy_map", "rz_map", "profiles", "histograms", "rates", "emission_line")
 LABEL = {"rho": r"$\rho$", "v": "$v$", "eps": r"$\varepsilon$", "h": "$h$", "nn": "$N_n$"}
 S_CURVES = (0.1, 0.2, 0.3)
@@ -37,8 +35,9 @@ class FigureError(ValueError):
     """An unknown figure id or a malformed figures file."""
 
 
-def load_figure_specs(path=None) -> dict:
-    specs = load_yaml(Path(path or FIGURES_FILE).read_text())
+def load_figure_specs(path) -> dict:
+    """The figure definitions of ``path`` (``experiments/figures.yaml``), checked."""
+    specs = load_yaml(Path(path).read_text())
     for fig_id, spec in specs.items():
         if spec.get("family") not in FAMILIES:
             raise FigureError(f"{fig_id}: family {spec.get('family')!r}; allowed: {', '.join(FAMILIES)}")
@@ -232,9 +231,9 @@ DRAW = {"xy_map": lambda *a: _map(*a, plane="xy"), "rz_map": lambda *a: _map(*a,
         "profiles": _profiles, "histograms": _histograms, "rates": _rates, "emission_line": _emission}
 
 
-def draw_figure(fig_id: str, datasets: dict, out, specs: dict | None = None) -> None:
-    """Draw figure ``fig_id`` from ``{case_id: xarray.Dataset or None}`` into ``out`` (PNG)."""
-    specs = specs or load_figure_specs()
+def draw_figure(fig_id: str, datasets: dict, out, specs: dict) -> None:
+    """Draw figure ``fig_id`` of ``specs`` (:func:`load_figure_specs`) from
+    ``{case_id: xarray.Dataset or None}`` into ``out`` (PNG)."""
     if fig_id not in specs:
         raise FigureError(f"figure {fig_id!r} does not exist; allowed: {', '.join(specs)}")
     spec = specs[fig_id]

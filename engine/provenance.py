@@ -6,6 +6,9 @@ from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 
+# The checkout this code runs from, if any: git is asked about the code's own folder (no data is
+# looked up here); installed outside a checkout, git finds no repository and the version is the
+# package's alone.
 REPO = Path(__file__).resolve().parent.parent
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from lmcb.engine.jitopts import PARALLEL, STRICT_FP
 
-ENGINE_DIR = Path(__file__).resolve().parent
+ENGINE_DIR = Path(__file__).resolve().parent  # the engine's own sources, which variants are generated from
 HEADER = re.compile(r"# <variant-header>\n.*?# </variant-header>\n", re.S)
 _loaded: dict[str, object] = {}
 

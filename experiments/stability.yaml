@@ -1,9 +1,9 @@
 # The stability suite of hard cases (issue 7; user demand 2: no NaN, no negative density or
-# energy, no silent garbage). Each case is a scene: a base scene file (`base`) or an inline
-# scene (`scene`), then dotted overrides (`set`). `analysis.stability` runs them and writes
-# results/stability/stability.{csv,md}; tests/test_stability.py (marker `hard`) asserts, for
-# every case, finite values, rho > 0, eps > 0, the health counters of record.json, the energy
-# bound below and the case's own check (`check`, a function of analysis.stability).
+# energy, no silent garbage). Each case is a scene: a base scene file (`base`, relative to this
+# file) or an inline scene (`scene`), then dotted overrides (`set`). `lmcb.study.stability` runs
+# them and writes results/stability/stability.{csv,md}; tests/test_stability.py (marker `hard`)
+# asserts, for every case, finite values, rho > 0, eps > 0, the health counters of record.json,
+# the energy bound below and the case's own check (`check`, a function of lmcb.analysis.stability).
 #
 # energy_bound: |Delta E| / |E| at t_end (record.json health.energy_error). Every pair form
 # here conserves energy exactly, so what is left is the leapfrog's error through the hard event;
@@ -67,7 +67,7 @@ cases:
 
   collision_mach10_g1.01:
     what: Head-on collision of two slabs, each at Mach 10, nearly isothermal gas (gamma = 1.01).
-    base: experiments/scenes/sod.yaml
+    base: scenes/sod.yaml
     set: &collision
       name: collision_mach10_g1.01
       physics.gamma: 1.01
@@ -82,7 +82,7 @@ cases:
 
   collision_mach30_g1.01:
     what: As above at Mach 30 (post-shock density ~ gamma M^2 ~ 900 for an isothermal shock).
-    base: experiments/scenes/sod.yaml
+    base: scenes/sod.yaml
     set:
       <<: *collision
       name: collision_mach30_g1.01
@@ -96,7 +96,7 @@ cases:
 
   collision_mach10_g1.667:
     what: Head-on collision at Mach 10, gamma = 5/3 (strong-shock density ratio 4).
-    base: experiments/scenes/sod.yaml
+    base: scenes/sod.yaml
     set:
       <<: *collision
       name: collision_mach10_g1.667
@@ -109,7 +109,7 @@ cases:
 
   collision_mach30_g1.667:
     what: Head-on collision at Mach 30, gamma = 5/3.
-    base: experiments/scenes/sod.yaml
+    base: scenes/sod.yaml
     set:
       <<: *collision
       name: collision_mach30_g1.667
@@ -124,7 +124,7 @@ cases:
 
   sedov_contrast_1e6:
     what: Sedov blast whose deposit has 1e6 times the ambient specific energy (24^3 lattice).
-    base: experiments/scenes/sedov.yaml
+    base: scenes/sedov.yaml
     set:
       name: sedov_contrast_1e6
       initial_conditions.n_side: 24
@@ -137,7 +137,7 @@ cases:
 
   sod_pressure_ratio_1e5:
     what: Sod tube with a pressure ratio of 1e5 (p = 1 | 1e-5), against the exact Riemann solution.
-    base: experiments/scenes/sod.yaml
+    base: scenes/sod.yaml
     set:
       name: sod_pressure_ratio_1e5
       initial_conditions.right: {rho: 0.125, p: 1.0e-5, v: 0.0}
@@ -147,7 +147,7 @@ cases:
 
   stream_hits_dense_ring:
     what: The L1 stream (smoke resolution) falling onto a ring 100 times denser than itself at r = 0.2.
-    base: experiments/scenes/lmcb.yaml
+    base: scenes/lmcb.yaml
     set:
       name: stream_hits_dense_ring
       injection.delta: 0.01
@@ -161,7 +161,7 @@ cases:
 
   crossing_r_in_and_r_out:
     what: In the binary field, one particle crosses R_in and one R_out in the same (first) step; two spectators stay.
-    base: experiments/scenes/lmcb.yaml
+    base: scenes/lmcb.yaml
     set:
       name: crossing_r_in_and_r_out
       injection.enabled: false
@@ -206,7 +206,7 @@ cases:
 
   asph_h_at_cap:
     what: ASPH blob expanding into vacuum until its outer particles' h sits at h_max (fewer than N_p neighbours).
-    base: experiments/scenes/blob.yaml
+    base: scenes/blob.yaml
     set:
       name: asph_h_at_cap
       physics.adaptive: asph
@@ -222,7 +222,7 @@ cases:
 
   inviscid_ring_50_orbits:
     what: A pressure-free Keplerian ring with no dissipation at all, 50 orbits at R0 = 1 (spacing 0.04).
-    base: experiments/scenes/ring.yaml
+    base: scenes/ring.yaml
     set: &ring
       name: inviscid_ring_50_orbits
       physics.viscosity: {model: none}
@@ -248,7 +248,7 @@ cases:
   inviscid_ring_50_orbits_fine:
     what: The same ring at half the spacing (4x the particles; the long variant).
     long: true
-    base: experiments/scenes/ring.yaml
+    base: scenes/ring.yaml
     set:
       <<: *ring
       name: inviscid_ring_50_orbits_fine

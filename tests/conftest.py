@@ -7,7 +7,9 @@ ROOT = Path(__file__).resolve().parent.parent
 os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / (".numba_cache_serial" if os.environ.get("LMCB_SERIAL_JIT") == "1"
                                                      else ".numba_cache")))
 os.environ.setdefault("MPLBACKEND", "Agg")
-SCENES = ROOT / "experiments" / "scenes"
+EXPERIMENTS = ROOT / "experiments"
+SCENES = EXPERIMENTS / "scenes"
+GRID_FILE = EXPERIMENTS / "grid.yaml"
 #: What a fixture of this session produced that another test module may reuse instead of
 #: computing it again (name -> path): the smoke pipeline's results (tests/test_pipeline.py),
 #: whose stability suite tests/test_stability.py then judges instead of running its own.

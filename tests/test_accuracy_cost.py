@@ -17,12 +17,14 @@ import pytest
 
 from lmcb.analysis import accuracy_cost as aca
 from lmcb.study import accuracy_cost as ac
-from conftest import ROOT
+from conftest import EXPERIMENTS, ROOT
+
+STUDY_FILE = EXPERIMENTS / "accuracy_cost.yaml"
 
 
 @pytest.fixture(scope="module")
 def study():
-    return ac.load_study(ac.STUDY_FILE)
+    return ac.load_study(STUDY_FILE)
 
 
 # --- convergence order ----------------------------------------------------------------------------
@@ -124,7 +126,7 @@ def test_every_job_scene_is_valid(study, profile):
 def test_bad_study_file_is_refused(tmp_path, study):
     import yaml
 
-    raw = yaml.safe_load(ac.STUDY_FILE.read_text())
+    raw = yaml.safe_load(STUDY_FILE.read_text())
     raw["choices"]["cubic-const-av"]["dissipation"] = "av_mm"  # the id no longer spells the choice
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(raw))

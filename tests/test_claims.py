@@ -9,6 +9,8 @@ from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
 from lmcb.study.grid import Grid
 from test_reduce import keplerian_ring, write_run
 
+from conftest import GRID_FILE
+
 
 def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
               radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None, neighbours=None):
@@ -21,7 +23,7 @@ def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="complet
     rec = json.loads((run / "record.json").read_text())
     rec.update(wall_s=wall_s, particle_steps=particle_steps, compile_s=0.0)
     (run / "record.json").write_text(json.dumps(rec))
-    ds = reduce_run(run, "smoke", case_axes_coords(Grid.load().parse(case)))
+    ds = reduce_run(run, "smoke", case_axes_coords(Grid.load(GRID_FILE).parse(case)))
     write_dataset(ds, run / "profiles.nc")
 
 

@@ -8,6 +8,8 @@ from lmcb.engine import scene as scene_mod
 from lmcb.caseid import case_id
 from lmcb.study.grid import Grid, GridError
 
+from conftest import GRID_FILE
+
 SPEC_PAPER_CASES = """
 cubic-const-av-g1.1-inviscid              cubic-const-av-g1.01-inviscid
 cubic-asph-av-g1.1-inviscid               cubic-asph-av-g1.01-inviscid
@@ -27,7 +29,7 @@ erf-const-eos_damping-refine-g1.01-ns2e-05
 
 @pytest.fixture(scope="module")
 def grid():
-    return Grid.load()
+    return Grid.load(GRID_FILE)
 
 
 def test_paper_selection_is_the_specs_25_cases(grid):
@@ -105,7 +107,7 @@ def test_unknown_profile_and_selection(grid):
 
 
 def test_typo_in_the_grid_file_fails_on_load(tmp_path):
-    text = (Grid.load().base_scene_path.parent.parent / "grid.yaml").read_text()
+    text = (Grid.load(GRID_FILE).base_scene_path.parent.parent / "grid.yaml").read_text()
     bad = tmp_path / "grid.yaml"
     bad.write_text(text.replace("base_scene: scenes/lmcb.yaml", "base_scene: scenes/lmcb.yaml\nbase_scen: x"))
     with pytest.raises(GridError, match="base_scen"):
@@ -121,7 +123,7 @@ def _lmcb(*args):
 
 def test_cli_cases_and_case():
     out = _lmcb("cases", "--profile", "smoke")
-    assert out.returncode == 0 and out.stdout.split() == Grid.load().cases("paper")
+    assert out.returncode == 0 and out.stdout.split() == Grid.load(GRID_FILE).cases("paper")
     out = _lmcb("case", "erf-const-av-refine-g1.01-inviscid", "--profile", "paper")
     assert out.returncode == 0
     scene = scene_mod.load_yaml(out.stdout)

@@ -4,6 +4,8 @@
 
 each layer only what lies to its right; the leaves (``lmcb.exact``, the analytic solutions, and
 ``lmcb.caseid``, the case-id codec) import no other part of lmcb, and every layer may use them.
+``lmcb.experiments`` (the installed experiments files) is for the command line's defaults alone:
+every other layer is given the files it reads.
 The source of every module is read (``ast``), so an import inside a function counts as much as
 one at the top, and so do the modules ``import_module`` and ``load_variant`` are given by name.
 """
@@ -17,8 +19,10 @@ import lmcb
 #: Where each part of the package lives in the checkout (pyproject.toml's package-dir).
 ROOT = Path(lmcb.__file__).resolve().parent.parent
 FOLDERS = {"lmcb.engine": ROOT / "engine", "lmcb.analysis": ROOT / "analysis", "lmcb.study": ROOT / "lmcb" / "study",
-           "lmcb.cli": ROOT / "lmcb" / "cli", "lmcb.exact": ROOT / "lmcb" / "exact"}
-LEAVES = ("lmcb.exact", "lmcb.caseid", "lmcb.experiments")
+           "lmcb.cli": ROOT / "lmcb" / "cli", "lmcb.exact": ROOT / "lmcb" / "exact",
+           "lmcb.experiments": ROOT / "experiments"}
+LEAVES = ("lmcb.exact", "lmcb.caseid")
+DATA = "lmcb.experiments"
 #: The layers from the bottom up: a module may import its own layer, the layers below and the leaves.
 LAYERS = ("lmcb.engine", "lmcb.analysis", "lmcb.study", "lmcb.cli")
 
@@ -56,7 +60,7 @@ def imported(path: Path, module: str) -> set[str]:
 
 
 def part_of(name: str) -> str | None:
-    for part in (*LAYERS, *LEAVES):
+    for part in (*LAYERS, *LEAVES, DATA):
         if name == part or name.startswith(part + "."):
             return part
     return None
@@ -70,7 +74,9 @@ def violations() -> list[str]:
             target = part_of(name)
             if target is None:  # `import lmcb` itself, or `from lmcb import X` read as the package
                 continue
-            if own in LEAVES:
+            if target == DATA:
+                ok = own == "lmcb.cli"
+            elif own in (*LEAVES, DATA):
                 ok = target == own
             elif own in LAYERS:
                 ok = target in LEAVES or LAYERS.index(target) <= LAYERS.index(own)

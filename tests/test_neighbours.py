@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lmcb.engine.neighbours import (FORWARD_COLUMNS, MAX_CELLS_PER_PARTICLE, NeighbourList, bin_occupied, block_disorder,
-                               brute_force_pairs, column_runs, near_particles, plan_blocks, plan_grid, radix_order)
+                                    brute_force_pairs, column_runs, near_particles, plan_blocks, plan_grid, radix_order)
 
 
 class Arrays:

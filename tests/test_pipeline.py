@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
-from conftest import ROOT, SESSION_OUTPUTS
+from conftest import EXPERIMENTS, GRID_FILE, ROOT, SESSION_OUTPUTS
 from lmcb.study.grid import Grid
 
 PROFILE = "smoke"
@@ -44,7 +44,7 @@ def smoke_results(tmp_path_factory):
 
 def test_every_output_of_reproduce_all_exists(smoke_results):
     out = smoke_results / PROFILE
-    grid = Grid.load()
+    grid = Grid.load(GRID_FILE)
     cases = grid.cases("paper")
     for fig in [f"fig{k:02d}" for k in range(1, 40)]:
         assert (out / "figures" / f"{fig}.png").stat().st_size > 5_000, fig
@@ -71,7 +71,7 @@ def test_database_holds_one_completed_run_per_case(smoke_results):
                        (PROFILE,)).fetchall()
     con.close()
     by_case = {c: (s, n) for c, s, n in rows}
-    assert sorted(by_case) == sorted(Grid.load().cases("paper"))
+    assert sorted(by_case) == sorted(Grid.load(GRID_FILE).cases("paper"))
     for case, (status, n) in by_case.items():
         record = json.loads((smoke_results / PROFILE / case / "record.json").read_text())
         assert n == 1 and status == record["status"] == "completed", (case, record.get("error"))
@@ -95,7 +95,7 @@ def test_rerunning_one_case_touches_only_what_depends_on_it(smoke_results):
                             ("record.json", "profiles.nc", "ingested.json")}
     figures = {Path(o).stem for o in outputs if "/figures/" in o}
     from lmcb.analysis.figures import load_figure_specs
-    expected = {f for f, spec in load_figure_specs().items() if case in spec["cases"]}
+    expected = {f for f, spec in load_figure_specs(EXPERIMENTS / "figures.yaml").items() if case in spec["cases"]}
     assert figures == expected and expected  # figs 1, 5, 8-10, 34, 37 show this case
     assert not any("/kernels/" in o or "/verification/" in o for o in outputs)
     assert str(smoke_results / PROFILE / "claims" / "claims.md") in outputs  # the claims read every case

@@ -9,9 +9,11 @@ import xarray as xr
 
 from lmcb.analysis import compare, figures, tables
 from lmcb.analysis.reduce import (ReductionError, binary_of_config, combine, disc_diagnostics, emission_lines,
-                             reduce_run, write_dataset)
+                                  reduce_run, write_dataset)
 from lmcb.study.grid import Grid
 from lmcb.engine.snapshots import snapshot_path, write_snapshot
+
+from conftest import EXPERIMENTS, GRID_FILE
 
 UNITS = {"length_cm": 1e11, "mass_g": 3.978e33, "time_s": 1941.0}
 OMEGA = 1.0
@@ -37,7 +39,7 @@ def keplerian_ring(n, radius, thickness, s, rng, eps_power=-1.5):
 
 def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="completed", profile="smoke", neighbours=20):
     """A run directory as `lmcb run` leaves it: record.json, rates.csv and snapshots."""
-    config = Grid.load().scene(case, profile)
+    config = Grid.load(GRID_FILE).scene(case, profile)
     run_dir.mkdir(parents=True, exist_ok=True)
     for k, (t, pos, vel, eint, rho) in enumerate(snaps):
         n = len(pos)
@@ -154,7 +156,7 @@ def test_run_without_record_or_snapshots_is_refused(tmp_path, rng):
 @pytest.fixture
 def two_cases(tmp_path, rng):
     paths = {}
-    grid = Grid.load()
+    grid = Grid.load(GRID_FILE)
     for case, radius in (("cubic-const-av-g1.1-inviscid", 0.2), ("erf-const-av-g1.01-inviscid", 0.3)):
         run = tmp_path / "smoke" / case
         snaps = [(float(k), *keplerian_ring(800, radius, 0.05, 0.15, rng)) for k in range(2)]
@@ -177,7 +179,7 @@ def test_combined_dataset_selects_by_case_axes(two_cases):
 def test_every_figure_family_draws(two_cases, tmp_path):
     _, paths = two_cases
     datasets = {c: xr.open_dataset(p) for c, p in paths.items()}
-    specs = figures.load_figure_specs()
+    specs = figures.load_figure_specs(EXPERIMENTS / "figures.yaml")
     families = {}
     for fig_id, spec in specs.items():
         families.setdefault(spec["family"], fig_id)
@@ -192,8 +194,8 @@ def test_every_figure_family_draws(two_cases, tmp_path):
 
 
 def test_figures_file_names_only_paper_cases():
-    paper = set(Grid.load().cases("paper"))
-    specs = figures.load_figure_specs()
+    paper = set(Grid.load(GRID_FILE).cases("paper"))
+    specs = figures.load_figure_specs(EXPERIMENTS / "figures.yaml")
     assert sorted(specs) == [f"fig{k:02d}" for k in range(1, 40)]
     for fig_id, spec in specs.items():
         assert set(spec["cases"]) <= paper, fig_id

@@ -10,14 +10,14 @@ import pytest
 
 from lmcb.engine import snapshots
 from lmcb.engine.snapshots import (
-    REQUIRED_FIELDS,
-    FieldSpec,
-    SnapshotError,
-    list_snapshots,
-    read_snapshot,
-    snapshot_path,
-    write_snapshot,
-)
+                                   REQUIRED_FIELDS,
+                                   FieldSpec,
+                                   SnapshotError,
+                                   list_snapshots,
+                                   read_snapshot,
+                                   snapshot_path,
+                                   write_snapshot,
+                                   )
 
 # Deliberately non-trivial code units so that each factor exponent matters.
 UNITS = {"length_cm": 6.957e10, "mass_g": 1.989e33, "time_s": 1593.0}

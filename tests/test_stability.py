@@ -1,4 +1,5 @@
-"""The stability suite of hard cases (issue 7; experiments/stability.yaml, analysis/stability.py).
+"""The stability suite of hard cases (issue 7; experiments/stability.yaml, lmcb/study/stability.py,
+analysis/stability.py).
 
 Every case runs once (module fixture, ~30 s in all), then each is judged: the run completed (or,
 for a case that crosses a limit on purpose, stopped with its clear error), every value finite,
@@ -13,9 +14,10 @@ import pytest
 
 from lmcb.study import stability
 
-from conftest import SESSION_OUTPUTS
+from conftest import EXPERIMENTS, SESSION_OUTPUTS
 
-CASES = stability.load_suite()
+SUITE = EXPERIMENTS / "stability.yaml"
+CASES = stability.load_suite(SUITE)
 SHORT = [name for name, case in CASES.items() if not case.long]
 LONG = [name for name, case in CASES.items() if case.long]
 HEALTH_KEYS = {"nonfinite_events", "min_density", "min_internal_energy", "energy_error", "rejected_steps", "min_dt",
@@ -33,7 +35,7 @@ def suite(tmp_path_factory):
         out = piped / "stability"
         return out, pd.read_csv(out / "stability.csv").set_index("case")
     out = tmp_path_factory.mktemp("stability")
-    table = stability.run_suite(out)
+    table = stability.run_suite(out, SUITE)
     return out, table.set_index("case")
 
 
@@ -92,24 +94,24 @@ def test_long_hard_case_stays_stable(tmp_path, name):
 
 def test_suite_file_errors_name_the_case_and_key(tmp_path):
     bad = tmp_path / "suite.yaml"
-    bad.write_text("cases:\n  a:\n    what: x\n    base: experiments/scenes/sod.yaml\n    energy_bound: 1\n"
+    bad.write_text("cases:\n  a:\n    what: x\n    base: scenes/sod.yaml\n    energy_bound: 1\n"
                    "    check: pair_separates\n    colour: red\n")
     with pytest.raises(stability.SuiteError, match=r"stability case a: unknown key\(s\) \['colour'\]"):
         stability.load_suite(bad)
-    bad.write_text("cases:\n  b:\n    what: x\n    base: experiments/scenes/sod.yaml\n    energy_bound: 1\n"
+    bad.write_text("cases:\n  b:\n    what: x\n    base: scenes/sod.yaml\n    energy_bound: 1\n"
                    "    check: looks_fine\n")
     with pytest.raises(stability.SuiteError, match="check 'looks_fine' is unknown; allowed: .*ballistic"):
         stability.load_suite(bad)
-    bad.write_text("cases:\n  c:\n    what: x\n    base: experiments/scenes/sod.yaml\n    scene: {}\n"
+    bad.write_text("cases:\n  c:\n    what: x\n    base: scenes/sod.yaml\n    scene: {}\n"
                    "    energy_bound: 1\n    check: none\n")
     with pytest.raises(stability.SuiteError, match="exactly one of `base`"):
         stability.load_suite(bad)
     with pytest.raises(stability.SuiteError, match="unknown stability case"):
-        stability.run_suite(tmp_path / "out", names=["no_such_case"])
+        stability.run_suite(tmp_path / "out", SUITE, names=["no_such_case"])
 
 
 def test_a_case_whose_scene_is_invalid_is_refused_with_the_key(tmp_path):
     case = stability.HardCase(name="x", what="x", energy_bound=1.0, check="none",
-                              base="experiments/scenes/sod.yaml", overrides={"physics.kernel": "spline9"})
+                              base="scenes/sod.yaml", overrides={"physics.kernel": "spline9"}, root=EXPERIMENTS)
     with pytest.raises(stability.SuiteError, match="physics.kernel: invalid value 'spline9'"):
-        case.scene(stability.SUITE.parents[1])
+        case.scene()

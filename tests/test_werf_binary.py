@@ -19,6 +19,8 @@ from lmcb.engine.run import Run, units_of_scene
 from lmcb.engine.scheme import Physics
 from lmcb.engine.simulation import Simulation
 
+from conftest import GRID_FILE
+
 
 def _lattice_shepard_sum(spacing, dim):
     """Sum over j != i of V_j W_ij on a cubic lattice, h = 1 (the Werf sum without its self term)."""
@@ -90,7 +92,7 @@ def test_werf_binary_smoke_case_completes(case_id, tmp_path):
     """The stream from L1 for half an orbit. Measured (t = 3, 39 particles, ~1840 steps): the
     refined case, which failed at t = 0.60 (dt 7e-14, |a| 1.5e23), keeps rho within 0.9-1.8 rho_inj
     and closes its energy budget to 0.23 % (unrefined: 0.10 %)."""
-    scene = Grid.load().scene(case_id, "smoke")
+    scene = Grid.load(GRID_FILE).scene(case_id, "smoke")
     record = Run(scene, tmp_path / case_id).execute()
     assert record["status"] == "completed", record.get("error")
     assert record["t_reached"] == pytest.approx(scene["time"]["t_end"])

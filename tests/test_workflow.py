@@ -4,7 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT
+from conftest import GRID_FILE, ROOT
 
 
 def test_reproduce_all_dry_run_lists_every_product():
@@ -21,7 +21,7 @@ def test_reproduce_all_dry_run_lists_every_product():
     # every case of the paper selection runs, and every figure of the paper is drawn (issue 6)
     from lmcb.study.grid import Grid
 
-    for case in Grid.load().cases("paper"):
+    for case in Grid.load(GRID_FILE).cases("paper"):
         assert f"results/quick/{case}/record.json" in plan, case
     for k in range(1, 40):
         assert f"results/quick/figures/fig{k:02d}.png" in plan

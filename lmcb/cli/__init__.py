@@ -13,6 +13,8 @@ import argparse
 import logging
 import sys
 
+from lmcb import experiments
+
 EXIT_FAILED = 1       # the run stopped at a health limit (record.json: status failed)
 EXIT_CONFIG = 2       # refused before it started: bad scene, case id, profile or checkpoint
 EXIT_INTERRUPTED = 3  # SIGINT/SIGTERM: a checkpoint was written, --resume continues
@@ -43,7 +45,7 @@ def _cmd_run(args) -> int:
 def _grid(args):
     from lmcb.study.grid import Grid
 
-    return Grid.load(args.grid)
+    return Grid.load(args.grid or experiments.path("grid.yaml"))
 
 
 def _cmd_cases(args) -> int:
@@ -77,7 +79,7 @@ def _cmd_rerun(args) -> int:
 def _cmd_verify(args) -> int:
     from lmcb.study.verification import run_verification
 
-    run_verification(args.out, quick=args.quick)
+    run_verification(args.out, args.scenes or experiments.path("scenes"), quick=args.quick)
     return 0
 
 
@@ -138,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")
     verify.add_argument("--quick", action="store_true", help="lowest resolutions only")
+    verify.add_argument("--scenes", default=None, help="folder of sod.yaml and sedov.yaml (default: experiments/scenes)")
     verify.set_defaults(func=_cmd_verify)
 
     kernels = sub.add_parser("kernels", help="Table A.1 and Figs. A.40/A.41")

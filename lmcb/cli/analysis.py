@@ -13,6 +13,8 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from lmcb import experiments
+
 log = logging.getLogger("lmcb.analysis")
 
 
@@ -23,7 +25,7 @@ def _cmd_reduce(args) -> int:
     run_dir = Path(args.run_dir)
     axes = None
     try:
-        axes = case_axes_coords(Grid.load(args.grid).parse(run_dir.name))
+        axes = case_axes_coords(Grid.load(args.grid or experiments.path("grid.yaml")).parse(run_dir.name))
     except GridError:
         log.info("%s is not a grid case id: the dataset carries no case axes", run_dir.name)
     ds = reduce_run(run_dir, profile=args.profile, axes=axes)
@@ -48,7 +50,7 @@ def _cmd_figure(args) -> int:
 
     from lmcb.analysis.figures import draw_figure, load_figure_specs
 
-    specs = load_figure_specs(args.figures)
+    specs = load_figure_specs(args.figures or experiments.path("figures.yaml"))
     datasets = {}
     for path in args.datasets or ():
         ds = xr.open_dataset(path)
@@ -70,7 +72,8 @@ def _cmd_compare(args) -> int:
     from lmcb.analysis.compare import resolve_items, write_report
     from lmcb.engine.scene import load_yaml
 
-    reports = load_yaml(Path(args.reports).read_text()) if Path(args.reports).is_file() else {}
+    reports_file = Path(args.reports or experiments.path("reports.yaml"))
+    reports = load_yaml(reports_file.read_text()) if reports_file.is_file() else {}
     items = resolve_items(args.items, args.profile, args.results, args.db_url, reports)
     if len(args.items) == 1 and args.items[0] in reports:
         title, description = f"{args.items[0]} ({args.profile})", reports[args.items[0]].get("description", "")
@@ -151,7 +154,7 @@ def add_commands(sub) -> None:
     cmp_.add_argument("--profile", default="quick")
     cmp_.add_argument("--results", default="results")
     cmp_.add_argument("--db-url", default=None, help="results database (default: sqlite under --results)")
-    cmp_.add_argument("--reports", default="experiments/reports.yaml")
+    cmp_.add_argument("--reports", default=None, help="standard reports (default: experiments/reports.yaml)")
     cmp_.add_argument("--out", default=None, help="HTML file (the Markdown summary goes beside it)")
     cmp_.set_defaults(func=_cmd_compare)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from lmcb import experiments
 from lmcb.study import accuracy_cost as ac
 from lmcb.study import stability
 
@@ -50,7 +51,8 @@ def _cmd_jobs(args) -> int:
 def _add_subcommands(sub) -> None:
     """The subcommands ``jobs``, ``run``, ``bench`` and ``collect`` on an ``add_subparsers()`` object."""
     study = argparse.ArgumentParser(add_help=False)
-    study.add_argument("--study", default=str(ac.STUDY_FILE), help="study file (default: experiments/accuracy_cost.yaml)")
+    study.add_argument("--study", default=str(experiments.path("accuracy_cost.yaml")),
+                       help="study file (default: experiments/accuracy_cost.yaml)")
     study.add_argument("--profile", default="quick", help="resolution profile of the study file (default: quick)")
     p = sub.add_parser("jobs", parents=[study], help="list the (choice, problem, resolution) jobs of a profile")
     p.set_defaults(func=_cmd_jobs)
@@ -90,17 +92,17 @@ def add_stability_parser(sub) -> None:
     r.add_argument("--out", default="results/stability")
     r.add_argument("--only", nargs="+", metavar="CASE", help="run only these cases")
     r.add_argument("--long", action="store_true", help="also run the long variants (e.g. 50 orbits)")
-    r.add_argument("--suite", default=str(stability.SUITE))
+    r.add_argument("--suite", default=str(experiments.path("stability.yaml")))
     r.add_argument("--failure-ok", action="store_true",
                    help="exit 0 even when a case is UNSTABLE (the table records it; the pipeline's use)")
     r.set_defaults(func=_cmd_stability_run)
     ls = s.add_parser("list", help="list the hard cases")
-    ls.add_argument("--suite", default=str(stability.SUITE))
+    ls.add_argument("--suite", default=str(experiments.path("stability.yaml")))
     ls.set_defaults(func=_cmd_stability_list)
 
 
 def _cmd_stability_run(args: argparse.Namespace) -> int:
-    df = stability.run_suite(args.out, args.only, args.long, args.suite)
+    df = stability.run_suite(args.out, args.suite, args.only, args.long)
     print(df[["case", "verdict", "energy_error", "check_detail"]].to_string(index=False))
     print(f"{args.out}/stability.md")
     return 0 if args.failure_ok or (df["verdict"] != "UNSTABLE").all() else 1

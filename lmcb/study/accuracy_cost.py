@@ -32,14 +32,12 @@ from lmcb.analysis.accuracy_cost import (PROBLEMS, StudyError, format_resolution
                                          table_rows, verdict_numbers, verdict_paragraph)
 from lmcb.engine.atomic import jsonable, write_text_atomic
 
-__all__ = ["PROBLEMS", "STUDY_FILE", "StudyError", "Choice", "choice_id", "collect", "cost_bench", "format_resolution",
+__all__ = ["PROBLEMS", "StudyError", "Choice", "choice_id", "collect", "cost_bench", "format_resolution",
            "job_path", "jobs", "load_study", "profile_choices", "profile_spec", "run_job", "scene_overrides",
            "scene_path", "skipped_jobs"]
 
 log = logging.getLogger("lmcb.accuracy_cost")
 
-ROOT = Path(__file__).resolve().parents[2]
-STUDY_FILE = ROOT / "experiments" / "accuracy_cost.yaml"
 #: Steps of the untimed warm-up run before the timed one (loads every compiled function).
 WARMUP_STEPS = 2
 ADAPTIVE_IDS = {"constant": "const", "asph": "asph"}
@@ -62,8 +60,8 @@ def choice_id(kernel: str, adaptive: str, dissipation: str, refine: bool = False
     return f"{kernel}-{ADAPTIVE_IDS[adaptive]}-{dissipation}" + ("-refine" if refine else "")
 
 
-def load_study(path=STUDY_FILE) -> dict:
-    """Read and check the study file; returns a dict with ``choices`` as :class:`Choice` objects.
+def load_study(path) -> dict:
+    """Read and check the study file (its problems' scenes are relative to it); returns a dict with ``choices`` as :class:`Choice` objects.
 
     Raises :class:`StudyError` naming the entry at fault (unknown kernel or problem, an id that
     does not spell its choice, a profile without three increasing resolutions per problem, ...).

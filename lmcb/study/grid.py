@@ -4,7 +4,7 @@
 case's t_end, the resolution profiles); this module validates it and turns a case id and a
 profile into the resolved scene ``lmcb run`` accepts:
 
-    grid = Grid.load()
+    grid = Grid.load("experiments/grid.yaml")
     grid.cases("paper")                         # the 25 case ids of SPEC §7
     scene = grid.scene("erf-const-av-g1.1-inviscid", "quick")
 
@@ -22,9 +22,6 @@ import jsonschema
 
 from lmcb.engine import scene as scene_mod
 from lmcb.caseid import case_id as case_id_of_scene
-
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_GRID = REPO / "experiments" / "grid.yaml"
 
 CASE_ID_RE = re.compile(
     r"^(?P<kernel>[a-z0-9_]+)-(?P<adaptive>[a-z]+)-(?P<dissipation>[a-z0-9_]+)"
@@ -132,8 +129,9 @@ class Grid:
             self.parse(cid)  # a typo in the paper selection fails when the grid loads
 
     @classmethod
-    def load(cls, path=None) -> "Grid":
-        path = Path(path) if path is not None else DEFAULT_GRID
+    def load(cls, path) -> "Grid":
+        """The grid file at ``path``; its ``base_scene`` is read relative to it."""
+        path = Path(path)
         if not path.is_file():
             raise GridError(f"grid file {str(path)!r} does not exist")
         return cls(scene_mod.load_yaml(path.read_text()), path.parent)

@@ -23,7 +23,6 @@ from pathlib import Path
 from lmcb.analysis.stability import CHECKS, judge, write_table
 from lmcb.engine.yamlio import load_yaml
 
-SUITE = Path(__file__).resolve().parents[2] / "experiments" / "stability.yaml"
 CASE_KEYS = {"what", "base", "scene", "set", "energy_bound", "check", "long", "expect_error"}
 
 
@@ -42,13 +41,14 @@ class HardCase:
     overrides: dict = field(default_factory=dict)
     long: bool = False
     expect_error: str | None = None  # a limit the case crosses on purpose: it must stop with this message
+    root: Path | None = None  # the directory ``base`` is relative to: the suite file's
 
-    def scene(self, root: Path) -> dict:
+    def scene(self) -> dict:
         """The resolved scene (validated like any scene file)."""
         from lmcb.engine import scene as scene_mod  # the engine (numba) only where a scene is resolved
 
         if self.base is not None:
-            path = root / self.base
+            path = Path(self.root or ".") / self.base
             if not path.is_file():
                 raise SuiteError(f"stability case {self.name}: base scene {self.base!r} does not exist")
             raw = scene_mod.load_yaml(path.read_text())
@@ -62,8 +62,9 @@ class HardCase:
             raise SuiteError(f"stability case {self.name}: {exc}") from None
 
 
-def load_suite(path=SUITE) -> dict[str, HardCase]:
-    """Every case of the suite file, checked: known keys, one scene source, a known check."""
+def load_suite(path) -> dict[str, HardCase]:
+    """Every case of the suite file, checked: known keys, one scene source, a known check.
+    A case's ``base`` scene file is relative to the suite file."""
     path = Path(path)
     data = load_yaml(path.read_text())
     if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
@@ -86,22 +87,22 @@ def load_suite(path=SUITE) -> dict[str, HardCase]:
         cases[name] = HardCase(name=name, what=spec["what"], energy_bound=float(spec.get("energy_bound", math.inf)),
                                check=spec.get("check", "none"), base=spec.get("base"), inline=spec.get("scene"),
                                overrides=dict(spec.get("set", {})), long=bool(spec.get("long", False)),
-                               expect_error=spec.get("expect_error"))
+                               expect_error=spec.get("expect_error"), root=path.parent)
     return cases
 
 
-def run_case(case: HardCase, out: Path, root: Path | None = None) -> dict:
+def run_case(case: HardCase, out: Path) -> dict:
     """Run one hard case into ``out`` (fresh) and judge it."""
     from lmcb.engine.run import Run
 
-    root = root or SUITE.parents[1]
-    scene = case.scene(root)
+    scene = case.scene()
     record = Run(scene, out).execute()
     return judge(case, scene, record, out)
 
 
-def run_suite(out, names=None, long: bool = False, suite=SUITE) -> pd.DataFrame:
-    """Run the chosen cases (default: every case that is not a long variant) and write the table."""
+def run_suite(out, suite, names=None, long: bool = False) -> pd.DataFrame:
+    """Run the chosen cases of the suite file ``suite`` (default: every case that is not a long
+    variant) and write the table."""
     import logging
 
     log = logging.getLogger("lmcb.stability")
@@ -115,7 +116,7 @@ def run_suite(out, names=None, long: bool = False, suite=SUITE) -> pd.DataFrame:
     for k, case in enumerate(chosen, 1):
         log.info("stability %d/%d: %s", k, len(chosen), case.name)
         t0 = time.perf_counter()
-        row = run_case(case, out / case.name, Path(suite).resolve().parents[1])
+        row = run_case(case, out / case.name)
         log.info("  %s in %.1f s: %s", row["verdict"], time.perf_counter() - t0, row["check_detail"])
         rows.append(row)
     return write_table(rows, out)

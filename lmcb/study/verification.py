@@ -1,6 +1,6 @@
 """Run the verification scenes: Sod at three resolutions for gamma = 1.4 and 5/3, Sedov-Taylor in 3D.
 
-``run_verification(out)`` runs each scene into ``out``, measures the final snapshots against the
+``run_verification(out, scenes)`` runs each scene into ``out``, measures the final snapshots against the
 exact solutions (``lmcb.analysis.verification``) and writes the figures and the summary.
 """
 from __future__ import annotations
@@ -14,14 +14,14 @@ from lmcb.engine.run import run_scene
 from lmcb.engine.snapshots import list_snapshots
 
 log = logging.getLogger("lmcb.verify")
-SCENES = Path(__file__).resolve().parents[2] / "experiments" / "scenes"
 SOD_RESOLUTIONS = (200, 400, 800)
 SOD_GAMMAS = (1.4, 5.0 / 3.0)
 
 
-def run_verification(out, quick: bool = False) -> dict:
-    """Run every verification scene into ``out`` and write figures plus ``summary.json``/``.md``."""
-    out = Path(out)
+def run_verification(out, scenes, quick: bool = False) -> dict:
+    """Run the verification scenes of the folder ``scenes`` (``sod.yaml``, ``sedov.yaml``) into
+    ``out`` and write figures plus ``summary.json``/``.md``."""
+    out, scenes = Path(out), Path(scenes)
     out.mkdir(parents=True, exist_ok=True)
     summary = {"sod": [], "sedov": None}
     resolutions = SOD_RESOLUTIONS[:1] if quick else SOD_RESOLUTIONS
@@ -31,7 +31,7 @@ def run_verification(out, quick: bool = False) -> dict:
             label = f"g{gamma:.4g}-n{n}"
             run_dir = out / f"sod-{label}"
             t0 = time.perf_counter()
-            record = run_scene(SCENES / "sod.yaml", run_dir,
+            record = run_scene(scenes / "sod.yaml", run_dir,
                                overrides=[("physics.gamma", gamma), ("initial_conditions.n_per_length", n)])
             final = list_snapshots(run_dir)[-1]
             err = sod_errors(final)
@@ -40,7 +40,7 @@ def run_verification(out, quick: bool = False) -> dict:
             log.info("Sod gamma=%.4g n=%d: L1 rho %.4g v %.4g p %.4g", gamma, n, err["L1_rho"], err["L1_v"], err["L1_p"])
         sod_plots.append((f"gamma = {gamma:.4g}, n = {resolutions[-1]}", final))
     plot_sod(sod_plots, out / "sod.png")
-    record = run_scene(SCENES / "sedov.yaml", out / "sedov",
+    record = run_scene(scenes / "sedov.yaml", out / "sedov",
                        overrides=[("initial_conditions.n_side", 24)] if quick else [])
     shock = sedov_shock(list_snapshots(out / "sedov")[-1])
     plot_sedov(shock, out / "sedov.png")

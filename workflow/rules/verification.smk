@@ -18,7 +18,7 @@ rule run_verification:
         quick="--quick" if PROFILE == "smoke" else "",  # CI's smoke run: lowest resolutions only
     threads: 2
     shell:
-        "lmcb verify --out {VERIFY_OUT} {params.quick} > {log} 2>&1"
+        "lmcb verify --scenes experiments/scenes --out {VERIFY_OUT} {params.quick} > {log} 2>&1"
 
 
 rule verification:
