@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lmcb.caseid import format_resolution, parse_choice
+
 PROBLEMS = ("sod", "sedov", "ring")
 #: Table A.1 entries below this are float64 round-off (W3's exact E is 0): no order is fitted.
 A1_ROUNDOFF = 1e-13
@@ -45,11 +47,6 @@ KERNEL_LABELS = {"cubic": "W3", "wendland_c2": "W1", "fulk_quinn": "W2", "gauss"
 
 class StudyError(ValueError):
     """The study file is inconsistent, or a request names something it does not define."""
-
-
-def format_resolution(r) -> str:
-    """A resolution as file names spell it (``200``, ``33``)."""
-    return f"{float(r):g}"
 
 
 # --- accuracy of one run ---------------------------------------------------------------------------
@@ -247,7 +244,7 @@ def verdict_word(ratios, band) -> str:
 
 
 def _kernel_name(cid: str) -> str:
-    return KERNEL_LABELS.get(cid.split("-")[0], cid)
+    return KERNEL_LABELS.get(parse_choice(cid).kernel, cid)
 
 
 def verdict_paragraph(bench: dict, claim: dict, sedov_pairs: dict | None = None, lmcb: dict | None = None,

@@ -34,6 +34,7 @@ import pandas as pd
 import xarray as xr
 
 from lmcb.analysis.disc import disc_mask
+from lmcb.caseid import AXES
 from lmcb.engine.binary import Binary
 from lmcb.engine.snapshots import SnapshotError, list_snapshots, read_snapshot
 
@@ -49,7 +50,7 @@ VIEWS = {"-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0),
 KEPLER_R_MAX = 0.15          # C9: the inner disc where v should be Keplerian
 MIDPLANE_Z_OVER_R = 0.1      # C8: the disc particles near z = 0 that the S fit uses
 PERCENTILES = (10, 50, 90)
-CASE_AXES = ("kernel", "adaptive", "dissipation", "refine", "xsph", "gamma", "viscosity")
+CASE_AXES = AXES  # the grid's axes, the combined dataset's index
 
 
 class ReductionError(RuntimeError):
@@ -287,7 +288,7 @@ def write_dataset(ds: xr.Dataset, path) -> None:
 
 
 def case_axes_coords(axes) -> dict:
-    """Scalar coordinates of a case (``lmcb.study.grid.CaseAxes``) for its dataset."""
+    """Scalar coordinates of a case (a ``lmcb.caseid.CaseId`` of the grid) for its dataset."""
     return {"kernel": axes.kernel, "adaptive": axes.adaptive, "dissipation": axes.dissipation,
             "refine": int(axes.refine), "xsph": int(axes.xsph), "gamma": float(axes.gamma),
             "viscosity": axes.m_viscosity, "case_id": axes.case_id}

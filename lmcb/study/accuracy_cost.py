@@ -27,9 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from lmcb.analysis.accuracy_cost import (PROBLEMS, StudyError, format_resolution, lmcb_runs, markdown, plot_pareto,
-                                         problem_errors, sedov_pairs, snapshot_neighbours, table_a1_summary,
-                                         table_rows, verdict_numbers, verdict_paragraph)
+from lmcb.analysis.accuracy_cost import (PROBLEMS, StudyError, lmcb_runs, markdown, plot_pareto, problem_errors,
+                                         sedov_pairs, snapshot_neighbours, table_a1_summary, table_rows,
+                                         verdict_numbers, verdict_paragraph)
+from lmcb.caseid import ADAPTIVE_TAG, bench_name, case_of_choice, choice_id, format_resolution, job_name
 from lmcb.engine.atomic import jsonable, write_text_atomic
 
 __all__ = ["PROBLEMS", "StudyError", "Choice", "choice_id", "collect", "cost_bench", "format_resolution",
@@ -40,7 +41,6 @@ log = logging.getLogger("lmcb.accuracy_cost")
 
 #: Steps of the untimed warm-up run before the timed one (loads every compiled function).
 WARMUP_STEPS = 2
-ADAPTIVE_IDS = {"constant": "const", "asph": "asph"}
 
 
 @dataclass(frozen=True)
@@ -53,11 +53,6 @@ class Choice:
     dissipation: str
     refine: bool
     problems: tuple
-
-
-def choice_id(kernel: str, adaptive: str, dissipation: str, refine: bool = False) -> str:
-    """``{kernel}-{const|asph}-{dissipation}[-refine]``: the SPEC §10 case-id fragment."""
-    return f"{kernel}-{ADAPTIVE_IDS[adaptive]}-{dissipation}" + ("-refine" if refine else "")
 
 
 def load_study(path) -> dict:
@@ -87,7 +82,7 @@ def load_study(path) -> dict:
             raise StudyError(f"{path}: choice {cid}: kernel {c.get('kernel')!r} is not one of {', '.join(KERNELS)}")
         if c["kernel"] not in raw["h_scale"]:
             raise StudyError(f"{path}: choice {cid}: kernel {c['kernel']} has no h_scale entry")
-        if c.get("adaptive", "constant") not in ADAPTIVE_IDS:
+        if c.get("adaptive", "constant") not in ADAPTIVE_TAG:
             raise StudyError(f"{path}: choice {cid}: adaptive {c.get('adaptive')!r} is not constant or asph")
         choice = Choice(cid, c["kernel"], c.get("adaptive", "constant"), c.get("dissipation", "av"),
                         bool(c.get("refine", False)), tuple(c.get("problems", ())))
@@ -175,7 +170,7 @@ def scene_overrides(study: dict, choice_name: str, problem: str, resolution, pro
     prof = profile_spec(study, profile)[problem]
     res = float(resolution)
     value = 1.0 / res if prob.get("inverse") else int(round(res))
-    out = [("name", f"ac-{choice.id}-{problem}-{format_resolution(res)}")]
+    out = [("name", job_name(choice.id, problem, res))]
     out += [(k, v) for k, v in (prob.get("set") or {}).items()]
     out += physics_overrides(study, choice, float(prob["h_factor"]))
     out.append((prob["resolution_key"], value))
@@ -300,7 +295,7 @@ def _bench_simulation(study: dict, choice: Choice, n_side: int):
     prob = study["problems"]["sedov"]
     overrides = [(k, v) for k, v in (prob.get("set") or {}).items()]
     overrides += physics_overrides(study, choice, float(prob["h_factor"]))
-    overrides += [("name", f"bench-{choice.id}"), (prob["resolution_key"], int(n_side))]
+    overrides += [("name", bench_name(choice.id)), (prob["resolution_key"], int(n_side))]
     scene = load_scene(scene_path(study, "sedov"), overrides)
     physics = physics_from_scene(scene)
     particles = particles_from_scene(scene, physics)
@@ -379,7 +374,7 @@ def cost_bench(study: dict, profile: str, out_json=None, choices=None) -> dict:
 # --- the LMCB case from the results database --------------------------------------------------------------
 def lmcb_case_ids(choice: Choice, gammas) -> list[str]:
     """The grid's inviscid case ids (SPEC §10) that run this choice in the binary, one per gamma."""
-    return [f"{choice.id}-g{g}-inviscid" for g in gammas]
+    return [case_of_choice(choice.id, str(g)) for g in gammas]
 
 
 def collect(study: dict, profile: str, run_files, bench_file, db_url: str | None, out_dir) -> dict:

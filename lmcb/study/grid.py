@@ -14,22 +14,14 @@ from __future__ import annotations
 
 import copy
 import itertools
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import jsonschema
 
+from lmcb import caseid
+from lmcb.caseid import AXES, CaseId
 from lmcb.engine import scene as scene_mod
-from lmcb.caseid import case_id as case_id_of_scene
-
-CASE_ID_RE = re.compile(
-    r"^(?P<kernel>[a-z0-9_]+)-(?P<adaptive>[a-z]+)-(?P<dissipation>[a-z0-9_]+)"
-    r"(?P<refine>-refine)?(?P<xsph>-xsph)?-g(?P<gamma>[0-9.]+)-(?P<viscosity>inviscid|ns[0-9.]+e[-+][0-9]+)$")
-
-AXES = ("kernel", "adaptive", "dissipation", "refine", "xsph", "gamma", "viscosity")
-GAMMA_VALUES = {"1.667": 5.0 / 3.0}  # every other tag is its own decimal value
-ADAPTIVE_MODE = {"const": "constant", "asph": "asph"}
 
 _PROFILE = {
     "type": "object", "additionalProperties": False,
@@ -66,36 +58,6 @@ GRID_SCHEMA = {
 
 class GridError(ValueError):
     """A case id, profile or selection the grid does not have, with the allowed values."""
-
-
-@dataclass(frozen=True)
-class CaseAxes:
-    """One point of the grid, as its case id spells it."""
-    kernel: str
-    adaptive: str
-    dissipation: str
-    refine: bool
-    xsph: bool
-    gamma: str
-    viscosity: str
-
-    @property
-    def case_id(self) -> str:
-        parts = [self.kernel, self.adaptive, self.dissipation]
-        parts += ["refine"] * self.refine + ["xsph"] * self.xsph
-        return "-".join(parts + [f"g{self.gamma}", self.viscosity])
-
-    @property
-    def gamma_value(self) -> float:
-        return GAMMA_VALUES.get(self.gamma, float(self.gamma))
-
-    @property
-    def m_viscosity(self) -> float:
-        """D.13's M of a viscous case (0 when inviscid)."""
-        return 0.0 if self.viscosity == "inviscid" else float(self.viscosity[2:])
-
-    def as_dict(self) -> dict:
-        return {a: getattr(self, a) for a in AXES}
 
 
 @dataclass(frozen=True)
@@ -136,17 +98,17 @@ class Grid:
             raise GridError(f"grid file {str(path)!r} does not exist")
         return cls(scene_mod.load_yaml(path.read_text()), path.parent)
 
-    # -- case ids ---------------------------------------------------------------------------
-    def parse(self, case_id: str) -> CaseAxes:
-        """The axes of a case id; refuses unknown values and excluded combinations."""
-        m = CASE_ID_RE.match(case_id)
-        if m is None:
-            raise GridError(f"case id {case_id!r} does not read as "
-                            "{kernel}-{adaptive}-{dissipation}[-refine][-xsph]-g{gamma}-{viscosity} (SPEC §10), "
-                            "e.g. erf-const-eos_damping-refine-g1.01-inviscid")
-        axes = CaseAxes(kernel=m["kernel"], adaptive=m["adaptive"], dissipation=m["dissipation"],
-                        refine=m["refine"] is not None, xsph=m["xsph"] is not None, gamma=m["gamma"],
-                        viscosity=m["viscosity"])
+    # -- case ids (read and written by lmcb.caseid) ---------------------------------------------
+    def parse(self, case_id: str) -> CaseId:
+        """The axes of a case id; refuses ids off the grid: unknown values, options that are no
+        axis of it (conduction, kmean, gradh) and excluded combinations."""
+        try:
+            axes = caseid.parse(case_id)
+        except caseid.CaseIdError as exc:
+            raise GridError(str(exc)) from None
+        if not axes.on_grid_axes:
+            raise GridError(f"case id {case_id!r}: conduction, kmean and gradh are not axes of the grid "
+                            f"({', '.join(AXES)})")
         for axis in ("kernel", "adaptive", "dissipation", "gamma", "viscosity"):
             value = getattr(axes, axis)
             if value not in self.axes[axis]:
@@ -155,7 +117,7 @@ class Grid:
         self.check(axes)
         return axes
 
-    def check(self, axes: CaseAxes) -> None:
+    def check(self, axes: CaseId) -> None:
         """Refuse a combination an exclusion rule names."""
         values = axes.as_dict()
         for rule in self.data["exclude"]:
@@ -171,7 +133,7 @@ class Grid:
             out = []
             for combo in itertools.product(*(self.axes[a] for a in AXES)):
                 values = dict(zip(AXES, combo))
-                axes = CaseAxes(**{**values, "refine": values["refine"] == "true", "xsph": values["xsph"] == "true"})
+                axes = CaseId(**{**values, "refine": values["refine"] == "true", "xsph": values["xsph"] == "true"})
                 try:
                     self.check(axes)
                 except GridError:
@@ -200,7 +162,7 @@ class Grid:
         scene["description"] = (f"Grid case {case_id} at the {profile!r} profile ({prof.description}); "
                                 f"base scene {self.base_scene_path.name}.")
         ph = scene.setdefault("physics", {})
-        ph.update(kernel=axes.kernel, adaptive=ADAPTIVE_MODE[axes.adaptive], dissipation=axes.dissipation,
+        ph.update(kernel=axes.kernel, adaptive=axes.adaptive_mode, dissipation=axes.dissipation,
                   refine=axes.refine, xsph=axes.xsph, gamma=axes.gamma_value)
         if axes.viscosity != "inviscid":
             m = axes.m_viscosity
@@ -217,8 +179,8 @@ class Grid:
             resolved = scene_mod.validate(scene)
         except scene_mod.SceneError as exc:
             raise GridError(f"case {case_id!r} at profile {profile!r}: {exc}") from None
-        if case_id_of_scene(resolved) != case_id:  # the id must say everything the scene does
-            raise GridError(f"case {case_id!r}: resolved scene reads as {case_id_of_scene(resolved)!r}")
+        if caseid.case_id(resolved) != case_id:  # the id must say everything the scene does
+            raise GridError(f"case {case_id!r}: resolved scene reads as {caseid.case_id(resolved)!r}")
         return resolved
 
     def scene_yaml(self, case_id: str, profile: str = "quick") -> str:

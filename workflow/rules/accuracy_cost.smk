@@ -12,6 +12,7 @@
 # an input, so ingesting new LMCB runs does not rerun anything until the collect step is forced.
 import sys
 
+from lmcb.caseid import CHOICE_PATTERN
 from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
 
 AC_STUDY_FILE = "experiments/accuracy_cost.yaml"
@@ -29,7 +30,7 @@ rule accuracy_cost_run:
     output:
         f"{RESULTS}/{{profile}}/accuracy_cost/runs/{{choice}}/{{problem}}-{{res}}.json",
     wildcard_constraints:
-        choice=r"[a-z0-9_]+-(const|asph)-[a-z0-9_]+(-refine)?",
+        choice=CHOICE_PATTERN,
         problem=r"[a-z]+",
         res=r"[0-9.]+",
     params:
