@@ -1,5 +1,9 @@
 """The paper's claims C1–C14 (SPEC §11), each judged by a number.
 
+The claims are data: ``experiments/claims.yaml`` gives each its statement, cases, thresholds and
+reason, and names its metric, a function of this module registered by name (``@metric("ratio")``,
+``METRICS``); a new claim is an entry there, plus a metric when none of these measures it.
+
 Every claim has a metric computed from the per-case profile datasets (disc diagnostics at the
 last snapshot, their time series) and the results database (cost), a threshold stated with its
 reason, and a verdict: ``holds``, ``fails`` or ``inconclusive`` — the last when a case it needs is
@@ -26,7 +30,6 @@ import xarray as xr
 log = logging.getLogger("lmcb.claims")
 
 MIN_DISC_N = 100        # fewer disc particles than this: percentiles and fits are noise
-TIMING_SCATTER = 0.25   # shared 2-core machine: per-particle-step timings scatter by up to ~25 %
 
 
 def _werf_min_neighbours() -> float:
@@ -178,80 +181,87 @@ def _verdict(cid, claim, metric, value, threshold, ok, reason, figures=(), cases
                    details or {}, tuple(cases))
 
 
-def _ratio_claim(data, cid, claim, metric_name, pairs, threshold_text, test, reason, figures, value_name):
-    """A claim judged on ratios numerator/denominator of one diagnostic over case pairs."""
-    cases = [c for pair in pairs for c in pair]
-    problem = data.problem(cases)
-    ratios = {}
-    if data.measurable(cases):
-        for num, den in pairs:
-            d = data.value(den, value_name)
-            ratios[f"{num} / {den}"] = data.value(num, value_name) / d if d else math.nan
-        if not all(np.isfinite(list(ratios.values()))):
-            problem = problem or f"{value_name} is not defined for every case: {ratios}"
-    worst = max(ratios.values(), key=lambda r: abs(math.log(r)) if r > 0 else math.inf) if ratios else math.nan
-    ok = all(test(r) for r in ratios.values()) if ratios else False
-    return _verdict(cid, claim, metric_name, worst, threshold_text, ok, reason, figures, cases,
-                    {"ratios": ratios}, problem)
+# -- the claims file and the metrics it names ------------------------------------------------------
+#: The metrics a claim may name (``metric:`` in experiments/claims.yaml): name -> function(data, claim) -> Verdict.
+METRICS: dict = {}
+#: Keys every claim has; the rest are its metric's own.
+CLAIM_KEYS = ("statement", "metric", "measures", "reason", "figures")
 
 
-def evaluate(data: CaseData) -> list[Verdict]:
-    """All fourteen claims for one profile."""
-    g11, g101 = "g1.1-inviscid", "g1.01-inviscid"
-    out = []
-    out.append(_c1(data))
-    pairs = [(f"erf-const-av-{g}", f"{k}-const-av-{g}") for g in (g11, g101) for k in ("cubic", "wendland_c2")]
-    out.append(_ratio_claim(
-        data, "C2", "Werf discs are thinner than W3/W1 ones (§3.1, Figs. 5, 8)",
-        "angular thickness Werf / W3 and Werf / W1 (const h, av; largest over gamma = 1.1, 1.01)", pairs,
-        "< 0.9", lambda r: r < 0.9, "thinner by at least 10 %, beyond the scatter of a 90th percentile of a few "
-        "hundred particles", ("fig05", "fig08"), "disc_thickness"))
-    out.append(_spreading_claim(data, pairs))
-    out.append(_c4(data))
-    cases = [f"cubic-const-av-{g11}", f"wendland_c2-const-av-{g11}"]
-    problem = data.problem(cases)
-    radii = {c: data.value(c, "disc_radius") for c in data.usable(cases)}
-    worst = max(radii.values(), key=lambda r: abs(r - 0.3)) if radii else math.nan
-    out.append(_verdict("C5", "non-viscous discs reach a tidal truncation radius of about 0.3 (§3.1)",
-                        "disc radius (95th percentile of r_xy) of the gamma = 1.1 constant-h W3/W1 runs at t_end",
-                        worst, "0.25 - 0.35", all(0.25 <= r <= 0.35 for r in radii.values()),
-                        "'about 0.3' read as +-0.05 (the tidal radius of q = 1 is 0.3-0.35 d)", ("fig01", "fig08"),
-                        cases, {"radii": radii}, problem))
-    c6 = ["erf-const-eos_damping-refine-g1.667-ns2e-05", "erf-const-eos_damping-refine-g1.667-ns1e-05"]
-    problem = data.problem(c6[:1]) or _completed(data, c6[1:])
-    shown = data.measurable(c6[:1]) and _completed(data, c6[1:]) is None
-    n2, n1 = (data.value(c6[0], "disc_n"), data.value(c6[1], "disc_n")) if shown else (math.nan, math.nan)
-    ratio = n2 / n1 if n1 else math.inf
-    out.append(_verdict("C6", "viscous gamma = 5/3: M = 1e-5 gives no significant disc, M = 2e-5 does (§4, Fig. 27)",
-                        "disc N ratio M = 2e-5 / M = 1e-5", ratio, ">= 2", ratio >= 2,
-                        "a significant disc holds at least twice the particles of an insignificant one",
-                        ("fig27",), c6, {"disc_n": {c6[0]: n2, c6[1]: n1}}, problem))
-    out.append(_c7(data))
-    out.append(_range_claim(data, "C8", "eps(r_xy) follows S r^-3/2 with S of about 0.1-0.2 (Figs. 9, 23, 24, 32)",
-                            "least-squares S of disc particles near z = 0", "s_fit", 0.08, 0.25,
-                            "0.1-0.2 widened by half the spacing of the paper's S curves", ("fig09", "fig23"),
-                            [f"cubic-const-av-{g11}", f"wendland_c2-const-av-{g11}", f"erf-const-av-refine-{g11}",
-                             f"cubic-const-av-{g101}", f"wendland_c2-const-av-{g101}"]))
-    out.append(_range_claim(data, "C9", "v(r_xy) is Keplerian inside r_xy of about 0.1-0.2 (Figs. 10, 25, 26, 33)",
-                            "median |v / v_K - 1| for r_xy < 0.15", "kepler_deviation", 0.0, 0.1,
-                            "within 10 % of Keplerian", ("fig10", "fig25"),
-                            [f"cubic-const-av-{g11}", f"wendland_c2-const-av-{g11}", f"erf-const-av-refine-{g11}",
-                             f"cubic-const-av-{g101}", f"wendland_c2-const-av-{g101}"]))
-    out.append(_c10(data))
-    out.append(_ratio_claim(
-        data, "C11", "gamma = 1.01: ASPH discs are radially smaller than constant-h ones (§3.2, Fig. 11)",
-        "disc radius ASPH / const (largest over W3, W1)",
-        [(f"cubic-asph-av-{g101}", f"cubic-const-av-{g101}"), (f"wendland_c2-asph-av-{g101}", f"wendland_c2-const-av-{g101}")],
-        "< 0.9", lambda r: r < 0.9, "smaller by at least 10 %", ("fig11",), "disc_radius"))
-    out.append(_c12(data))
-    out.append(_ratio_claim(
-        data, "C13", "viscous gamma = 5/3 disc is about twice as thick as gamma = 1.1 and 1.01 (§4, Fig. 28)",
-        "angular thickness gamma = 5/3 / gamma = 1.1 and / gamma = 1.01 (M = 2e-5)",
-        [("erf-const-eos_damping-refine-g1.667-ns2e-05", "erf-const-eos_damping-refine-g1.1-ns2e-05"),
-         ("erf-const-eos_damping-refine-g1.667-ns2e-05", "erf-const-eos_damping-refine-g1.01-ns2e-05")],
-        "1.5 - 2.5", lambda r: 1.5 <= r <= 2.5, "'about twice' read as 2 +- 25 %", ("fig28",), "disc_thickness"))
-    out.append(_c14(data))
+class ClaimsError(ValueError):
+    """A claims file that cannot be used (the message names the claim and the key)."""
+
+
+def metric(name: str):
+    """Register a metric under ``name``: ``@metric("ratio") def ratio(data, claim) -> Verdict``."""
+
+    def register(fn):
+        METRICS[name] = fn
+        return fn
+
+    return register
+
+
+def load_claims(path) -> dict:
+    """The claims of ``path`` (experiments/claims.yaml), in file order: ``{claim id: entry}``.
+
+    Checked: every claim has the common keys, names a registered metric, and every case it names
+    reads as a case id.
+    """
+    import yaml
+
+    from lmcb.caseid import CaseIdError, parse
+
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ClaimsError(f"claims file {path}: {exc}") from None
+    if not isinstance(raw, dict) or not raw:
+        raise ClaimsError(f"claims file {path}: expected a mapping of claim ids")
+    out = {}
+    for cid, entry in raw.items():
+        if not isinstance(entry, dict):
+            raise ClaimsError(f"{path}: claim {cid}: expected a mapping")
+        missing = [k for k in CLAIM_KEYS if k not in entry]
+        if missing:
+            raise ClaimsError(f"{path}: claim {cid}: missing {', '.join(missing)}")
+        if entry["metric"] not in METRICS:
+            raise ClaimsError(f"{path}: claim {cid}: metric {entry['metric']!r} is not registered; "
+                              f"allowed: {', '.join(sorted(METRICS))}")
+        for case in _named_cases(entry):
+            try:
+                parse(case)
+            except CaseIdError as exc:
+                raise ClaimsError(f"{path}: claim {cid}: {exc}") from None
+        out[str(cid)] = {**entry, "id": str(cid), "figures": tuple(entry["figures"] or ())}
     return out
+
+
+def _named_cases(entry: dict) -> list[str]:
+    cases = [c for pair in entry.get("pairs", ()) for c in pair] + list(entry.get("cases", ()))
+    cases += [entry[k] for k in ("disc", "no_disc", "numerator", "denominator") if k in entry]
+    cases += [c for g in (entry.get("groups") or {}).values() for c in g["cases"]]
+    return cases
+
+
+def evaluate(data: CaseData, claims: dict) -> list[Verdict]:
+    """Every claim of ``claims`` (:func:`load_claims`) for one profile, in order."""
+    return [METRICS[claim["metric"]](data, claim) for claim in claims.values()]
+
+
+def _judge(data, claim, value, threshold, ok, cases=(), details=None, problem=None) -> Verdict:
+    return _verdict(claim["id"], claim["statement"], claim["measures"], value, threshold, ok, claim["reason"],
+                    claim["figures"], cases, details, problem)
+
+
+def _bound(claim) -> tuple[str, object]:
+    """The threshold text and test of a claim's ``below: x`` or ``range: [lo, hi]``."""
+    if "below" in claim:
+        x = claim["below"]
+        return f"< {x:g}", lambda r: r < x
+    lo, hi = claim["range"]
+    return f"{lo:g} - {hi:g}", lambda r: lo <= r <= hi
 
 
 def _completed(data, cases) -> str | None:
@@ -264,18 +274,37 @@ def _completed(data, cases) -> str | None:
     return None
 
 
-def _c1(data):
-    g = "g1.1-inviscid"
-    const = [f"cubic-const-av-{g}", f"wendland_c2-const-av-{g}"]
-    asph = [f"cubic-asph-av-{g}", f"wendland_c2-asph-av-{g}"]
+@metric("ratio")
+def ratio(data, claim) -> Verdict:
+    """Ratios numerator / denominator of one diagnostic over case pairs; the one farthest from 1 shown."""
+    pairs, value_name = claim["pairs"], claim["quantity"]
+    threshold_text, test = _bound(claim)
+    cases = [c for pair in pairs for c in pair]
+    problem = data.problem(cases)
+    ratios = {}
+    if data.measurable(cases):
+        for num, den in pairs:
+            d = data.value(den, value_name)
+            ratios[f"{num} / {den}"] = data.value(num, value_name) / d if d else math.nan
+        if not all(np.isfinite(list(ratios.values()))):
+            problem = problem or f"{value_name} is not defined for every case: {ratios}"
+    worst = max(ratios.values(), key=lambda r: abs(math.log(r)) if r > 0 else math.inf) if ratios else math.nan
+    ok = all(test(r) for r in ratios.values()) if ratios else False
+    return _judge(data, claim, worst, threshold_text, ok, cases, {"ratios": ratios}, problem)
+
+
+@metric("disc_fraction")
+def disc_fraction(data, claim) -> Verdict:
+    """disc_n of each numerator over its denominator; a numerator need only have completed."""
+    asph = [num for num, _ in claim["pairs"]]
+    const = [den for _, den in claim["pairs"]]
+    below = claim["below"]
     problem = data.problem(const) or _completed(data, asph)
     ratios = ({f"{a} / {c}": data.value(a, "disc_n") / data.value(c, "disc_n") for a, c in zip(asph, const)}
               if data.measurable(const) and _completed(data, asph) is None else {})
     worst = max(ratios.values()) if ratios else math.nan
-    return _verdict("C1", "gamma = 1.1: ASPH with W3 or W1 forms no bound disc, constant h does (§3.1, Fig. 1)",
-                    "disc N at t_end, ASPH / const (largest over W3, W1)", worst, "< 0.25",
-                    bool(ratios) and worst < 0.25, "a quarter of the constant-h disc or less is 'no bound disc'",
-                    ("fig01",), const + asph, {"ratios": ratios}, problem)
+    return _judge(data, claim, worst, f"< {below:g}", bool(ratios) and worst < below, const + asph,
+                  {"ratios": ratios}, problem)
 
 
 def _growth_rate(ds) -> float:
@@ -287,21 +316,26 @@ def _growth_rate(ds) -> float:
     return float(np.polyfit(t[keep], r[keep], 1)[0])
 
 
-def _spreading_claim(data, pairs):
+@metric("spreading")
+def spreading(data, claim) -> Verdict:
+    """Growth rate of the disc radius of a minus that of b, over pairs [a, b]; the largest shown."""
+    pairs = claim["pairs"]
+    below = claim["below"]
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
     rates = {c: _growth_rate(data.dataset(c)) for c in set(cases)} if data.measurable(cases) else {}
     diffs = {f"{a} - {b}": rates[a] - rates[b] for a, b in pairs} if rates else {}
     worst = max(diffs.values()) if diffs else math.nan
-    return _verdict("C3", "Werf discs spread radially more slowly (§3.1, §5.2)",
-                    "d(disc radius)/dt over the second half of the run, Werf minus W3/W1 (largest)", worst, "< 0",
-                    worst < 0, "a slower spread is a smaller growth rate of the radius", ("fig08", "fig22"), cases,
-                    {"growth_rates": rates, "differences": diffs}, problem)
+    return _judge(data, claim, worst, f"< {below:g}", worst < below, cases,
+                  {"growth_rates": rates, "differences": diffs}, problem)
 
 
-def _c4(data):
-    pairs = [("erf-const-eos_damping-refine-g1.1-inviscid", "erf-const-av-refine-g1.1-inviscid"),
-             ("erf-const-eos_damping-refine-g1.01-inviscid", "erf-const-av-refine-g1.01-inviscid")]
+@metric("eos_damping")
+def eos_damping(data, claim) -> Verdict:
+    """Disc radius of each damped case over its av case, and the torus peak's range over the last
+    third of the damped run, relative to its median."""
+    pairs = claim["pairs"]
+    below, max_range = claim["below"], claim["max_peak_range"]
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
     ratios, drifts = {}, {}
@@ -313,47 +347,66 @@ def _c4(data):
             last = (t >= t[-1] * 2 / 3) & np.isfinite(peak)
             drifts[damp] = float((peak[last].max() - peak[last].min()) / np.nanmedian(peak[last])) if last.any() else math.nan
     worst = max(ratios.values()) if ratios else math.nan
-    ok = bool(ratios) and all(r < 0.9 for r in ratios.values()) and all(d <= 0.2 for d in drifts.values())
-    return _verdict("C4", "EoS damping: a smaller disc whose toroidal density peak keeps its radius (§3.1-3.2, Figs. 8, 22)",
-                    "disc radius eos_damping / av (largest), and the torus peak's range over the last third of the run",
-                    worst, "radius ratio < 0.9 and peak range <= 20 % of its radius", ok,
-                    "smaller by at least 10 %; 'keeps its radius' within two radial bins at r ~ 0.1", ("fig08", "fig22"),
-                    cases, {"radius_ratios": ratios, "torus_peak_range": drifts}, problem)
+    ok = bool(ratios) and all(r < below for r in ratios.values()) and all(d <= max_range for d in drifts.values())
+    return _judge(data, claim, worst, claim["threshold"], ok, cases,
+                  {"radius_ratios": ratios, "torus_peak_range": drifts}, problem)
 
 
-MIN_PARTICLE_STEPS = 1_000_000  # less work than this is timed mostly by the interpreter, not the loops
+@metric("disc_ratio")
+def disc_ratio(data, claim) -> Verdict:
+    """disc_n of the ``disc`` case over the ``no_disc`` one, which need only have completed."""
+    c6 = [claim["disc"], claim["no_disc"]]
+    at_least = claim["at_least"]
+    problem = data.problem(c6[:1]) or _completed(data, c6[1:])
+    shown = data.measurable(c6[:1]) and _completed(data, c6[1:]) is None
+    n2, n1 = (data.value(c6[0], "disc_n"), data.value(c6[1], "disc_n")) if shown else (math.nan, math.nan)
+    ratio = n2 / n1 if n1 else math.inf
+    return _judge(data, claim, ratio, f">= {at_least:g}", ratio >= at_least, c6, {"disc_n": {c6[0]: n2, c6[1]: n1}},
+                  problem)
 
 
-def _c7(data):
-    werf, w3 = "erf-const-av-g1.1-inviscid", "cubic-const-av-g1.1-inviscid"
+@metric("cost_ratio")
+def cost_ratio(data, claim) -> Verdict:
+    """Wall time per particle-step (loop only), numerator / denominator, within the paper's ratio
+    widened by the timing scatter."""
+    werf, w3 = claim["numerator"], claim["denominator"]
     # Cost needs a completed run, not a disc; but a Werf whose neighbours barely interact costs what
     # its few pairs cost, not what the paper's Werf does.
     problem = _completed(data, (werf, w3)) or data.under_resolved(werf)
     costs = {c: data.cost(c) for c in (werf, w3)} if _completed(data, (werf, w3)) is None else {}
     for c, (_, steps) in costs.items():
-        if steps < MIN_PARTICLE_STEPS:
-            problem = problem or f"{c}: {steps} particle-steps (< {MIN_PARTICLE_STEPS:.0e}), too little work to time"
+        if steps < claim["min_particle_steps"]:
+            problem = problem or (f"{c}: {steps} particle-steps (< {claim['min_particle_steps']:.0e}), "
+                                  "too little work to time")
     ratio = costs[werf][0] / costs[w3][0] if costs else math.nan
-    lo, hi = 4 * (1 - TIMING_SCATTER), 5 * (1 + TIMING_SCATTER)
-    return _verdict("C7", "Werf costs 4-5x compact kernels at equal particle numbers (§5.1)",
-                    "wall time per particle-step (loop only), Werf / W3 (gamma = 1.1, const h, av)", ratio,
-                    f"{lo:g} - {hi:g}", lo <= ratio <= hi,
-                    "the paper's 4-5x widened by the 25 % timing scatter of this machine", (), (werf, w3),
-                    {"s_per_particle_step": {c: v[0] for c, v in costs.items()},
-                     "particle_steps": {c: v[1] for c, v in costs.items()}}, problem)
+    scatter = claim["scatter"]
+    lo, hi = claim["ratio"][0] * (1 - scatter), claim["ratio"][1] * (1 + scatter)
+    return _judge(data, claim, ratio, f"{lo:g} - {hi:g}", lo <= ratio <= hi, (werf, w3),
+                  {"s_per_particle_step": {c: v[0] for c, v in costs.items()},
+                   "particle_steps": {c: v[1] for c, v in costs.items()}}, problem)
 
 
-def _range_claim(data, cid, claim, metric, name, lo, hi, reason, figures, cases):
+@metric("range")
+def in_range(data, claim) -> Verdict:
+    """Each case's diagnostic within [lo, hi]; the value farthest outside the band shown (or, with
+    ``worst: from_centre``, the one farthest from its centre)."""
+    cases, name = claim["cases"], claim["quantity"]
+    lo, hi = claim["range"]
     problem = data.problem(cases)
     values = {c: data.value(c, name) for c in data.usable(cases)}
-    worst = max(values.values(), key=lambda v: max(lo - v, v - hi)) if values else math.nan
+    if claim.get("worst", "outside") == "from_centre":
+        centre = (lo + hi) / 2
+        worst = max(values.values(), key=lambda v: abs(v - centre)) if values else math.nan
+    else:
+        worst = max(values.values(), key=lambda v: max(lo - v, v - hi)) if values else math.nan
     ok = bool(values) and all(lo <= v <= hi for v in values.values())
-    return _verdict(cid, claim, metric, worst, f"{lo:g} - {hi:g}", ok, reason, figures, cases, {"values": values}, problem)
+    return _judge(data, claim, worst, f"{lo:g} - {hi:g}", ok, cases, {claim.get("details", "values"): values}, problem)
 
 
-def _c10(data):
-    models = ["cubic-const-av", "wendland_c2-const-av", "erf-const-av", "erf-const-av-refine"]
-    pairs = [(f"{m}-g1.1-inviscid", f"{m}-g1.01-inviscid") for m in models]
+@metric("rate_ratio")
+def rate_ratio(data, claim) -> Verdict:
+    """Mean accretion rate (last third) of a over b, over pairs [a, b]; the smallest shown."""
+    pairs, above = claim["pairs"], claim["above"]
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
     ratios = {}
@@ -363,38 +416,39 @@ def _c10(data):
             ra, rb = mean_rates(data.dataset(a))["accreted_per_t"], mean_rates(data.dataset(b))["accreted_per_t"]
             ratios[f"{a} / {b}"] = ra / rb if rb else math.inf
     worst = min(ratios.values()) if ratios else math.nan
-    return _verdict("C10", "higher gamma gives higher accretion rates (§5.2, Figs. 34-35)",
-                    "mean accretion rate (last third) gamma = 1.1 / gamma = 1.01, same model (smallest)", worst, "> 1",
-                    bool(ratios) and worst > 1, "every model accretes faster at the higher gamma", ("fig34", "fig35"),
-                    cases, {"ratios": ratios}, problem)
+    return _judge(data, claim, worst, f"> {above:g}", bool(ratios) and worst > above, cases, {"ratios": ratios},
+                  problem)
 
 
-def _c12(data):
+@metric("relative_change")
+def relative_change(data, claim) -> Verdict:
+    """Relative change of each quantity of a switch case against its base case; the largest shown."""
+    pairs, quantities, max_change = claim["pairs"], claim["quantities"], claim["max_change"]
     rows = {}
     cases = []
-    for k in ("cubic", "wendland_c2"):
-        base = f"{k}-asph-av-g1.01-inviscid"
-        for sw in ("av_balsara", "av_mm"):
-            cases += [base, f"{k}-asph-{sw}-g1.01-inviscid"]
+    for switch, base in pairs:
+        cases += [base, switch]
     problem = data.problem(cases)
     if data.measurable(cases):
-        for k in ("cubic", "wendland_c2"):
-            base = f"{k}-asph-av-g1.01-inviscid"
-            for sw in ("av_balsara", "av_mm"):
-                c = f"{k}-asph-{sw}-g1.01-inviscid"
-                for q in ("disc_n", "disc_radius"):
-                    rows[f"{c} {q}"] = data.value(c, q) / data.value(base, q) - 1
+        for switch, base in pairs:
+            for q in quantities:
+                rows[f"{switch} {q}"] = data.value(switch, q) / data.value(base, q) - 1
     worst = max(rows.values(), key=abs) if rows else math.nan
-    return _verdict("C12", "Balsara and Morris-Monaghan switches change ASPH discs little (§3.2, Fig. 15)",
-                    "relative change of disc N and radius against plain av (largest)", worst, "|change| <= 0.2",
-                    bool(rows) and all(abs(v) <= 0.2 for v in rows.values()), "SPEC §11's 20 %", ("fig15",),
-                    sorted(set(cases)), {"changes": rows}, problem)
+    return _judge(data, claim, worst, f"|change| <= {max_change:g}",
+                  bool(rows) and all(abs(v) <= max_change for v in rows.values()), sorted(set(cases)),
+                  {"changes": rows}, problem)
 
 
-def _c14(data):
-    groups = {"erf": (["erf-const-av-refine-g1.1-inviscid", "erf-const-av-refine-g1.01-inviscid"], 100, math.inf),
-              "compact g1.1": (["cubic-const-av-g1.1-inviscid", "wendland_c2-const-av-g1.1-inviscid"], 12 * 0.7, 15 * 1.3),
-              "compact g1.01": (["cubic-const-av-g1.01-inviscid", "wendland_c2-const-av-g1.01-inviscid"], 25 * 0.7, 30 * 1.3)}
+@metric("neighbour_counts")
+def neighbour_counts(data, claim) -> Verdict:
+    """Median disc neighbour count of every case of each group within the group's range (widened
+    by its tolerance); the smallest value of group ``value_of`` shown."""
+    groups = {}
+    for name, g in claim["groups"].items():
+        tol = g.get("tolerance", 0.0)
+        lo = g["range"][0] * (1 - tol) if tol else g["range"][0]
+        hi = g["range"][1] * (1 + tol) if len(g["range"]) > 1 else math.inf
+        groups[name] = (list(g["cases"]), lo, hi)
     cases = [c for cs, _, _ in groups.values() for c in cs]
     problem = data.problem(cases, resolved=False)  # the neighbour counts are this claim's metric
     values, ok = {}, True
@@ -403,13 +457,9 @@ def _c14(data):
             for c in cs:
                 values[c] = data.value(c, "nn_median")
                 ok &= lo <= values[c] <= hi
-    return _verdict("C14", "Werf integrates over hundreds-thousands of neighbours; compact kernels 12-15 (gamma = 1.1) "
-                    "and 25-30 (gamma = 1.01) at constant h (Figs. 4, 17)",
-                    "median neighbour count of disc particles (smallest Werf value)",
-                    min((values[c] for c in groups["erf"][0]), default=math.nan) if values else math.nan,
-                    "Werf >= 100; compact within the paper's ranges +-30 %", bool(values) and ok,
-                    "+-30 %: the paper reads its ranges off histograms", ("fig04", "fig17"), cases,
-                    {"nn_median": values}, problem)
+    shown = groups[claim["value_of"]][0]
+    return _judge(data, claim, min((values[c] for c in shown), default=math.nan) if values else math.nan,
+                  claim["threshold"], bool(values) and ok, cases, {"nn_median": values}, problem)
 
 
 def claims_frame(verdicts) -> pd.DataFrame:

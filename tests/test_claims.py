@@ -9,7 +9,9 @@ from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
 from lmcb.study.grid import Grid
 from test_reduce import keplerian_ring, write_run
 
-from conftest import GRID_FILE
+from conftest import EXPERIMENTS, GRID_FILE
+
+CLAIMS = claims.load_claims(EXPERIMENTS / "claims.yaml")
 
 
 def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
@@ -28,7 +30,7 @@ def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="complet
 
 
 def verdict(root, cid):
-    return {v.claim_id: v for v in claims.evaluate(claims.CaseData(root, "smoke"))}[cid]
+    return {v.claim_id: v for v in claims.evaluate(claims.CaseData(root, "smoke"), CLAIMS)}[cid]
 
 
 def test_c1_holds_when_asph_forms_no_disc_and_is_inconclusive_when_a_case_failed(tmp_path):
@@ -129,7 +131,7 @@ def test_claims_on_compact_discs_of_a_few_neighbours_are_inconclusive(tmp_path):
 
 
 def test_every_claim_has_a_row_and_the_table_is_written(tmp_path):
-    verdicts = claims.evaluate(claims.CaseData(tmp_path, "smoke"))
+    verdicts = claims.evaluate(claims.CaseData(tmp_path, "smoke"), CLAIMS)
     assert [v.claim_id for v in verdicts] == [f"C{k}" for k in range(1, 15)]
     assert all(v.verdict == "inconclusive" and "not run" in v.reason for v in verdicts)
     df = claims.write_claims(verdicts, tmp_path / "claims", "smoke")
@@ -140,14 +142,14 @@ def test_a_case_whose_integration_changed_is_named_under_the_table(tmp_path):
     case = "cubic-const-av-g1.1-inviscid"
     make_case(tmp_path, case, 400)
     data = claims.CaseData(tmp_path, "smoke")
-    verdicts = claims.evaluate(data)
+    verdicts = claims.evaluate(data, CLAIMS)
     assert data.integration_note() == ""
     rec_path = tmp_path / "smoke" / case / "record.json"
     rec = json.loads(rec_path.read_text())
     rec["integration_changes"] = [{"key": "time.block_levels", "from": 0, "to": 3, "t": 64.2107, "step": 356512}]
     rec_path.write_text(json.dumps(rec))
     data = claims.CaseData(tmp_path, "smoke")
-    verdicts = claims.evaluate(data)
+    verdicts = claims.evaluate(data, CLAIMS)
     note = data.integration_note()
     assert note == f"{case} was run with time.block_levels = 0 to t = 64.21, then 3."
     claims.write_claims(verdicts, tmp_path / "claims", "smoke", provenance=note)
@@ -187,3 +189,41 @@ def test_a_claim_of_pairs_shows_its_ratio_while_a_case_is_too_coarse_to_judge(tm
     make_case(tmp_path, "cubic-const-av-g1.01-inviscid", 600, radius=0.3, status="failed")
     v = verdict(tmp_path, "C11")
     assert v.verdict == "inconclusive" and np.isnan(v.value)
+
+
+def test_the_claims_file_names_registered_metrics_and_case_ids():
+    """experiments/claims.yaml: the fourteen claims of SPEC §11 in order, each naming a registered
+    metric and cases of the grid's paper selection."""
+    from lmcb.study.grid import Grid
+
+    assert list(CLAIMS) == [f"C{k}" for k in range(1, 15)]
+    assert {c["metric"] for c in CLAIMS.values()} <= set(claims.METRICS)
+    paper = set(Grid.load(GRID_FILE).cases("paper"))
+    for cid, claim in CLAIMS.items():
+        assert set(claims._named_cases(claim)) <= paper, cid
+
+
+def test_a_new_claim_is_an_entry_of_the_claims_file(tmp_path):
+    """A claim added as data alone (a registered metric, new cases and threshold) is judged like the others."""
+    make_case(tmp_path, "gauss-const-av-g1.1-inviscid", 600, radius=0.2)
+    make_case(tmp_path, "cubic-const-av-g1.1-inviscid", 600, radius=0.3)
+    path = tmp_path / "claims.yaml"
+    path.write_text("X1:\n  statement: Gaussian discs are smaller\n  metric: ratio\n  measures: disc radius WG / W3\n"
+                    "  quantity: disc_radius\n  pairs: [[gauss-const-av-g1.1-inviscid, cubic-const-av-g1.1-inviscid]]\n"
+                    "  below: 0.9\n  reason: by 10 %\n  figures: []\n")
+    (v,) = claims.evaluate(claims.CaseData(tmp_path, "smoke"), claims.load_claims(path))
+    assert (v.claim_id, v.verdict, v.threshold) == ("X1", "holds", "< 0.9")
+    assert v.value == pytest.approx(0.2 / 0.3, rel=0.1)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("X1:\n  statement: s\n  metric: nope\n  measures: m\n  reason: r\n  figures: []\n", "metric 'nope' is not registered"),
+    ("X1:\n  statement: s\n  metric: ratio\n  reason: r\n  figures: []\n", "claim X1: missing measures"),
+    ("X1:\n  statement: s\n  metric: range\n  measures: m\n  reason: r\n  figures: []\n  cases: [cubic-av]\n",
+     "claim X1: case id 'cubic-av' does not read as"),
+])
+def test_a_claims_file_error_names_the_claim(tmp_path, text, message):
+    path = tmp_path / "claims.yaml"
+    path.write_text(text)
+    with pytest.raises(claims.ClaimsError, match=message):
+        claims.load_claims(path)

@@ -5,6 +5,7 @@ selection: paper          # case selection: paper (SPEC §7) | full (the factori
 grid: experiments/grid.yaml
 figures: experiments/figures.yaml
 reports: experiments/reports.yaml
+claims: experiments/claims.yaml
 results: results
 db_url: ""                # empty: sqlite:///<results>/lmcb.sqlite; or a SQLAlchemy URL (PostgreSQL)
 threads_per_case: 1       # numba threads of one run (cores / threads_per_case runs in parallel)

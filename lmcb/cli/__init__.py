@@ -154,6 +154,7 @@ def _refusals() -> tuple:
     (Imported when an exception is raised: a command that needs none of them starts faster.)"""
     from lmcb.study.grid import GridError
 
+    from lmcb.analysis.claims import ClaimsError
     from lmcb.analysis.compare import CompareError
     from lmcb.analysis.figures import FigureError
     from lmcb.analysis.reduce import ReductionError
@@ -163,7 +164,8 @@ def _refusals() -> tuple:
     from lmcb.analysis.publish import PublishError
     from lmcb.study.stability import SuiteError
 
-    return GridError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
+    return (GridError, ClaimsError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError,
+            PublishError)
 
 
 def main(argv=None) -> int:

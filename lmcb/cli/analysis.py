@@ -94,7 +94,7 @@ def _cmd_claims(args) -> int:
         print(claims_versus(db, args.versus).to_markdown(index=False))
         return 0
     data = claims.CaseData(args.results, args.profile, db)
-    verdicts = claims.evaluate(data)
+    verdicts = claims.evaluate(data, claims.load_claims(args.claims or experiments.path("claims.yaml")))
     out = args.out or f"{args.results}/{args.profile}/claims"
     df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note())
     claims.record(verdicts, db, args.profile)
@@ -162,6 +162,8 @@ def add_commands(sub) -> None:
     cl.add_argument("--profile", default="quick")
     cl.add_argument("--results", default="results")
     cl.add_argument("--db-url", default=None)
+    cl.add_argument("--claims", default=None,
+                    help="the claims, their cases and thresholds (default: experiments/claims.yaml)")
     cl.add_argument("--out", default=None, help="output directory (default RESULTS/PROFILE/claims)")
     cl.add_argument("--versus", nargs="+", metavar="PROFILE[@VERSION]",
                     help="print the recorded verdicts of these profiles (or profile@code-version) side by side")

@@ -4,6 +4,7 @@
 rule claims:
     localrule: True
     input:
+        config["claims"],
         datasets_of(CASES),
         [f"{case_dir(c)}/ingested.json" for c in CASES],
         [f"{OUT}/figures/{f}.png" for f in FIGURES],  # the claims' HTML shows the figure each rests on
@@ -14,4 +15,5 @@ rule claims:
     log:
         f"{OUT}/claims/claims.log",
     shell:
-        "lmcb claims --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} --out {OUT}/claims > {log} 2>&1"
+        "lmcb claims --claims {config[claims]:q} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
+        "--out {OUT}/claims > {log} 2>&1"

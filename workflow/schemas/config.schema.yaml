@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the LMCB workflow (workflow/config.yaml).
 type: object
 additionalProperties: false
-required: [profile, selection, grid, figures, reports, results, db_url, threads_per_case]
+required: [profile, selection, grid, figures, reports, claims, results, db_url, threads_per_case]
 properties:
   profile:
     type: string
@@ -13,6 +13,7 @@ properties:
   grid: {type: string, description: the grid file}
   figures: {type: string, description: which family and cases draw each paper figure}
   reports: {type: string, description: the standard comparison reports}
+  claims: {type: string, description: the paper's claims, their cases and thresholds}
   results: {type: string, description: output root}
   db_url: {type: string, description: results database URL (empty = SQLite under results)}
   threads_per_case: {type: integer, minimum: 1, description: numba threads per run}
