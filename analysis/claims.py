@@ -323,7 +323,8 @@ def spreading(data, claim) -> Verdict:
     below = claim["below"]
     cases = [c for p in pairs for c in p]
     problem = data.problem(cases)
-    rates = {c: _growth_rate(data.dataset(c)) for c in set(cases)} if data.measurable(cases) else {}
+    # dict.fromkeys, not set: the details keep one order from run to run (a set's follows PYTHONHASHSEED)
+    rates = {c: _growth_rate(data.dataset(c)) for c in dict.fromkeys(cases)} if data.measurable(cases) else {}
     diffs = {f"{a} - {b}": rates[a] - rates[b] for a, b in pairs} if rates else {}
     worst = max(diffs.values()) if diffs else math.nan
     return _judge(data, claim, worst, f"< {below:g}", worst < below, cases,
