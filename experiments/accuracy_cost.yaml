@@ -1,5 +1,5 @@
-# The accuracy-cost study (SPEC §9; analysis/accuracy_cost.py, workflow/rules/accuracy_cost.smk,
-# docs/accuracy_cost.md). `snakemake accuracy_cost --config profile=P` runs every
+# The accuracy-cost study (SPEC §9; lmcb/study/accuracy_cost.py, analysis/accuracy_cost.py,
+# workflow/rules/accuracy_cost.smk, docs/accuracy_cost.md). `snakemake accuracy_cost --config profile=P` runs every
 # (choice, problem, resolution) below as one job, times the kernels against each other in one
 # interleaved benchmark and writes results/<P>/accuracy_cost/{table.csv,table.md,pareto.png,verdict.md}.
 #

@@ -1,6 +1,6 @@
 # The model grid of the study (SPEC §7, §10): axes, the rules that exclude combinations,
 # the case selections and the resolution profiles. `lmcb cases` lists a selection, `lmcb case
-# CASE_ID --profile P` prints the resolved scene that `lmcb run` accepts; engine/grid.py reads
+# CASE_ID --profile P` prints the resolved scene that `lmcb run` accepts; lmcb/study/grid.py reads
 # this file and checks it against its schema.
 
 # Every case is this scene with the axes below applied (paths relative to this file).

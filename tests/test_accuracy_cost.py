@@ -1,4 +1,5 @@
-"""The accuracy-cost study (SPEC §9; analysis/accuracy_cost.py): fits, fronts, verdict, collect, pipeline.
+"""The accuracy-cost study (SPEC §9; lmcb/study/accuracy_cost.py, analysis/accuracy_cost.py): fits, fronts,
+verdict, collect, pipeline.
 
 Synthetic inputs with known answers for the fit (a known slope), the Pareto front, the verdict
 (ratios inside and outside the paper's 4-5x) and the collect step; one tiny real job and a tiny

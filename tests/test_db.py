@@ -1,4 +1,4 @@
-"""The results database (analysis/db.py, analysis/db_cli.py) on fake run directories: no engine runs.
+"""The results database (analysis/db.py, lmcb/cli/db.py) on fake run directories: no engine runs.
 
 Each run directory holds a record.json and a rates.csv as `lmcb run` writes them, and a small
 profiles.nc written with xarray. PostgreSQL is exercised only when LMCB_TEST_PG_URL names a server.

@@ -1,6 +1,6 @@
 # Sedov-Taylor point blast (3D): E = 1 deposited at the centre of a uniform, cold, periodic
 # cube (rho = 1). Compared with the similarity solution R(t) = xi0 (E t^2 / rho)^(1/5)
-# (analysis.exact.sedov) at t_end, when the shock has crossed about 0.3 of the box.
+# (lmcb.exact.sedov) at t_end, when the shock has crossed about 0.3 of the box.
 # 32^3 particles; about a minute on 2 cores.
 name: sedov
 description: Sedov-Taylor blast, gamma = 5/3, cubic kernel, constant h, Monaghan AV (pressure form).

@@ -1,5 +1,5 @@
 # Sod (1978) shock tube: the 1D Riemann problem (rho, v, p) = (1, 0, 1) | (0.125, 0, 0.1).
-# Compared with the exact Riemann solution (analysis.exact.riemann) at t = 0.2 on |x| < 0.5;
+# Compared with the exact Riemann solution (lmcb.exact.riemann) at t = 0.2 on |x| < 0.5;
 # the periodic tube [-1, 1) puts its second (mirrored) discontinuity at x = +-1, whose waves
 # do not reach |x| < 0.5 by t = 0.2. Runs in a few seconds (800 particles). Equal spacing with
 # unequal masses lets one constant h serve both states.

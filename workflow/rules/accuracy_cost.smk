@@ -1,4 +1,4 @@
-# The accuracy-cost study (SPEC §9; analysis/accuracy_cost.py, experiments/accuracy_cost.yaml,
+# The accuracy-cost study (SPEC §9; lmcb/study/accuracy_cost.py, experiments/accuracy_cost.yaml,
 # docs/accuracy_cost.md):
 #
 #   snakemake accuracy_cost --cores 2 --config profile=smoke     CI: about two minutes

@@ -1,4 +1,4 @@
-# The stability suite of hard cases (experiments/stability.yaml; analysis/stability.py): each case
+# The stability suite of hard cases (experiments/stability.yaml; lmcb/study/stability.py): each case
 # run fresh, judged (finite, rho > 0, eps > 0, energy bound, its own check) and tabulated. An
 # UNSTABLE row is a result (--failure-ok): it shows in the table instead of stopping the workflow.
 
