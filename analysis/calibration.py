@@ -17,8 +17,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from analysis.tables import mean_rates, write_table
-from engine import scene as scene_mod
+from lmcb.analysis.tables import mean_rates, write_table
+from lmcb.engine import scene as scene_mod
 
 SCHEMA = {
     "type": "object", "additionalProperties": False,

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from engine.physics.external import roche_acceleration, roche_potential
+from lmcb.engine.physics.external import roche_acceleration, roche_potential
 
 
 def full_opening(opening_rad: float, measure: str) -> float:
@@ -114,7 +114,7 @@ class L1Injector:
 
     Parameters
     ----------
-    binary : engine.binary.Binary
+    binary : lmcb.engine.binary.Binary
     delta : float
         Site spacing and creation radius.
     v_inj, rho_inj, eint_inj, h : float
@@ -122,7 +122,7 @@ class L1Injector:
     opening, height : float
         Full opening angle (rad) and height of the cone.
     dim : int
-    accounting : engine.domain.Accounting
+    accounting : lmcb.engine.domain.Accounting
     velocity : {"radial", "axial"}
         Direction of the new particles' velocity: from the apex through the site, or along -x.
     """

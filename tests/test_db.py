@@ -1,4 +1,4 @@
-"""The results database (analysis/db.py, analysis/db_cli.py) on fake run directories: no engine runs.
+"""The results database (analysis/db.py, lmcb/cli/db.py) on fake run directories: no engine runs.
 
 Each run directory holds a record.json and a rates.csv as `lmcb run` writes them, and a small
 profiles.nc written with xarray. PostgreSQL is exercised only when LMCB_TEST_PG_URL names a server.
@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import db as dbm
-from analysis.db import DatabaseError, DatabaseLocked, RunDirError, RunNotFound, connect, run_id_of
-from analysis.db_cli import add_parser
+from lmcb.analysis import db as dbm
+from lmcb.analysis.db import DatabaseError, DatabaseLocked, RunDirError, RunNotFound, connect, run_id_of
+from lmcb.cli.db import add_parser
 
 CASE = "erf-const-av-g1.1-inviscid"
 CODE_VERSION = "0.1.0+g338a134abcd.dirty"

@@ -5,13 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from analysis.verification import sod_errors
-from engine.physics.eos_damping import damped_pressure, damping_factor
-from engine.physics.switches import balsara_switch
-from engine.run import run_scene
-from engine.scheme import Physics, Scheme
-from engine.simulation import Simulation
-from engine.snapshots import list_snapshots, read_snapshot
+from lmcb.analysis.verification import sod_errors
+from lmcb.engine.physics.eos_damping import damped_pressure, damping_factor
+from lmcb.engine.physics.switches import balsara_switch
+from lmcb.engine.run import run_scene
+from lmcb.engine.scheme import Physics, Scheme
+from lmcb.engine.simulation import Simulation
+from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import SCENES
 from conftest import make_particles as _particles
@@ -148,9 +148,9 @@ def test_damped_eos_counting_molecules_barely_damps_the_paper_binary():
     at rho_inj = 1e-14 g/cm^3 a molecule of mu = 1 is 3.5e-4 cm apart, 3.5e-15 r0, so for a
     compression with div v ~ -1/h = -200 and c ~ 0.02 (T = 1e4 K) x ~ -1.2e-11 and p*/p - 1 ~ 2 K |x|
     ~ 5e-8: the paper's 'p*/p - 1 ~ 1e-6 - 1e-5' is reached only where |div v| / c is 20-200x larger."""
-    from engine.run import physics_from_scene
-    from engine.scene import load_scene
-    from engine.units import UnitSystem
+    from lmcb.engine.run import physics_from_scene
+    from lmcb.engine.scene import load_scene
+    from lmcb.engine.units import UnitSystem
 
     scene = load_scene(SCENES / "lmcb.yaml", [("physics.dissipation", "eos_damping"),
                                               ("physics.eos_damping.number_density", "molecules")])
@@ -236,7 +236,7 @@ def test_refine_momentum_drift_is_reported(tmp_path):
 # -- XSPH (A.18-A.19) -----------------------------------------------------------------------------
 def test_xsph_correction_is_the_smoothed_velocity_difference():
     """A.19 against a direct evaluation; zero for a uniform flow; sum_i m_i dv_i = 0 (antisymmetric pairs)."""
-    from engine.kernels import get_kernel
+    from lmcb.engine.kernels import get_kernel
 
     pos = _lattice(10, box=1.0)
     ph = Physics(dissipation="none", xsph=True)

@@ -1,4 +1,4 @@
-"""Tests of the HDF5 snapshot writer and reader (engine.snapshots)."""
+"""Tests of the HDF5 snapshot writer and reader (lmcb.engine.snapshots)."""
 
 from __future__ import annotations
 
@@ -8,16 +8,16 @@ import h5py
 import numpy as np
 import pytest
 
-from engine import snapshots
-from engine.snapshots import (
-    REQUIRED_FIELDS,
-    FieldSpec,
-    SnapshotError,
-    list_snapshots,
-    read_snapshot,
-    snapshot_path,
-    write_snapshot,
-)
+from lmcb.engine import snapshots
+from lmcb.engine.snapshots import (
+                                   REQUIRED_FIELDS,
+                                   FieldSpec,
+                                   SnapshotError,
+                                   list_snapshots,
+                                   read_snapshot,
+                                   snapshot_path,
+                                   write_snapshot,
+                                   )
 
 # Deliberately non-trivial code units so that each factor exponent matters.
 UNITS = {"length_cm": 6.957e10, "mass_g": 1.989e33, "time_s": 1593.0}

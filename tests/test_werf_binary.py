@@ -12,12 +12,14 @@ import math
 import numpy as np
 import pytest
 
-from engine.grid import Grid
-from engine.kernels import erf_self_weight, get_kernel
-from engine.particles import Particles
-from engine.run import Run, units_of_scene
-from engine.scheme import Physics
-from engine.simulation import Simulation
+from lmcb.study.grid import Grid
+from lmcb.engine.kernels import erf_self_weight, get_kernel
+from lmcb.engine.particles import Particles
+from lmcb.engine.run import Run, units_of_scene
+from lmcb.engine.scheme import Physics
+from lmcb.engine.simulation import Simulation
+
+from conftest import GRID_FILE
 
 
 def _lattice_shepard_sum(spacing, dim):
@@ -90,7 +92,7 @@ def test_werf_binary_smoke_case_completes(case_id, tmp_path):
     """The stream from L1 for half an orbit. Measured (t = 3, 39 particles, ~1840 steps): the
     refined case, which failed at t = 0.60 (dt 7e-14, |a| 1.5e23), keeps rho within 0.9-1.8 rho_inj
     and closes its energy budget to 0.23 % (unrefined: 0.10 %)."""
-    scene = Grid.load().scene(case_id, "smoke")
+    scene = Grid.load(GRID_FILE).scene(case_id, "smoke")
     record = Run(scene, tmp_path / case_id).execute()
     assert record["status"] == "completed", record.get("error")
     assert record["t_reached"] == pytest.approx(scene["time"]["t_end"])
@@ -106,7 +108,7 @@ def test_werf_binary_smoke_case_completes(case_id, tmp_path):
 # -- the damped EoS's excess acts between approaching particles only (B.41; docs/physics.md) -------
 def _three_particles(k):
     """B rushes at A (q = 1, speed 1); C, 3.5 h beyond A, drifts away from it (speed 0.1)."""
-    from engine.scheme import Scheme
+    from lmcb.engine.scheme import Scheme
 
     h = 0.01
     ph = Physics(kernel="erf", dissipation="eos_damping", eos_k=k, gamma=1.1)

@@ -4,7 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT
+from conftest import GRID_FILE, ROOT
 
 
 def test_reproduce_all_dry_run_lists_every_product():
@@ -19,9 +19,9 @@ def test_reproduce_all_dry_run_lists_every_product():
     for rule in ("kernel_products", "run_verification", "reproduce_all", "rates_table", "claims", "combine_profiles"):
         assert rule in plan
     # every case of the paper selection runs, and every figure of the paper is drawn (issue 6)
-    from engine.grid import Grid
+    from lmcb.study.grid import Grid
 
-    for case in Grid.load().cases("paper"):
+    for case in Grid.load(GRID_FILE).cases("paper"):
         assert f"results/quick/{case}/record.json" in plan, case
     for k in range(1, 40):
         assert f"results/quick/figures/fig{k:02d}.png" in plan

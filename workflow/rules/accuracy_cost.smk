@@ -1,4 +1,4 @@
-# The accuracy-cost study (SPEC §9; analysis/accuracy_cost.py, experiments/accuracy_cost.yaml,
+# The accuracy-cost study (SPEC §9; lmcb/study/accuracy_cost.py, experiments/accuracy_cost.yaml,
 # docs/accuracy_cost.md):
 #
 #   snakemake accuracy_cost --cores 2 --config profile=smoke     CI: about two minutes
@@ -12,7 +12,8 @@
 # an input, so ingesting new LMCB runs does not rerun anything until the collect step is forced.
 import sys
 
-from analysis.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
+from lmcb.caseid import CHOICE_PATTERN
+from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
 
 AC_STUDY_FILE = "experiments/accuracy_cost.yaml"
 AC_STUDY = load_study(AC_STUDY_FILE)
@@ -29,7 +30,7 @@ rule accuracy_cost_run:
     output:
         f"{RESULTS}/{{profile}}/accuracy_cost/runs/{{choice}}/{{problem}}-{{res}}.json",
     wildcard_constraints:
-        choice=r"[a-z0-9_]+-(const|asph)-[a-z0-9_]+(-refine)?",
+        choice=CHOICE_PATTERN,
         problem=r"[a-z]+",
         res=r"[0-9.]+",
     params:

@@ -13,15 +13,17 @@ import argparse
 import logging
 import sys
 
+from lmcb import experiments
+
 EXIT_FAILED = 1       # the run stopped at a health limit (record.json: status failed)
 EXIT_CONFIG = 2       # refused before it started: bad scene, case id, profile or checkpoint
 EXIT_INTERRUPTED = 3  # SIGINT/SIGTERM: a checkpoint was written, --resume continues
 
 
 def _cmd_run(args) -> int:
-    from engine.checkpoint import CheckpointError
-    from engine.run import run_scene
-    from engine.scene import SceneError
+    from lmcb.engine.checkpoint import CheckpointError
+    from lmcb.engine.run import run_scene
+    from lmcb.engine.scene import SceneError
 
     try:
         resume = "if-same" if args.resume_if_same else args.resume
@@ -41,9 +43,9 @@ def _cmd_run(args) -> int:
 
 
 def _grid(args):
-    from engine.grid import Grid
+    from lmcb.study.grid import Grid
 
-    return Grid.load(args.grid)
+    return Grid.load(args.grid or experiments.path("grid.yaml"))
 
 
 def _cmd_cases(args) -> int:
@@ -75,14 +77,14 @@ def _cmd_rerun(args) -> int:
 
 
 def _cmd_verify(args) -> int:
-    from analysis.verification import run_verification
+    from lmcb.study.verification import run_verification
 
-    run_verification(args.out, quick=args.quick)
+    run_verification(args.out, args.scenes or experiments.path("scenes"), quick=args.quick)
     return 0
 
 
 def _cmd_kernels(args) -> int:
-    from analysis.kernel_products import write_kernel_figures, write_table_a1
+    from lmcb.analysis.kernel_products import write_kernel_figures, write_table_a1
 
     write_table_a1(args.out)
     write_kernel_figures(args.out)
@@ -120,13 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
             cmd.add_argument("--only", action="store_true", help="rerun the case alone, not what depends on it")
         cmd.set_defaults(func={"cases": _cmd_cases, "case": _cmd_case, "rerun": _cmd_rerun}[name])
 
-    from analysis.cli import add_commands
-    from analysis.db_cli import add_parser as add_db_parser
+    from lmcb.cli.analysis import add_commands
+    from lmcb.cli.db import add_parser as add_db_parser
 
-    from analysis.accuracy_cost import add_parser as add_accuracy_cost_parser
-    from analysis.publish import add_parser as add_publish_parser
-    from analysis.stability import add_parser as add_stability_parser
-    from engine.export import add_parser as add_export_parser
+    from lmcb.analysis.publish import add_parser as add_publish_parser
+    from lmcb.cli.study import add_parser as add_accuracy_cost_parser
+    from lmcb.cli.study import add_stability_parser
+    from lmcb.engine.export import add_parser as add_export_parser
 
     add_commands(sub)
     add_accuracy_cost_parser(sub)
@@ -138,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     verify = sub.add_parser("verify", help="run the verification scenes (Sod, Sedov)")
     verify.add_argument("--out", default="results/verification", help="output directory")
     verify.add_argument("--quick", action="store_true", help="lowest resolutions only")
+    verify.add_argument("--scenes", default=None, help="folder of sod.yaml and sedov.yaml (default: experiments/scenes)")
     verify.set_defaults(func=_cmd_verify)
 
     kernels = sub.add_parser("kernels", help="Table A.1 and Figs. A.40/A.41")
@@ -149,18 +152,20 @@ def build_parser() -> argparse.ArgumentParser:
 def _refusals() -> tuple:
     """Refusals of the grid and the analysis commands: shown as a message, not a traceback.
     (Imported when an exception is raised: a command that needs none of them starts faster.)"""
-    from engine.grid import GridError
+    from lmcb.study.grid import GridError
 
-    from analysis.compare import CompareError
-    from analysis.figures import FigureError
-    from analysis.reduce import ReductionError
+    from lmcb.analysis.claims import ClaimsError
+    from lmcb.analysis.compare import CompareError
+    from lmcb.analysis.figures import FigureError
+    from lmcb.analysis.reduce import ReductionError
 
-    from analysis.accuracy_cost import StudyError
-    from analysis.db import DatabaseError
-    from analysis.publish import PublishError
-    from analysis.stability import SuiteError
+    from lmcb.analysis.accuracy_cost import StudyError
+    from lmcb.analysis.db import DatabaseError
+    from lmcb.analysis.publish import PublishError
+    from lmcb.study.stability import SuiteError
 
-    return GridError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError, PublishError
+    return (GridError, ClaimsError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError,
+            PublishError)
 
 
 def main(argv=None) -> int:
@@ -173,6 +178,3 @@ def main(argv=None) -> int:
         print(f"lmcb {args.command}: {exc}", file=sys.stderr)
         return EXIT_CONFIG
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -13,17 +13,19 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from lmcb import experiments
+
 log = logging.getLogger("lmcb.analysis")
 
 
 def _cmd_reduce(args) -> int:
-    from analysis.reduce import case_axes_coords, reduce_run, write_dataset
-    from engine.grid import Grid, GridError
+    from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
+    from lmcb.study.grid import Grid, GridError
 
     run_dir = Path(args.run_dir)
     axes = None
     try:
-        axes = case_axes_coords(Grid.load(args.grid).parse(run_dir.name))
+        axes = case_axes_coords(Grid.load(args.grid or experiments.path("grid.yaml")).parse(run_dir.name))
     except GridError:
         log.info("%s is not a grid case id: the dataset carries no case axes", run_dir.name)
     ds = reduce_run(run_dir, profile=args.profile, axes=axes)
@@ -35,7 +37,7 @@ def _cmd_reduce(args) -> int:
 
 
 def _cmd_combine(args) -> int:
-    from analysis.reduce import combine, write_dataset
+    from lmcb.analysis.reduce import combine, write_dataset
 
     ds = combine(args.datasets)
     write_dataset(ds.reset_index("case"), args.out)  # netCDF stores the case axes as plain coordinates
@@ -46,9 +48,9 @@ def _cmd_combine(args) -> int:
 def _cmd_figure(args) -> int:
     import xarray as xr
 
-    from analysis.figures import draw_figure, load_figure_specs
+    from lmcb.analysis.figures import draw_figure, load_figure_specs
 
-    specs = load_figure_specs(args.figures)
+    specs = load_figure_specs(args.figures or experiments.path("figures.yaml"))
     datasets = {}
     for path in args.datasets or ():
         ds = xr.open_dataset(path)
@@ -59,7 +61,7 @@ def _cmd_figure(args) -> int:
 
 
 def _cmd_rates_table(args) -> int:
-    from analysis.tables import write_rates_table
+    from lmcb.analysis.tables import write_rates_table
 
     df = write_rates_table(args.datasets, args.out)
     print(f"{args.out}/rates.csv, rates.md: {len(df)} runs")
@@ -67,10 +69,11 @@ def _cmd_rates_table(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from analysis.compare import resolve_items, write_report
-    from engine.scene import load_yaml
+    from lmcb.analysis.compare import resolve_items, write_report
+    from lmcb.engine.scene import load_yaml
 
-    reports = load_yaml(Path(args.reports).read_text()) if Path(args.reports).is_file() else {}
+    reports_file = Path(args.reports or experiments.path("reports.yaml"))
+    reports = load_yaml(reports_file.read_text()) if reports_file.is_file() else {}
     items = resolve_items(args.items, args.profile, args.results, args.db_url, reports)
     if len(args.items) == 1 and args.items[0] in reports:
         title, description = f"{args.items[0]} ({args.profile})", reports[args.items[0]].get("description", "")
@@ -83,15 +86,15 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_claims(args) -> int:
-    from analysis import claims
-    from analysis.db import connect
+    from lmcb.analysis import claims
+    from lmcb.analysis.db import connect
 
     db = connect(args.db_url or f"sqlite:///{args.results}/lmcb.sqlite")
     if args.versus:
         print(claims_versus(db, args.versus).to_markdown(index=False))
         return 0
     data = claims.CaseData(args.results, args.profile, db)
-    verdicts = claims.evaluate(data)
+    verdicts = claims.evaluate(data, claims.load_claims(args.claims or experiments.path("claims.yaml")))
     out = args.out or f"{args.results}/{args.profile}/claims"
     df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note())
     claims.record(verdicts, db, args.profile)
@@ -151,7 +154,7 @@ def add_commands(sub) -> None:
     cmp_.add_argument("--profile", default="quick")
     cmp_.add_argument("--results", default="results")
     cmp_.add_argument("--db-url", default=None, help="results database (default: sqlite under --results)")
-    cmp_.add_argument("--reports", default="experiments/reports.yaml")
+    cmp_.add_argument("--reports", default=None, help="standard reports (default: experiments/reports.yaml)")
     cmp_.add_argument("--out", default=None, help="HTML file (the Markdown summary goes beside it)")
     cmp_.set_defaults(func=_cmd_compare)
 
@@ -159,6 +162,8 @@ def add_commands(sub) -> None:
     cl.add_argument("--profile", default="quick")
     cl.add_argument("--results", default="results")
     cl.add_argument("--db-url", default=None)
+    cl.add_argument("--claims", default=None,
+                    help="the claims, their cases and thresholds (default: experiments/claims.yaml)")
     cl.add_argument("--out", default=None, help="output directory (default RESULTS/PROFILE/claims)")
     cl.add_argument("--versus", nargs="+", metavar="PROFILE[@VERSION]",
                     help="print the recorded verdicts of these profiles (or profile@code-version) side by side")
