@@ -27,6 +27,7 @@ include: "workflow/rules/reports.smk"
 include: "workflow/rules/claims.smk"
 include: "workflow/rules/accuracy_cost.smk"
 include: "workflow/rules/stability.smk"
+include: "workflow/rules/calibration.smk"
 
 
 rule reproduce_all:

@@ -1,91 +1,22 @@
-"""The stream calibration: each reading of the paper's set-up beside the paper's own numbers.
+"""The stream calibration's table: each reading of the paper's set-up beside the paper's numbers.
 
-``experiments/calibration.yaml`` names the readings (sets of scene keys), the cases each runs and
-the targets (a diagnostic of a case's last snapshot and the paper's range for it, with the
-sentence it comes from). This module resolves a reading's scene and turns the reduced runs into
-the calibration table: one row per reading and target, the value beside the paper's range, and per
-reading how many targets it meets and how far it lies from the rest (in units of each range's
-width), so that the closest reading is named even when none meets every target.
+``experiments/calibration.yaml`` (read by ``lmcb.study.calibration``) names the readings, the
+cases each runs and the targets (a diagnostic of a case's last snapshot and the paper's range for
+it, with the sentence it comes from). This module turns the reduced runs into the table: one row
+per reading and target, the value beside the paper's range, and per reading how many targets it
+meets and how far it lies from the rest (in units of each range's width), so that the closest
+reading is named even when none meets every target.
 """
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import jsonschema
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from lmcb.analysis.tables import mean_rates, write_table
-from lmcb.engine import scene as scene_mod
-
-SCHEMA = {
-    "type": "object", "additionalProperties": False,
-    "required": ["profile", "cases", "readings", "targets"],
-    "properties": {
-        "profile": {"type": "string"},
-        "scene": {"type": "object"},
-        "cases": {"type": "array", "minItems": 1, "items": {"type": "string"}},
-        "readings": {"type": "object", "minProperties": 1, "additionalProperties": {
-            "type": "object", "additionalProperties": False, "required": ["description", "scene"],
-            "properties": {"description": {"type": "string"}, "scene": {"type": "object"},
-                           "cases": {"type": "array", "items": {"type": "string"}}}}},
-        "targets": {"type": "array", "minItems": 1, "items": {
-            "type": "object", "additionalProperties": False, "required": ["metric", "case", "range", "source"],
-            "properties": {"metric": {"type": "string"}, "case": {"type": "string"}, "versus": {"type": "string"},
-                           "range": {"type": "array", "minItems": 2, "maxItems": 2, "items": {"type": "number"}},
-                           "source": {"type": "string"}}}},
-    },
-}
-
-
-class CalibrationError(ValueError):
-    """A calibration file that cannot be used, naming the key."""
-
-
-def load(path) -> dict:
-    """The calibration file, validated; every target's case must be one the readings run."""
-    path = Path(path)
-    if not path.is_file():
-        raise CalibrationError(f"calibration file {str(path)!r} does not exist")
-    spec = scene_mod.load_yaml(path.read_text())
-    try:
-        jsonschema.validate(spec, SCHEMA)
-    except jsonschema.ValidationError as exc:
-        where = ".".join(map(str, exc.absolute_path)) or "(top level)"
-        raise CalibrationError(f"calibration file: {where}: {exc.message}") from None
-    for t in spec["targets"]:
-        if t["metric"] not in METRICS and t["metric"] not in DIAGNOSTICS:
-            raise CalibrationError(f"calibration file: targets: metric {t['metric']!r} is not one of "
-                                   f"{', '.join(sorted(set(METRICS) | set(DIAGNOSTICS)))}")
-        for key in ("case", "versus"):
-            if key in t and t[key] not in spec["cases"]:
-                raise CalibrationError(f"calibration file: targets: {key} {t[key]!r} is not in cases "
-                                       f"({', '.join(spec['cases'])})")
-    return spec
-
-
-def cases_of(spec: dict, reading: str) -> list[str]:
-    return spec["readings"][reading].get("cases", spec["cases"])
-
-
-def runs(spec: dict) -> list[tuple[str, str]]:
-    """Every (reading, case) pair the calibration runs."""
-    return [(r, c) for r in spec["readings"] for c in cases_of(spec, r)]
-
-
-def reading_scene(grid, spec: dict, reading: str, case: str) -> dict:
-    """The resolved scene of one case under one reading: the case at the calibration profile, the
-    shared keys, then the reading's."""
-    if reading not in spec["readings"]:
-        raise CalibrationError(f"reading {reading!r} does not exist; allowed: {', '.join(spec['readings'])}")
-    scene = grid.scene(case, spec["profile"])
-    for key, value in {**spec.get("scene", {}), **spec["readings"][reading]["scene"]}.items():
-        scene_mod.set_key(scene, key, value)
-    scene["description"] += f" Calibration reading {reading!r}: {spec['readings'][reading]['description']}."
-    return scene_mod.validate(scene)
-
 
 # -- metrics ------------------------------------------------------------------------------------
 #: Disc diagnostics of analysis.reduce, read at the last snapshot.
@@ -168,6 +99,11 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
                         "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
                         "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items())})
     return pd.DataFrame(rows), pd.DataFrame(summary)
+
+
+def cases_of(spec: dict, reading: str) -> list[str]:
+    """The cases a reading runs (its own list, else the file's)."""
+    return spec["readings"][reading].get("cases", spec["cases"])
 
 
 def closest(summary: pd.DataFrame) -> str:

@@ -6,6 +6,9 @@ grid: experiments/grid.yaml
 figures: experiments/figures.yaml
 reports: experiments/reports.yaml
 claims: experiments/claims.yaml
+calibration: experiments/calibration.yaml
+record: results-of-record  # the shipped results of record (lmcb record)
+from_record: auto          # restore recorded runs instead of running them: auto (the paper profile and the calibration) | true | false
 results: results
 db_url: ""                # empty: sqlite:///<results>/lmcb.sqlite; or a SQLAlchemy URL (PostgreSQL)
 threads_per_case: 1       # numba threads of one run (cores / threads_per_case runs in parallel)

@@ -127,12 +127,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     from lmcb.analysis.publish import add_parser as add_publish_parser
     from lmcb.cli.study import add_parser as add_accuracy_cost_parser
-    from lmcb.cli.study import add_stability_parser
+    from lmcb.cli.study import add_calibration_parser, add_record_parser, add_stability_parser
     from lmcb.engine.export import add_parser as add_export_parser
 
     add_commands(sub)
     add_accuracy_cost_parser(sub)
     add_stability_parser(sub)
+    add_calibration_parser(sub)
+    add_record_parser(sub)
     add_publish_parser(sub)
     add_db_parser(sub)
     add_export_parser(sub)
@@ -162,10 +164,12 @@ def _refusals() -> tuple:
     from lmcb.analysis.accuracy_cost import StudyError
     from lmcb.analysis.db import DatabaseError
     from lmcb.analysis.publish import PublishError
+    from lmcb.study.calibration import CalibrationError
+    from lmcb.study.record import RecordError
     from lmcb.study.stability import SuiteError
 
     return (GridError, ClaimsError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError,
-            PublishError)
+            PublishError, CalibrationError, RecordError)
 
 
 def main(argv=None) -> int:

@@ -1,7 +1,9 @@
-"""``lmcb accuracy-cost`` and ``lmcb stability``: the command line of the study's runners.
+"""``lmcb accuracy-cost``, ``lmcb stability`` and ``lmcb calibration``: the study's runners.
 
     lmcb accuracy-cost jobs|run|bench|collect [--study FILE] [--profile P] ...   (lmcb.study.accuracy_cost)
     lmcb stability run|list [--suite FILE] ...                                   (lmcb.study.stability)
+    lmcb calibration runs|scene|table [--calibration FILE] ...                   (lmcb.study.calibration)
+    lmcb record add|check|list|restore [--root results-of-record] ...             (lmcb.study.record)
 """
 from __future__ import annotations
 
@@ -10,6 +12,8 @@ import math
 
 from lmcb import experiments
 from lmcb.study import accuracy_cost as ac
+from lmcb.study import calibration
+from lmcb.study import record
 from lmcb.study import stability
 
 
@@ -111,4 +115,112 @@ def _cmd_stability_run(args: argparse.Namespace) -> int:
 def _cmd_stability_list(args: argparse.Namespace) -> int:
     for case in stability.load_suite(args.suite).values():
         print(f"{case.name:28s} {'(long) ' if case.long else ''}{case.what}")
+    return 0
+
+
+# --- lmcb calibration ---------------------------------------------------------------------------------------
+def add_calibration_parser(sub) -> None:
+    """Add ``calibration`` (subcommands ``runs``, ``scene``, ``table``) to the ``lmcb`` ``add_subparsers()`` object."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--calibration", default=str(experiments.path("calibration.yaml")),
+                        help="calibration file (default: experiments/calibration.yaml)")
+    p = sub.add_parser("calibration", help="the L1 stream's calibration against the paper's numbers (runs, scene, table)")
+    s = p.add_subparsers(dest="calibration_cmd", required=True)
+    r = s.add_parser("runs", parents=[common], help="list the (reading, case) runs, one 'READING CASE' a line")
+    r.set_defaults(func=_cmd_calibration_runs)
+    sc = s.add_parser("scene", parents=[common], help="the resolved scene YAML of one case under one reading")
+    sc.add_argument("reading")
+    sc.add_argument("case_id")
+    sc.add_argument("--grid", default=None, help="grid file (default: experiments/grid.yaml)")
+    sc.set_defaults(func=_cmd_calibration_scene)
+    t = s.add_parser("table", parents=[common], help="calibration.{csv,md} and calibration_summary.{csv,md}")
+    t.add_argument("--dataset", action="append", default=[], metavar="READING/CASE=PATH",
+                   help="the profiles.nc of one run (repeatable; a run not given shows as 'no run')")
+    t.add_argument("--out", required=True, help="output directory")
+    t.set_defaults(func=_cmd_calibration_table)
+
+
+def _cmd_calibration_runs(args) -> int:
+    for reading, case in calibration.runs(calibration.load(args.calibration)):
+        print(reading, case)
+    return 0
+
+
+def _cmd_calibration_scene(args) -> int:
+    import sys
+
+    from lmcb.engine import scene as scene_mod
+    from lmcb.study.grid import Grid
+
+    spec = calibration.load(args.calibration)
+    grid = Grid.load(args.grid or experiments.path("grid.yaml"))
+    sys.stdout.write(scene_mod.dump(calibration.reading_scene(grid, spec, args.reading, args.case_id)))
+    return 0
+
+
+def _cmd_calibration_table(args) -> int:
+    from lmcb.analysis import calibration as table
+
+    spec = calibration.load(args.calibration)
+    paths = {}
+    for item in args.dataset:
+        key, sep, path = item.partition("=")
+        reading, slash, case = key.partition("/")
+        if not (sep and slash) or (reading, case) not in calibration.runs(spec):
+            raise calibration.CalibrationError(f"--dataset {item!r}: expected READING/CASE=PATH with a run of the "
+                                               f"calibration file ({', '.join(f'{r}/{c}' for r, c in calibration.runs(spec))})")
+        paths[(reading, case)] = path
+    rows, summary = table.write(spec, paths, args.out)
+    print(summary[["reading", "stream_per_t", "targets_met", "targets", "distance"]].to_string(index=False))
+    print(f"{args.out}/calibration.md")
+    return 0
+
+
+# --- lmcb record --------------------------------------------------------------------------------------------
+def add_record_parser(sub) -> None:
+    """Add ``record`` (subcommands ``add``, ``check``, ``list``, ``restore``) to the ``lmcb`` ``add_subparsers()``."""
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--root", default="results-of-record", help="the record's folder (default: results-of-record)")
+    p = sub.add_parser("record", help="the results of record shipped in the repository (add, check, list, restore)")
+    s = p.add_subparsers(dest="record_cmd", required=True)
+    a = s.add_parser("add", parents=[common], help="copy a completed, reduced run into the record")
+    a.add_argument("run_dir")
+    a.add_argument("--as", dest="name", required=True, help="its name in the record, e.g. paper/<case_id>")
+    a.set_defaults(func=_cmd_record_add)
+    c = s.add_parser("check", parents=[common], help="every recorded file present with the manifest's sha256")
+    c.set_defaults(func=_cmd_record_check)
+    ls = s.add_parser("list", parents=[common], help="the recorded runs with code version, t_end and wall time")
+    ls.set_defaults(func=_cmd_record_list)
+    r = s.add_parser("restore", parents=[common], help="copy a recorded run's files into a results folder")
+    r.add_argument("name")
+    r.add_argument("--out", required=True)
+    r.set_defaults(func=_cmd_record_restore)
+
+
+def _cmd_record_add(args) -> int:
+    entry = record.add(args.run_dir, args.name, args.root)
+    size = sum(f["bytes"] for f in entry["files"].values())
+    print(f"{args.root}/{args.name}: {entry['case_id']} at {entry['code_version']}, {size / 1e6:.2f} MB")
+    return 0
+
+
+def _cmd_record_check(args) -> int:
+    problems = record.check(args.root)
+    for p in problems:
+        print(p)
+    n = len(record.read_manifest(args.root)["runs"])
+    print(f"{args.root}: {n} runs, " + ("every file checks" if not problems else f"{len(problems)} problems"))
+    return 1 if problems else 0
+
+
+def _cmd_record_list(args) -> int:
+    for name, e in record.read_manifest(args.root)["runs"].items():
+        wall = e.get("wall_s") or float("nan")
+        print(f"{name:70s} {e.get('code_version')}  t_end {e.get('t_end')}  {wall / 60:7.1f} min")
+    return 0
+
+
+def _cmd_record_restore(args) -> int:
+    record.restore(args.root, args.name, args.out)
+    print(f"{args.out}: restored {args.name}")
     return 0

@@ -24,12 +24,33 @@ rule run_case:
         mem_mb=4000,
         runtime=24 * 60,
     run:
-        Path(params.dir).mkdir(parents=True, exist_ok=True)
-        scene_file = Path(params.dir) / "case.yaml"
-        scene_file.write_text(params.scene)
-        # A health failure is a result (record.json says failed); an interrupt or a bad scene is not.
-        run_logged(["lmcb", "run", str(scene_file), "--out", params.dir, "--resume-if-same", "--failure-ok"],
-                   log[0], Path(params.dir) / "history.log", {**os.environ, "NUMBA_NUM_THREADS": str(threads)})
+        run_scene_job(params.scene, params.dir, log[0], threads)
+
+
+# A recorded run (results-of-record/<profile>/<case>, lmcb.study.record) is restored, not run.
+RECORDED_CASES = record_mod.recorded(RECORD, PROFILE) if from_record(PROFILE) else []
+
+
+rule restore_case:
+    localrule: True
+    input:
+        lambda w: [f"{RECORD}/{w.profile}/{w.case}/{f}" for f in record_mod.FILES],
+    output:
+        record=f"{RESULTS}/{{profile}}/{{case}}/record.json",
+        profiles=f"{RESULTS}/{{profile}}/{{case}}/profiles.nc",
+        rates=f"{RESULTS}/{{profile}}/{{case}}/rates.csv",
+    wildcard_constraints:
+        profile=one_of([PROFILE]),
+        case=one_of(RECORDED_CASES),
+    log:
+        f"{RESULTS}/{{profile}}/{{case}}/restore.log",
+    shell:
+        "lmcb record restore {wildcards.profile}/{wildcards.case} --root {RECORD:q} "
+        "--out {RESULTS}/{wildcards.profile}/{wildcards.case} > {log} 2>&1"
+
+
+ruleorder: restore_case > run_case
+ruleorder: restore_case > reduce_case
 
 
 rule reduce_case:

@@ -5,7 +5,9 @@ from pathlib import Path
 
 from lmcb.study.grid import Grid, GridError
 from lmcb.analysis.figures import load_figure_specs
+from lmcb.engine import scene as scene_mod
 from lmcb.engine.scene import load_yaml
+from lmcb.study import record as record_mod
 
 GRID = Grid.load(config["grid"])
 try:
@@ -19,6 +21,13 @@ CASES = GRID.cases(config["selection"])
 FIGURES = load_figure_specs(config["figures"])
 REPORTS = load_yaml(Path(config["reports"]).read_text())
 DB_URL = config["db_url"] or f"sqlite:///{RESULTS}/lmcb.sqlite"
+RECORD = config["record"]
+
+
+def from_record(kind):
+    """Whether recorded runs of ``kind`` (a profile name, or "calibration") are restored, not run."""
+    value = str(config["from_record"]).lower()
+    return kind in ("paper", "calibration") if value == "auto" else value == "true"
 
 from lmcb.engine.provenance import code_version
 
@@ -59,3 +68,21 @@ def run_logged(cmd, log_path, history_path, env):
                 out.flush()
         if proc.wait() != 0:
             raise subprocess.CalledProcessError(proc.returncode, cmd)
+
+
+def run_scene_job(scene_yaml, run_dir, log_path, threads):
+    """``lmcb run`` of a resolved scene in ``run_dir`` (its case.yaml), resuming a checkpoint of the
+    same scene; a health failure is a result (record.json says failed), an interrupt or a bad scene
+    is not."""
+    Path(run_dir).mkdir(parents=True, exist_ok=True)
+    scene_file = Path(run_dir) / "case.yaml"
+    scene_file.write_text(scene_yaml)
+    run_logged(["lmcb", "run", str(scene_file), "--out", str(run_dir), "--resume-if-same", "--failure-ok"],
+               log_path, Path(run_dir) / "history.log", {**os.environ, "NUMBA_NUM_THREADS": str(threads)})
+
+
+def one_of(names):
+    """A wildcard constraint matching exactly these names (an empty list matches nothing)."""
+    import re
+
+    return "|".join(re.escape(n) for n in names) or "(?!)"

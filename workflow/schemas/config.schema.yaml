@@ -2,7 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the LMCB workflow (workflow/config.yaml).
 type: object
 additionalProperties: false
-required: [profile, selection, grid, figures, reports, claims, results, db_url, threads_per_case]
+required: [profile, selection, grid, figures, reports, claims, calibration, record, from_record, results, db_url,
+  threads_per_case]
 properties:
   profile:
     type: string
@@ -14,6 +15,13 @@ properties:
   figures: {type: string, description: which family and cases draw each paper figure}
   reports: {type: string, description: the standard comparison reports}
   claims: {type: string, description: the paper's claims, their cases and thresholds}
+  calibration: {type: string, description: the stream calibration's readings, cases and targets}
+  record: {type: string, description: folder of the shipped results of record (lmcb record)}
+  from_record:
+    description: >-
+      restore recorded runs into results/ instead of running them: auto (for the paper profile and the
+      calibration), true (every recorded run), false (run everything)
+    enum: [auto, true, false, "true", "false"]
   results: {type: string, description: output root}
   db_url: {type: string, description: results database URL (empty = SQLite under results)}
   threads_per_case: {type: integer, minimum: 1, description: numba threads per run}
