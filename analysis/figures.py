@@ -60,7 +60,7 @@ def _quantity(ds, q):
 
 def _panel_title(case_id, ds):
     if ds is None:
-        return f"{case_id}\n(missing: not run or not reduced)"
+        return f"{case_id}\n(missing: not in this profile's selection, or not run)"
     status = ds.attrs.get("status", "")
     title = f"{case_id}  t = {ds.attrs.get('scatter_time', float('nan')):.3g}"
     if status != "completed":

@@ -279,11 +279,22 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
 
 
 def write_dataset(ds: xr.Dataset, path) -> None:
-    """Write atomically: a killed job leaves no half-written netCDF under the final name."""
+    """Write atomically: a killed job leaves no half-written netCDF under the final name.
+
+    Every variable is zlib-compressed, and the last snapshot's particle scatter (``particle_*``,
+    what the maps and scatter plots draw) is stored in float32: a paper-profile dataset is then
+    ~2.3x smaller (4.4 -> 1.9 MB at 35 000 particles), which keeps the shipped results of record
+    small; the diagnostics and profiles stay float64.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    ds.to_netcdf(tmp)
+    encoding = {}
+    for name, var in ds.data_vars.items():
+        encoding[name] = {"zlib": True, "complevel": 4}
+        if name.startswith("particle_") and var.dtype == np.float64:
+            encoding[name]["dtype"] = "float32"
+    ds.to_netcdf(tmp, encoding=encoding)
     tmp.replace(path)
 
 

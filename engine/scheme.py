@@ -36,6 +36,17 @@ GRADH_MAX_ITERATIONS = 50
 MAX_BLOCK_LEVELS = 12  # a cycle of 4096 smallest steps: beyond that the smallest step is a global one's noise
 
 
+#: The physics block steps (time.block_levels > 0) can run: every other value keeps per-particle
+#: state that the block scheme does not advance yet.
+BLOCK_STEP_OPTIONS = {"dissipation": ("none", "av", "av_balsara"), "viscosity": ("none",), "conduction": ("none",)}
+
+
+def block_steps_allowed(dissipation: str, viscosity: str = "none", conduction: str = "none") -> bool:
+    """Whether a scene with these options can run with block steps (``BLOCK_STEP_OPTIONS``)."""
+    values = {"dissipation": dissipation, "viscosity": viscosity, "conduction": conduction}
+    return all(values[k] in allowed for k, allowed in BLOCK_STEP_OPTIONS.items())
+
+
 @dataclass(frozen=True)
 class Physics:
     """The physics of one scene, as the engine needs it (SPEC §3-4).
@@ -226,11 +237,9 @@ class Physics:
         _require(0 <= self.block_levels <= MAX_BLOCK_LEVELS, "time.block_levels", self.block_levels,
                  f"an integer in [0, {MAX_BLOCK_LEVELS}]")
         if self.block_levels:
-            # Each of these keeps per-particle state that the block scheme does not advance yet.
-            for key, value, off in (("dissipation", self.dissipation, ("none", "av", "av_balsara")),
-                                    ("viscosity", self.viscosity, ("none",)),
-                                    ("conduction", self.conduction, ("none",))):
-                _require(value in off, f"physics.{key} (with time.block_levels > 0)", value, ", ".join(off))
+            for key, allowed in BLOCK_STEP_OPTIONS.items():
+                _require(getattr(self, key) in allowed, f"physics.{key} (with time.block_levels > 0)",
+                         getattr(self, key), ", ".join(allowed))
 
     @property
     def kernel_obj(self):

@@ -60,9 +60,33 @@ selections:
     erf-const-eos_damping-refine-g1.01-ns2e-05: {t_end: 100}
   # `full` is the factorial over `axes` minus `exclude`; its cases run to this t_end.
   full_t_end: 100
+  # The quick profile's cases: every paper case whose cost at that profile fits the default
+  # reproduction (docs/pipeline.md): the compact kernels, the gamma = 5/3 case and the Werf `av`
+  # cases. Left to the paper profile: the damped-EoS cases (inviscid and viscous; their time step,
+  # set by close Werf pairs and the damped signal speed, is 1e-6 - 2e-5) and Werf + XSPH.
+  quick:
+    - cubic-const-av-g1.1-inviscid
+    - cubic-asph-av-g1.1-inviscid
+    - wendland_c2-const-av-g1.1-inviscid
+    - wendland_c2-asph-av-g1.1-inviscid
+    - erf-const-av-g1.1-inviscid
+    - erf-const-av-refine-g1.1-inviscid
+    - cubic-const-av-g1.667-inviscid
+    - cubic-const-av-g1.01-inviscid
+    - cubic-asph-av-g1.01-inviscid
+    - wendland_c2-const-av-g1.01-inviscid
+    - wendland_c2-asph-av-g1.01-inviscid
+    - cubic-asph-av_balsara-g1.01-inviscid
+    - cubic-asph-av_mm-g1.01-inviscid
+    - wendland_c2-asph-av_balsara-g1.01-inviscid
+    - wendland_c2-asph-av_mm-g1.01-inviscid
+    - erf-const-av-g1.01-inviscid
+    - erf-const-av-refine-g1.01-inviscid
 
 # Resolution profiles (SPEC §7). `scale` multiplies h and the injection spacing delta (the
-# particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end.
+# particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end;
+# `block_levels` gives block steps to the cases whose physics they advance (av, av_balsara,
+# inviscid; the others keep the global step); `selection` is what the workflow runs by default.
 profiles:
   paper:
     description: "the paper's resolution and run length"
@@ -70,17 +94,19 @@ profiles:
     t_end_factor: 1.0
     dt_snapshot: 1.0
     dt_rates: 0.1
-  # Cost of a run grows about as t_end^2 / delta^3 (particles accumulate ~ t / delta^2, steps ~ t / delta).
-  # Measured at 2x and t_end = 20, one core: W3 constant h 61 s CPU, Werf refine av 144 s; the damped
-  # EoS runs are the slow ones (its signal speed c (1 - C x) keeps dt ~ 1.5e-5): a viscous one took
-  # 587 s CPU to t = 8.2, about an hour to t = 20. 2.5x and t_end = 12 costs ~0.18 of that (measured:
-  # W3 9 s, Werf refine 30 s), which brings the 25 cases to about an hour on 2 cores.
+    block_levels: 3
+  # Measured at the calibrated stream (docs/pipeline.md, benchmarks): the median neighbour count of
+  # a constant-h W3 disc falls steeply with the scale (paper 9-10 by t = 15, 2x 7, 2.5x 2: at 2.5x the
+  # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest
+  # scale whose compact discs keep the claims' guard of 6 neighbours; t = 20 is three orbits.
   quick:
-    description: "coarser (2.5x h and delta, 1/16 the particle mass) and shorter (t_end = 12, about two orbits) runs: the paper grid in about an hour on 2 cores"
-    scale: 2.5
-    t_end_factor: 0.12
+    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the damped-EoS and XSPH cases"
+    scale: 2.0
+    t_end_factor: 0.2
     dt_snapshot: 1.0
     dt_rates: 0.1
+    block_levels: 3
+    selection: quick
   smoke:
     description: "seconds per case, for CI: the whole pipeline end to end"
     scale: 4.0

@@ -102,8 +102,37 @@ def test_bad_case_ids_are_refused_by_name(grid, bad, words):
 def test_unknown_profile_and_selection(grid):
     with pytest.raises(GridError, match="profile 'fast' does not exist; allowed: paper, quick, smoke"):
         grid.scene("cubic-const-av-g1.1-inviscid", "fast")
-    with pytest.raises(GridError, match="selection 'some' does not exist; allowed: paper, full"):
+    with pytest.raises(GridError, match="selection 'some' does not exist; allowed: paper, full, quick"):
         grid.cases("some")
+
+
+def test_profile_block_steps_go_only_where_the_physics_allows_them(grid):
+    """A profile's block_levels reach the cases whose physics the block scheme advances (av, av_balsara,
+    inviscid); av_mm, the damped EoS and the viscous cases keep the global step."""
+    levels = grid.profile("quick").block_levels
+    assert levels > 0
+    for cid in grid.cases("paper"):
+        scene = grid.scene(cid, "quick")
+        ph = scene["physics"]
+        allowed = ph["dissipation"] in ("av", "av_balsara") and ph["viscosity"]["model"] == "none"
+        assert scene["time"]["block_levels"] == (levels if allowed else 0), cid
+        assert grid.scene(cid, "paper")["time"]["block_levels"] == grid.profile("paper").block_levels * allowed
+
+
+def test_a_profile_names_its_selection_and_a_listed_selection_is_a_subset_of_the_paper(grid, tmp_path):
+    quick = grid.cases(grid.profile("quick").selection)
+    assert set(quick) < set(grid.cases("paper"))
+    assert grid.profile("paper").selection == "paper"
+    text = (grid.base_scene_path.parent.parent / "grid.yaml").read_text()
+    bad = tmp_path / "grid.yaml"
+    bad.write_text(text.replace("base_scene: scenes/lmcb.yaml", "base_scene: " + str(grid.base_scene_path))
+                   .replace("  quick:\n    - cubic-const-av-g1.1-inviscid", "  quick:\n    - cubic-const-av-g1.2-inviscid", 1))
+    with pytest.raises(GridError, match="selections.quick: cubic-const-av-g1.2-inviscid not in the paper selection"):
+        Grid.load(bad)
+    bad.write_text(text.replace("base_scene: scenes/lmcb.yaml", "base_scene: " + str(grid.base_scene_path))
+                   .replace("selection: quick", "selection: fastest", 1))
+    with pytest.raises(GridError, match="profiles.quick.selection: 'fastest' does not exist"):
+        Grid.load(bad)
 
 
 def test_typo_in_the_grid_file_fails_on_load(tmp_path):

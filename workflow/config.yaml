@@ -1,7 +1,7 @@
 # Default configuration of the workflow (checked against schemas/config.schema.yaml).
 # Override on the command line: snakemake reproduce_all --config profile=smoke
 profile: quick            # resolution profile of experiments/grid.yaml: smoke | quick | paper
-selection: paper          # case selection: paper (SPEC §7) | full (the factorial)
+selection: profile        # case selection: profile (the profile's own, experiments/grid.yaml) | paper (SPEC §7) | full | a listed one
 grid: experiments/grid.yaml
 figures: experiments/figures.yaml
 reports: experiments/reports.yaml

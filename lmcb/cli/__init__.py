@@ -116,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--profile", default="quick", help="resolution profile (default: quick)")
         cmd.add_argument("--grid", default=None, help="grid file (default: experiments/grid.yaml)")
         if name == "cases":
-            cmd.add_argument("--selection", default="paper", help="paper (SPEC §7) or full (the factorial)")
+            cmd.add_argument("--selection", default="paper",
+                             help="paper (SPEC §7), full (the factorial) or a selection of the grid file")
         if name == "rerun":
             cmd.add_argument("--cores", type=int, default=2)
             cmd.add_argument("--only", action="store_true", help="rerun the case alone, not what depends on it")

@@ -22,6 +22,7 @@ import jsonschema
 from lmcb import caseid
 from lmcb.caseid import AXES, CaseId
 from lmcb.engine import scene as scene_mod
+from lmcb.engine.scheme import block_steps_allowed
 
 _PROFILE = {
     "type": "object", "additionalProperties": False,
@@ -33,6 +34,8 @@ _PROFILE = {
         "dt_snapshot": {"type": "number", "exclusiveMinimum": 0},
         "dt_rates": {"type": "number", "exclusiveMinimum": 0},
         "max_steps": {"type": "integer", "minimum": 1},
+        "block_levels": {"type": "integer", "minimum": 0},
+        "selection": {"type": "string"},
     },
 }
 GRID_SCHEMA = {
@@ -50,7 +53,9 @@ GRID_SCHEMA = {
             "paper": {"type": "object", "minProperties": 1, "additionalProperties": {
                 "type": "object", "required": ["t_end"], "additionalProperties": False,
                 "properties": {"t_end": {"type": "number", "exclusiveMinimum": 0}}}},
-            "full_t_end": {"type": "number", "exclusiveMinimum": 0}}},
+            "full_t_end": {"type": "number", "exclusiveMinimum": 0}},
+            # further selections: lists of case ids of the paper selection
+            "additionalProperties": {"type": "array", "minItems": 1, "items": {"type": "string"}}},
         "profiles": {"type": "object", "minProperties": 1, "additionalProperties": _PROFILE},
     },
 }
@@ -69,6 +74,11 @@ class Profile:
     dt_snapshot: float
     dt_rates: float
     max_steps: int | None = None
+    #: block steps (time.block_levels) for the cases whose physics allows them
+    #: (lmcb.engine.scheme.block_steps_allowed); the others keep the global step
+    block_levels: int = 0
+    #: the selection the workflow runs at this profile when its config says `selection: profile`
+    selection: str = "paper"
 
 
 class Grid:
@@ -89,6 +99,23 @@ class Grid:
             raise GridError(f"grid file: constant_h: no value for kernel(s) {', '.join(missing)}")
         for cid in data["selections"]["paper"]:
             self.parse(cid)  # a typo in the paper selection fails when the grid loads
+        for name, ids in self.named_selections.items():
+            outside = [c for c in ids if c not in data["selections"]["paper"]]
+            if outside:
+                raise GridError(f"grid file: selections.{name}: {', '.join(outside)} not in the paper selection")
+        for prof in self.profiles.values():
+            if prof.selection not in self.selection_names:
+                raise GridError(f"grid file: profiles.{prof.name}.selection: {prof.selection!r} does not exist; "
+                                f"allowed: {', '.join(self.selection_names)}")
+
+    @property
+    def named_selections(self) -> dict:
+        """The selections listed by case id (beyond ``paper`` and ``full``)."""
+        return {k: v for k, v in self.data["selections"].items() if k not in ("paper", "full_t_end")}
+
+    @property
+    def selection_names(self) -> list[str]:
+        return ["paper", "full", *self.named_selections]
 
     @classmethod
     def load(cls, path) -> "Grid":
@@ -126,9 +153,12 @@ class Grid:
                 raise GridError(f"case {axes.case_id!r}: the combination {cond} is excluded: {rule['reason']}")
 
     def cases(self, selection: str = "paper") -> list[str]:
-        """Case ids of a selection: ``paper`` (SPEC §7) or ``full`` (the factorial minus exclusions)."""
+        """Case ids of a selection: ``paper`` (SPEC §7), ``full`` (the factorial minus exclusions) or
+        one listed in the grid file."""
         if selection == "paper":
             return list(self.data["selections"]["paper"])
+        if selection in self.named_selections:
+            return list(self.named_selections[selection])
         if selection == "full":
             out = []
             for combo in itertools.product(*(self.axes[a] for a in AXES)):
@@ -140,7 +170,7 @@ class Grid:
                     continue
                 out.append(axes.case_id)
             return out
-        raise GridError(f"selection {selection!r} does not exist; allowed: paper, full")
+        raise GridError(f"selection {selection!r} does not exist; allowed: {', '.join(self.selection_names)}")
 
     def profile(self, name: str) -> Profile:
         if name not in self.profiles:
@@ -174,6 +204,9 @@ class Grid:
         scene["time"]["t_end"] = self.t_end(case_id, profile)
         if prof.max_steps is not None:
             scene["time"]["max_steps"] = prof.max_steps
+        if prof.block_levels and block_steps_allowed(axes.dissipation, "none" if axes.viscosity == "inviscid"
+                                                     else "turbulent"):
+            scene["time"]["block_levels"] = prof.block_levels
         scene.setdefault("output", {}).update(dt_snapshot=prof.dt_snapshot, dt_rates=prof.dt_rates)
         try:
             resolved = scene_mod.validate(scene)

@@ -7,7 +7,7 @@ rule claims:
         config["claims"],
         datasets_of(CASES),
         [f"{case_dir(c)}/ingested.json" for c in CASES],
-        [f"{OUT}/figures/{f}.png" for f in FIGURES],  # the claims' HTML shows the figure each rests on
+        [f"{OUT}/figures/{f}.png" for f in FIGURES_RUN],  # the claims' HTML shows the figure each rests on
     output:
         csv=f"{OUT}/claims/claims.csv",
         md=f"{OUT}/claims/claims.md",

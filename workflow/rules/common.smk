@@ -17,7 +17,11 @@ except GridError as exc:
 PROFILE = config["profile"]
 RESULTS = config["results"]
 OUT = f"{RESULTS}/{PROFILE}"
-CASES = GRID.cases(config["selection"])
+SELECTION = GRID.profile(PROFILE).selection if config["selection"] == "profile" else config["selection"]
+try:
+    CASES = GRID.cases(SELECTION)
+except GridError as exc:
+    sys.exit(f"config selection: {exc}")
 FIGURES = load_figure_specs(config["figures"])
 REPORTS = load_yaml(Path(config["reports"]).read_text())
 DB_URL = config["db_url"] or f"sqlite:///{RESULTS}/lmcb.sqlite"

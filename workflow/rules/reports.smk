@@ -1,5 +1,8 @@
 # The standard comparison reports (experiments/reports.yaml): kernels at each gamma,
 # dissipations, viscous against inviscid. `lmcb compare` writes HTML and a Markdown summary.
+# A profile that runs a selection builds the reports whose cases are all in it.
+
+REPORTS_RUN = {r: s for r, s in REPORTS.items() if all(c in CASES for c in s["cases"])}
 
 
 rule report:
@@ -10,7 +13,7 @@ rule report:
         html=f"{OUT}/reports/{{report}}.html",
         md=f"{OUT}/reports/{{report}}.md",
     wildcard_constraints:
-        report="|".join(REPORTS),
+        report=one_of(list(REPORTS_RUN)),
     shell:
         "lmcb compare {wildcards.report} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
         "--reports {config[reports]} --out {output.html}"
@@ -19,4 +22,4 @@ rule report:
 rule reports:
     localrule: True
     input:
-        [f"{OUT}/reports/{r}.html" for r in REPORTS],
+        [f"{OUT}/reports/{r}.html" for r in REPORTS_RUN],

@@ -9,8 +9,10 @@ properties:
     type: string
     description: resolution profile of the grid file (smoke, quick, paper); checked against the grid
   selection:
-    enum: [paper, full]
-    description: which cases reproduce_all runs
+    type: string
+    description: >-
+      which cases reproduce_all runs: profile (the profile's own selection), paper (SPEC §7), full (the
+      factorial) or a selection listed in the grid file
   grid: {type: string, description: the grid file}
   figures: {type: string, description: which family and cases draw each paper figure}
   reports: {type: string, description: the standard comparison reports}
