@@ -1,0 +1,120 @@
+"""The stream calibration: its file, the readings' scenes and the table against the paper's numbers."""
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from lmcb.analysis import calibration as table
+from lmcb.study import calibration
+from lmcb.study.grid import Grid
+
+from conftest import GRID_FILE, ROOT
+
+SPEC_FILE = ROOT / "experiments" / "calibration.yaml"
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return calibration.load(SPEC_FILE)
+
+
+def test_every_reading_runs_every_case_at_the_papers_resolution(spec):
+    grid = Grid.load(GRID_FILE)
+    assert {r for r, _ in calibration.runs(spec)} >= {"spec", "half_angle"}
+    for reading, case in calibration.runs(spec):
+        scene = calibration.reading_scene(grid, spec, reading, case)
+        assert scene["injection"]["delta"] == 5e-3 and scene["name"] == case
+        for key, value in spec["readings"][reading]["scene"].items():
+            section, name = key.split(".")
+            assert scene[section][name] == value
+        assert scene["time"]["block_levels"] == 3
+    half = calibration.reading_scene(grid, spec, "half_angle", "cubic-const-av-g1.1-inviscid")
+    full = calibration.reading_scene(grid, spec, "spec", "cubic-const-av-g1.1-inviscid")
+    assert (half["injection"]["opening_measure"], full["injection"]["opening_measure"]) == ("half", "full")
+    with pytest.raises(calibration.CalibrationError, match="reading 'quarter' does not exist; allowed: spec"):
+        calibration.reading_scene(grid, spec, "quarter", "cubic-const-av-g1.1-inviscid")
+
+
+@pytest.mark.parametrize("edit, words", [
+    (("metric: nn_median", "metric: nn_mean"), "metric 'nn_mean' is not one of"),
+    (("    case: cubic-asph-av-g1.1-inviscid\n    range: [6000", "    case: erf-const-av-g1.1-inviscid\n    range: [6000"),
+     "case 'erf-const-av-g1.1-inviscid' is not in cases"),
+    (("    range: [12, 15]", "    range: [12]"), "targets.0.range"),
+    (("readings:", "reading:"), "'reading' was unexpected"),
+])
+def test_a_bad_calibration_file_is_refused_naming_the_key(tmp_path, edit, words):
+    bad = tmp_path / "calibration.yaml"
+    text = SPEC_FILE.read_text()
+    assert edit[0] in text
+    bad.write_text(text.replace(edit[0], edit[1], 1))
+    with pytest.raises(calibration.CalibrationError, match=words):
+        calibration.load(bad)
+    with pytest.raises(calibration.CalibrationError, match="does not exist"):
+        calibration.load(tmp_path / "none.yaml")
+
+
+def _dataset(path, case, nn, n_total, disc_n, radius, s_fit=0.15, kepler=0.05, rates=(100.0, 60.0, 5.0)):
+    """A reduced run with the diagnostics the targets read (analysis.reduce's names) and rate rows."""
+    t = np.arange(0.0, 11.0)
+    rt = np.linspace(0.0, 10.0, 101)
+    inj, acc, lost = (r * rt for r in rates)
+    values = {"n_total": n_total, "disc_n": disc_n, "disc_radius": radius, "disc_thickness": 0.2,
+              "torus_peak": 0.1, "kepler_deviation": kepler, "s_fit": s_fit, "nn_median": nn}
+    ds = xr.Dataset({k: ("time", np.full(t.size, v, float)) for k, v in values.items()}, coords={"time": t})
+    ds["injected"], ds["accreted"], ds["lost"] = (("rate_time", x) for x in (inj, acc, lost))
+    ds["n_domain"] = ("rate_time", inj - acc - lost)
+    ds = ds.assign_coords(rate_time=rt)
+    ds.attrs.update(case_id=case, status="completed", t_reached=10.0)
+    ds.to_netcdf(path)
+    return path
+
+
+def test_the_table_puts_each_reading_beside_the_papers_numbers_and_names_the_closest(spec, tmp_path):
+    const, asph = "cubic-const-av-g1.1-inviscid", "cubic-asph-av-g1.1-inviscid"
+    paths = {
+        # the SPEC stream: a sparse disc (5 neighbours), ASPH keeping 40 % of it
+        ("spec", const): _dataset(tmp_path / "a.nc", const, nn=5, n_total=35000, disc_n=34000, radius=0.33),
+        ("spec", asph): _dataset(tmp_path / "b.nc", asph, nn=40, n_total=14000, disc_n=13600, radius=0.3),
+        # a reading meeting every target
+        ("half_angle", const): _dataset(tmp_path / "c.nc", const, nn=13, n_total=90000, disc_n=88000, radius=0.3),
+        ("half_angle", asph): _dataset(tmp_path / "d.nc", asph, nn=40, n_total=6500, disc_n=1000, radius=0.4),
+    }
+    rows, summary = table.write(spec, paths, tmp_path / "out")
+    s = summary.set_index("reading")
+    assert s.loc["half_angle", "targets_met"] == len(spec["targets"]) and s.loc["half_angle", "distance"] == 0
+    assert s.loc["spec", "targets_met"] == len(spec["targets"]) - 3  # nn, ASPH N and C1's ratio miss
+    assert s.loc["spec", "stream_per_t"] == pytest.approx(100.0)
+    assert table.closest(summary) == "half_angle"
+    nn = rows[(rows.reading == "spec") & (rows.metric == "nn_median")].iloc[0]
+    assert nn["value"] == 5 and nn["meets"] == "no" and nn["distance"] == pytest.approx((12 - 5) / 3)
+    ratio = rows[(rows.reading == "spec") & (rows.metric == "disc_n_ratio")].iloc[0]
+    assert ratio["value"] == pytest.approx(13600 / 34000) and ratio["case"] == f"{asph} / {const}"
+    md = (tmp_path / "out" / "calibration.md").read_text()
+    assert "Closest reading: **half_angle**" in md and "12 - 15" in md
+    # a run not given is 'no run', and counts as infinitely far
+    del paths[("half_angle", asph)]
+    rows, summary = table.table(spec, paths)
+    assert set(rows[(rows.reading == "half_angle") & (rows.case.str.startswith(asph))]["meets"]) == {"no run"}
+    s = summary.set_index("reading")
+    assert s.loc["half_angle", "targets_met"] == len(spec["targets"]) - 2 and s.loc["half_angle", "distance"] == math.inf
+
+
+def test_rates_ordered_reads_the_last_third(tmp_path):
+    ok = xr.open_dataset(_dataset(tmp_path / "ok.nc", "c", 1, 1, 1, 1, rates=(100.0, 60.0, 5.0)))
+    bad = xr.open_dataset(_dataset(tmp_path / "bad.nc", "c", 1, 1, 1, 1, rates=(100.0, 5.0, 60.0)))
+    assert table.METRICS["rates_ordered"](ok) == 1.0 and table.METRICS["rates_ordered"](bad) == 0.0
+    assert table.distance(0.0, 1, 1) == 1.0 and table.distance(1.0, 1, 1) == 0.0
+    assert table.distance(math.nan, 0, 1) == math.inf
+
+
+def test_cli_scene_and_a_bad_dataset_argument():
+    run = lambda *a: subprocess.run([sys.executable, "-m", "lmcb.cli", "calibration", *a], capture_output=True, text=True)
+    res = run("scene", "half_angle", "cubic-const-av-g1.1-inviscid")
+    assert res.returncode == 0 and "opening_measure: half" in res.stdout
+    res = run("table", "--dataset", "half_angle:cubic=x.nc", "--out", "/tmp/never")
+    assert res.returncode == 2 and "expected READING/CASE=PATH" in res.stderr
+    res = run("runs")
+    assert res.returncode == 0 and "half_angle cubic-const-av-g1.1-inviscid" in res.stdout

@@ -1,0 +1,67 @@
+"""Results of record (lmcb.study.record): add, check, restore, and the shipped record itself."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from lmcb.study import record
+
+from conftest import ROOT
+
+
+def _run_dir(path, status="completed"):
+    path.mkdir(parents=True)
+    for f in ("profiles.nc", "rates.csv", "scene.yaml"):
+        (path / f).write_text(f"{f} of {path.name}\n")
+    (path / "record.json").write_text(json.dumps({
+        "case_id": path.name, "status": status, "code_version": "0.1.0+gabc", "host": "h1", "t_end": 100.0,
+        "wall_s": 60.0, "legs": [{"code_version": "0.1.0+gabc", "host": "h1", "started": "2026-12-18T00:00:00"},
+                                 {"code_version": "0.1.0+gdef", "host": "h2", "started": "2026-12-18T01:00:00"}]}))
+    (path / "snapshots").mkdir()
+    return path
+
+
+def test_add_check_restore_round_trip(tmp_path):
+    root = tmp_path / "ror"
+    entry = record.add(_run_dir(tmp_path / "runs" / "c1"), "paper/c1", root)
+    assert entry["code_versions"] == ["0.1.0+gabc", "0.1.0+gdef"] and entry["hosts"] == ["h1", "h2"]
+    assert sorted(p.name for p in (root / "paper" / "c1").iterdir()) == sorted(record.FILES)  # no snapshots
+    assert record.check(root) == [] and record.recorded(root, "paper") == ["c1"]
+    record.restore(root, "paper/c1", tmp_path / "results" / "paper" / "c1")
+    assert (tmp_path / "results" / "paper" / "c1" / "rates.csv").read_text() == "rates.csv of c1\n"
+    # a changed file no longer checks, and is not restored
+    (root / "paper" / "c1" / "rates.csv").write_text("edited\n")
+    assert record.check(root) == ["paper/c1/rates.csv: sha256 differs from the manifest"]
+    with pytest.raises(record.RecordError, match="sha256 differs"):
+        record.restore(root, "paper/c1", tmp_path / "elsewhere")
+    # re-adding replaces the entry
+    record.add(tmp_path / "runs" / "c1", "paper/c1", root)
+    assert record.check(root) == []
+    # a folder the manifest does not list is reported
+    _run_dir(root / "paper" / "stray")
+    assert record.check(root) == ["paper/stray: not in manifest.json"]
+
+
+def test_refusals(tmp_path):
+    root = tmp_path / "ror"
+    with pytest.raises(record.RecordError, match="only a completed run"):
+        record.add(_run_dir(tmp_path / "failed", status="failed"), "paper/failed", root)
+    with pytest.raises(record.RecordError, match="no profiles.nc"):
+        d = _run_dir(tmp_path / "unreduced")
+        (d / "profiles.nc").unlink()
+        record.add(d, "paper/unreduced", root)
+    for bad in ("../x", "/abs", "paper/../../x", ""):
+        with pytest.raises(record.RecordError, match="relative folder name"):
+            record.add(tmp_path / "failed", bad, root)
+    with pytest.raises(record.RecordError, match="not in"):
+        record.restore(root, "paper/none", tmp_path / "x")
+    assert not root.exists()
+
+
+def test_the_shipped_record_checks():
+    """Every file of results-of-record/ is there with the sha256 its manifest gives."""
+    res = subprocess.run([sys.executable, "-m", "lmcb.cli", "record", "check", "--root", str(ROOT / "results-of-record")],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "every file checks" in res.stdout
