@@ -1,7 +1,7 @@
 # The paper's binary (Lanzafame 2024, §2; SPEC §1): M1 = M2 = 1 Msun, d12 = 1e11 cm, frame
 # co-rotating with the binary, origin on the primary. The domain starts empty and fills from
 # the L1 stream (v_inj = 130 km/s, rho_inj = 1e-14 g/cm^3, T_inj = 1e4 K, mu = 1, cone of
-# opening 1 rad and height 0.03 with sites every delta = 5e-3); particles are accreted inside
+# half-angle 1 rad and height 0.03 with sites every delta = 5e-3); particles are accreted inside
 # R_in = 0.01 and lost beyond R_out = 1. This base case is the paper's W3, constant h = 5e-3,
 # `av`, gamma = 1.1, t_end = 100 (SPEC §7); the grid (experiments/grid.yaml, issue 6) varies it.
 # At this resolution t = 100 takes hours; the smoke test runs it coarser to t = 10:
@@ -32,6 +32,10 @@ injection:
   delta: 5.0e-3
   h: 5.0e-3
   opening_rad: 1.0
+  # The paper's "spreading of the order of 1 radian" read as the cone's half-angle (axis to rim):
+  # the calibration (experiments/calibration.yaml, docs/physics.md) found it the reading closest to
+  # the paper's disc; SPEC §1 reads it as the full apex angle (opening_measure: full).
+  opening_measure: half
   height: 0.03
 initial_conditions:
   type: empty
