@@ -1,5 +1,5 @@
 """Werf with the refinements in sparse neighbourhoods and in the binary scene (docs/physics.md,
-"Werf with the refinements: particles with few neighbours").
+"`refine` (A.37, A.39) and Werf's self weight").
 
 The Werf runs of the binary died within the first orbit: particles of the stream whose only
 neighbours sat in the kernel's Gaussian tail had their Shepard sum S_i (A.37) fall to 1e-3 ... 1e-15,
