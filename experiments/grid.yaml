@@ -107,9 +107,12 @@ profiles:
     dt_rates: 0.1
     block_levels: 3
     selection: quick
+  # CI runs the plumbing, not the physics: SPEC's narrower cone keeps its streams 5x lighter.
   smoke:
-    description: "seconds per case, for CI: the whole pipeline end to end"
+    description: "seconds per case, for CI: the whole pipeline end to end (SPEC's narrower stream)"
     scale: 4.0
     t_end_factor: 0.03
     dt_snapshot: 0.5
     dt_rates: 0.1
+    scene:
+      injection.opening_measure: full

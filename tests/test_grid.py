@@ -106,6 +106,13 @@ def test_unknown_profile_and_selection(grid):
         grid.cases("some")
 
 
+def test_profile_scene_keys_reach_every_case(grid):
+    assert grid.profile("smoke").scene == {"injection.opening_measure": "full"}
+    for cid in grid.cases("paper")[:5]:
+        assert grid.scene(cid, "smoke")["injection"]["opening_measure"] == "full"
+        assert grid.scene(cid, "quick")["injection"]["opening_measure"] == "half"  # the binary scene's
+
+
 def test_profile_block_steps_go_only_where_the_physics_allows_them(grid):
     """A profile's block_levels reach the cases whose physics the block scheme advances (av, av_balsara,
     inviscid); av_mm, the damped EoS and the viscous cases keep the global step."""

@@ -36,6 +36,7 @@ _PROFILE = {
         "max_steps": {"type": "integer", "minimum": 1},
         "block_levels": {"type": "integer", "minimum": 0},
         "selection": {"type": "string"},
+        "scene": {"type": "object"},
     },
 }
 GRID_SCHEMA = {
@@ -79,6 +80,8 @@ class Profile:
     block_levels: int = 0
     #: the selection the workflow runs at this profile when its config says `selection: profile`
     selection: str = "paper"
+    #: scene keys (dotted, as `lmcb run --set` takes them) set on every case of the profile
+    scene: dict | None = None
 
 
 class Grid:
@@ -208,6 +211,8 @@ class Grid:
                                                      else "turbulent"):
             scene["time"]["block_levels"] = prof.block_levels
         scene.setdefault("output", {}).update(dt_snapshot=prof.dt_snapshot, dt_rates=prof.dt_rates)
+        for key, value in (prof.scene or {}).items():
+            scene_mod.set_key(scene, key, value)
         try:
             resolved = scene_mod.validate(scene)
         except scene_mod.SceneError as exc:
