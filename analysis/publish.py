@@ -1,4 +1,7 @@
-"""Generated sections of the README: the claims table of each profile, copied from its claims.csv.
+"""Generated sections of the README and docs: the claims table of each profile (from its
+claims.csv), the calibration table (results/calibration/) and the measured times of the README's
+commands (benchmarks/results/reproduce.json); every number they show comes from a file a run or a
+benchmark wrote.
 
 The README must say which claims hold at the quick profile *from the generated table*, not from
 hand-written text; ``lmcb publish-claims`` rewrites the block between
@@ -110,6 +113,29 @@ def calibration_section(results) -> str:
             + rows.to_markdown(index=False, floatfmt=".4g"))
 
 
+def measurements_section(bench_dir) -> str:
+    """Markdown: the README's two commands timed on a fresh clone (benchmarks/bench_reproduce.py)."""
+    path = Path(bench_dir) / "reproduce.json"
+    if not path.is_file():
+        raise PublishError(f"{path} does not exist: run `python benchmarks/bench_reproduce.py` first")
+    r = json.loads(path.read_text())
+    parts = [f"`make {what}` {c['wall_s'] / 60:.0f} min" + ("" if c["returncode"] == 0 else " (failed)")
+             for what, c in r["commands"].items()]
+    text = (f"_Measured by `benchmarks/bench_reproduce.py` on a fresh clone ({r['date'][:10]}, commit "
+            f"{r['commit']}, {r['cpus']} CPUs, `benchmarks/results/reproduce.md`)_: " + "; ".join(parts) + ".")
+    cases = r.get("cases") or []
+    if cases:
+        slow = max(cases, key=lambda c: c["wall_s"] or 0)
+        compile_s = max((c["compile_s"] or 0) for c in cases)
+        text += (f" The reproduction's {len(cases)} cases took {min(c['wall_s'] for c in cases):.0f}-"
+                 f"{slow['wall_s']:.0f} s each (slowest `{slow['case']}`); the first run of a step variant "
+                 f"compiles for up to {compile_s:.0f} s (numba, cached in `.numba_cache/` for the next run).")
+    if r.get("claims"):
+        judged = sum(v in ("holds", "fails") for v in r["claims"].values())
+        text += f" It judges {judged} of the {len(r['claims'])} claims."
+    return text
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser("publish-claims", help="rewrite the README's generated claims table from claims.csv files")
     p.add_argument("--readme", default="README.md")
@@ -117,14 +143,20 @@ def add_parser(sub) -> None:
     p.add_argument("--profiles", nargs="+", default=["quick"], help="one column per profile, in this order")
     p.set_defaults(func=_cmd)
     q = sub.add_parser("publish", help="rewrite a generated block of a Markdown file (calibration)")
-    q.add_argument("block", choices=["calibration"])
-    q.add_argument("--into", default="docs/calibration.md", help="the file holding the block's markers")
+    q.add_argument("block", choices=["calibration", "measurements"])
+    q.add_argument("--into", default=None,
+                   help="the file holding the block's markers (default: docs/calibration.md, README.md)")
     q.add_argument("--results", default="results")
+    q.add_argument("--bench", default="benchmarks/results", help="the benchmarks' output folder")
     q.set_defaults(func=_cmd_block)
 
 
 def _cmd_block(args: argparse.Namespace) -> int:
-    print(replace_block(args.into, args.block, calibration_section(args.results)))
+    if args.block == "calibration":
+        body, into = calibration_section(args.results), args.into or "docs/calibration.md"
+    else:
+        body, into = measurements_section(args.bench), args.into or "README.md"
+    print(replace_block(into, args.block, body))
     return 0
 
 
