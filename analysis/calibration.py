@@ -106,9 +106,18 @@ def cases_of(spec: dict, reading: str) -> list[str]:
     return spec["readings"][reading].get("cases", spec["cases"])
 
 
-def closest(summary: pd.DataFrame) -> str:
-    """The reading meeting most targets; among equals the one nearest the rest."""
-    ranked = summary.sort_values(["targets_met", "distance"], ascending=[False, True])
+def closest(summary: pd.DataFrame, rows: pd.DataFrame | None = None) -> str:
+    """The reading nearest the paper over the targets every reading measured (the summed distance
+    of each from its range, in units of the range's width: a near miss counts for little, a
+    factor of three for much); among equals the one meeting more targets. Without ``rows`` the
+    summary's own distance (over all targets, a missing run infinitely far) is used."""
+    if rows is not None:
+        measured = rows.groupby(["metric", "case"])["distance"].transform(lambda d: np.isfinite(d).all())
+        common = rows[measured.astype(bool)].groupby("reading")["distance"].sum()
+        summary = summary.assign(common=summary["reading"].map(common).fillna(math.inf))
+        ranked = summary.sort_values(["common", "targets_met"], ascending=[True, False])
+    else:
+        ranked = summary.sort_values(["distance", "targets_met"], ascending=[True, False])
     return str(ranked.iloc[0]["reading"])
 
 
@@ -116,11 +125,12 @@ def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.Da
     """calibration.{csv,md} (every row) and calibration_summary.{csv,md} (one row per reading)."""
     out_dir = Path(out_dir)
     rows, summary = table(spec, dataset_paths)
-    best = closest(summary)
+    best = closest(summary, rows)
     note = (f"Each reading runs {', '.join(spec['cases'])} at the `{spec['profile']}` profile; values at the "
             f"last snapshot (rates over the last third). Distance: how far outside the paper's range, in units "
-            f"of its width. Closest reading: **{best}** ({summary.set_index('reading').loc[best, 'targets_met']} of "
-            f"{len(spec['targets'])} targets).")
+            f"of its width. Closest reading (least summed distance over the targets every reading measured): "
+            f"**{best}** ({summary.set_index('reading').loc[best, 'targets_met']} of {len(spec['targets'])} "
+            f"targets met).")
     write_table(rows, out_dir / "calibration.csv", out_dir / "calibration.md",
                 "The L1 stream's calibration against the paper's numbers", note)
     write_table(summary, out_dir / "calibration_summary.csv", out_dir / "calibration_summary.md",

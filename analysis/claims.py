@@ -463,22 +463,36 @@ def neighbour_counts(data, claim) -> Verdict:
                   claim["threshold"], bool(values) and ok, cases, {"nn_median": values}, problem)
 
 
-def claims_frame(verdicts) -> pd.DataFrame:
-    return pd.DataFrame([{"claim": v.claim_id, "verdict": v.verdict, "metric": v.metric, "value": v.value,
-                          "threshold": v.threshold, "reason": v.reason, "figures": ", ".join(v.figures),
-                          "statement": v.claim} for v in verdicts])
+def claims_frame(verdicts, judged_at=None) -> pd.DataFrame:
+    """One row per verdict; ``judged_at`` ({claim id: [profile, ...]}) adds the profiles whose case
+    selection holds every case the claim needs."""
+    rows = [{"claim": v.claim_id, "verdict": v.verdict, "metric": v.metric, "value": v.value,
+             "threshold": v.threshold, "reason": v.reason, "figures": ", ".join(v.figures),
+             "statement": v.claim} for v in verdicts]
+    if judged_at is not None:
+        for row in rows:
+            row["profiles"] = ", ".join(judged_at.get(row["claim"], ()))
+    return pd.DataFrame(rows)
 
 
-def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: str = "") -> pd.DataFrame:
+def profiles_judging(claims: dict, selections: dict) -> dict:
+    """{claim id: the profiles whose selection ({profile: [case ids]}) holds all of the claim's cases}."""
+    return {cid: [p for p, cases in selections.items() if set(_named_cases(entry)) <= set(cases)]
+            for cid, entry in claims.items()}
+
+
+def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: str = "",
+                 judged_at=None) -> pd.DataFrame:
     """claims.csv, claims.md and claims.html (with the figure each claim rests on); ``provenance``
-    (e.g. ``CaseData.integration_note()``) is added to the note under the table."""
+    (e.g. ``CaseData.integration_note()``) is added to the note under the table; ``judged_at``
+    (``profiles_judging``) names the profiles that run every case of each claim."""
     import base64
     import html
 
     from lmcb.analysis.tables import write_table
 
     out_dir = Path(out_dir)
-    df = claims_frame(verdicts)
+    df = claims_frame(verdicts, judged_at)
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
             f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a case "

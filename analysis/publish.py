@@ -45,6 +45,8 @@ def claims_section(results, profiles) -> str:
     for profile, df in frames.items():
         cells = [f"**{df.at[c, 'verdict']}** ({df.at[c, 'value']:.3g})" if c in df.index else "—" for c in first.index]
         table[profile] = cells
+    if "profiles" in first.columns:
+        table["cases run at"] = first["profiles"].fillna("").values
     counts = "; ".join(f"`{p}`: " + ", ".join(f"{n} {v}" for v, n in sorted(df["verdict"].value_counts().items()))
                        for p, df in frames.items())
     stamp = datetime.date.today().isoformat()

@@ -87,19 +87,33 @@ def test_the_table_puts_each_reading_beside_the_papers_numbers_and_names_the_clo
     assert s.loc["half_angle", "targets_met"] == len(spec["targets"]) and s.loc["half_angle", "distance"] == 0
     assert s.loc["spec", "targets_met"] == len(spec["targets"]) - 3  # nn, ASPH N and C1's ratio miss
     assert s.loc["spec", "stream_per_t"] == pytest.approx(100.0)
-    assert table.closest(summary) == "half_angle"
+    assert table.closest(summary, rows) == "half_angle"
     nn = rows[(rows.reading == "spec") & (rows.metric == "nn_median")].iloc[0]
     assert nn["value"] == 5 and nn["meets"] == "no" and nn["distance"] == pytest.approx((12 - 5) / 3)
     ratio = rows[(rows.reading == "spec") & (rows.metric == "disc_n_ratio")].iloc[0]
     assert ratio["value"] == pytest.approx(13600 / 34000) and ratio["case"] == f"{asph} / {const}"
     md = (tmp_path / "out" / "calibration.md").read_text()
-    assert "Closest reading: **half_angle**" in md and "12 - 15" in md
+    assert "**half_angle**" in md and "12 - 15" in md
     # a run not given is 'no run', and counts as infinitely far
     del paths[("half_angle", asph)]
     rows, summary = table.table(spec, paths)
     assert set(rows[(rows.reading == "half_angle") & (rows.case.str.startswith(asph))]["meets"]) == {"no run"}
     s = summary.set_index("reading")
     assert s.loc["half_angle", "targets_met"] == len(spec["targets"]) - 2 and s.loc["half_angle", "distance"] == math.inf
+    assert table.closest(summary) == "spec"  # over every target, a missing run is infinitely far
+    assert table.closest(summary, rows) == "half_angle"  # over the targets both readings measured
+
+
+def test_closest_weighs_how_far_a_target_is_missed(spec, tmp_path):
+    """Meeting more targets by a hair does not beat missing one by a factor of three."""
+    const, asph = "cubic-const-av-g1.1-inviscid", "cubic-asph-av-g1.1-inviscid"
+    paths = {("spec", const): _dataset(tmp_path / "a.nc", const, nn=5, n_total=35000, disc_n=34000, radius=0.33),
+             ("half_angle", const): _dataset(tmp_path / "b.nc", const, nn=11, n_total=1e5, disc_n=1e5, radius=0.36,
+                                             s_fit=0.09)}
+    rows, summary = table.table(spec, paths)
+    s = summary.set_index("reading")
+    assert s.loc["spec", "targets_met"] > s.loc["half_angle", "targets_met"]
+    assert table.closest(summary, rows) == "half_angle"
 
 
 def test_rates_ordered_reads_the_last_third(tmp_path):

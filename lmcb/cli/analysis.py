@@ -93,10 +93,15 @@ def _cmd_claims(args) -> int:
     if args.versus:
         print(claims_versus(db, args.versus).to_markdown(index=False))
         return 0
+    from lmcb.study.grid import Grid
+
     data = claims.CaseData(args.results, args.profile, db)
-    verdicts = claims.evaluate(data, claims.load_claims(args.claims or experiments.path("claims.yaml")))
+    table = claims.load_claims(args.claims or experiments.path("claims.yaml"))
+    verdicts = claims.evaluate(data, table)
+    grid = Grid.load(args.grid or experiments.path("grid.yaml"))
+    judged_at = claims.profiles_judging(table, {p: grid.cases(grid.profile(p).selection) for p in grid.profiles})
     out = args.out or f"{args.results}/{args.profile}/claims"
-    df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note())
+    df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note(), judged_at=judged_at)
     claims.record(verdicts, db, args.profile)
     print(df[["claim", "verdict", "value", "threshold"]].to_markdown(index=False))
     print(f"{out}/claims.csv, claims.md, claims.html; verdicts recorded in {db.where}")
@@ -165,6 +170,8 @@ def add_commands(sub) -> None:
     cl.add_argument("--claims", default=None,
                     help="the claims, their cases and thresholds (default: experiments/claims.yaml)")
     cl.add_argument("--out", default=None, help="output directory (default RESULTS/PROFILE/claims)")
+    cl.add_argument("--grid", default=None, help="grid file: which profiles run each claim's cases "
+                                                  "(default: experiments/grid.yaml)")
     cl.add_argument("--versus", nargs="+", metavar="PROFILE[@VERSION]",
                     help="print the recorded verdicts of these profiles (or profile@code-version) side by side")
     cl.set_defaults(func=_cmd_claims)

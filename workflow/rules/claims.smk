@@ -5,6 +5,7 @@ rule claims:
     localrule: True
     input:
         config["claims"],
+        config["grid"],
         datasets_of(CASES),
         [f"{case_dir(c)}/ingested.json" for c in CASES],
         [f"{OUT}/figures/{f}.png" for f in FIGURES_RUN],  # the claims' HTML shows the figure each rests on
@@ -15,5 +16,5 @@ rule claims:
     log:
         f"{OUT}/claims/claims.log",
     shell:
-        "lmcb claims --claims {config[claims]:q} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
+        "lmcb claims --claims {config[claims]:q} --grid {config[grid]:q} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
         "--out {OUT}/claims > {log} 2>&1"
