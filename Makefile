@@ -9,30 +9,45 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 CORES ?= 2
 
-.PHONY: venv reproduce smoke test test-slow bench clean
+.PHONY: venv lock reproduce smoke test test-slow test-cluster lint report bench clean
 
+# The environment is pinned: requirements.lock (exported from uv.lock by `make lock`) holds the exact
+# version and hashes of every package, and the venv is built from it, then the project is installed
+# over it without dependencies; pyproject.toml keeps ranges for library users (`pip install .`).
 # uv installs the same packages as pip in half the time (a minute of every CI run); pip does it
 # when uv cannot be had. --compile-bytecode as pip does: this machine sets PYTHONDONTWRITEBYTECODE,
 # so without .pyc files every process recompiles pandas, xarray, matplotlib... (2.4 s of imports
 # became 9 s, and the smoke pipeline's ~100 processes 6 min slower).
-$(STAMP): pyproject.toml
+UV_VERSION ?= 0.13.15
+$(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	( $(BIN)/python -m pip install --quiet --disable-pip-version-check uv \
-	  && $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python -e '.[test]' ) \
-	|| $(BIN)/python -m pip install --quiet -e '.[test]'
+	( $(BIN)/python -m pip install --quiet --disable-pip-version-check uv==$(UV_VERSION) \
+	  && $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python --require-hashes -r requirements.lock \
+	  && $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python --no-deps -e . ) \
+	|| ( $(BIN)/python -m pip install --quiet --require-hashes -r requirements.lock \
+	  && $(BIN)/python -m pip install --quiet --no-deps -e . )
 	touch $(STAMP)
+
+# Re-resolve the pins after editing pyproject.toml's ranges (network): uv.lock, its pip-readable
+# export requirements.lock, and the lock's hash in workflow/envs/lmcb.yaml (the conda environment).
+lock: $(STAMP)
+	$(BIN)/uv lock
+	$(BIN)/uv export --frozen --extra test --extra slurm --no-emit-project --no-header --format requirements-txt \
+	  --quiet -o requirements.lock
+	sed -i "s/^# requirements.lock sha256: .*/# requirements.lock sha256: $$(sha256sum requirements.lock | cut -d' ' -f1)/" \
+	  workflow/envs/lmcb.yaml
 
 venv: $(STAMP)
 
 # The main job: the paper's grid at the default (quick) profile of workflow/config.yaml.
 reproduce: $(STAMP)
-	$(BIN)/snakemake reproduce_all --cores $(CORES)
+	$(BIN)/snakemake reproduce-all --cores $(CORES)
 	@echo "results/quick/: figures/ (Figs. 1-39), tables/rates.md, claims/claims.md, reports/*.html, profiles.nc;"
 	@echo "results/kernels/ (Table A.1, Figs. A.40/A.41), results/verification/, results/lmcb.sqlite"
 
 # The whole pipeline at the smoke profile (minutes; what tests/test_pipeline.py runs).
 smoke: $(STAMP)
-	$(BIN)/snakemake reproduce_all --cores $(CORES) --config profile=smoke
+	$(BIN)/snakemake reproduce-all --cores $(CORES) --config profile=smoke
 
 # Two workers with one numba thread each (two threads each oversubscribed the two cores and ran
 # slower than one process); whole modules per worker, the smoke pipeline's first (tests/conftest.py).

@@ -113,7 +113,7 @@ def closest(summary: pd.DataFrame) -> str:
 
 
 def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """calibration.{csv,md} (every row) and calibration_summary.{csv,md} (one row per reading)."""
+    """calibration.{csv,md,html} (every row) and calibration_summary.{csv,md,html} (one row per reading)."""
     out_dir = Path(out_dir)
     rows, summary = table(spec, dataset_paths)
     best = closest(summary)

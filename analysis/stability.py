@@ -238,7 +238,7 @@ def _row(case, record: dict, health: dict) -> dict:
 
 
 def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
-    """stability.csv (every column) and stability.md (the health columns), each written atomically."""
+    """stability.csv (every column), stability.md and stability.html (the health columns), each written atomically."""
     import pandas as pd  # here: every `lmcb` command builds this module's parser, few need pandas
 
     from lmcb.engine.atomic import write_text_atomic
@@ -249,9 +249,13 @@ def write_table(rows: list[dict], out_dir) -> pd.DataFrame:
             "own check (check_detail). Counters from each run's record.json.")
     cols = ["case", "verdict", "status", "t_reached", "steps", "particle_steps", "wall_s", "min_density",
             "min_internal_energy", "energy_error", "energy_bound", "rejected_steps", "min_dt", "check_detail"]
+    from lmcb.analysis.tables import html_table
+
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out_dir / "stability.csv", df.to_csv(index=False))
-    md = df[[c for c in cols if c in df]].to_markdown(index=False, floatfmt=".3g")
+    shown = df[[c for c in cols if c in df]]
+    md = shown.to_markdown(index=False, floatfmt=".3g")
     write_text_atomic(out_dir / "stability.md", f"# Stability suite\n\n{note}\n\n{md}\n")
+    write_text_atomic(out_dir / "stability.html", html_table(shown, "Stability suite", note, ".3g"))
     return df

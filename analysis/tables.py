@@ -4,10 +4,13 @@ A run's mean rate of mass transfer (injected), accretion (through R_in) and outf
 R_out) is the change of the cumulative count over the window divided by its length; the
 window is the last third of the time the run reached (``WINDOW_FRACTION``), where the
 paper's rates have settled. Written in particles per unit time and in g/s (particle mass ×
-M0 / t0), as CSV and Markdown.
+M0 / t0), as CSV, Markdown and HTML (the HTML is what the Snakemake report shows;
+``write_table`` writes the three for every table of the project).
 """
 from __future__ import annotations
 
+import html
+import re
 from pathlib import Path
 
 import numpy as np
@@ -51,10 +54,36 @@ def rates_table(dataset_paths) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def write_table(df: pd.DataFrame, csv_path, md_path, title: str, note: str = "") -> None:
-    """CSV and Markdown side by side, each written atomically."""
+def _inline_markdown(text: str) -> str:
+    """The Markdown of a table's note (``**bold**``, ```code```) as HTML, everything else escaped."""
+    text = html.escape(text)
+    text = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", text)
+    text = re.sub(r"\*(.+?)\*", r"<i>\1</i>", text)
+    return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
+
+
+def html_table(df: pd.DataFrame, title: str, note: str = "", floatfmt: str = ".4g") -> str:
+    """A table as a standalone HTML page: its title, note and the table, wrapping within the page."""
+    body = df.to_html(index=False, na_rep="–", float_format=lambda x: format(x, floatfmt), border=0,
+                      classes="lmcb-table")
+    style = ("body{font-family:sans-serif;margin:1em;max-width:100%} p{max-width:60em}"
+             "table.lmcb-table{border-collapse:collapse;font-size:0.85em;width:100%;table-layout:auto}"
+             "table.lmcb-table th,table.lmcb-table td{border:1px solid #ccc;padding:2px 6px;text-align:left;"
+             "overflow-wrap:anywhere;word-break:break-word;vertical-align:top}"
+             "table.lmcb-table th{background:#eee}")
+    return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head>\n<body><h1>{html.escape(title)}</h1>\n<p>{_inline_markdown(note)}</p>\n"
+            f"{body}\n</body></html>\n")
+
+
+def write_table(df: pd.DataFrame, csv_path, md_path, title: str, note: str = "", html_path=None,
+                floatfmt: str = ".4g") -> None:
+    """CSV, Markdown and HTML side by side (the HTML beside the Markdown unless ``html_path``), each
+    written atomically."""
+    html_path = Path(md_path).with_suffix(".html") if html_path is None else Path(html_path)
     for path, text in ((Path(csv_path), df.to_csv(index=False)),
-                       (Path(md_path), f"# {title}\n\n{note}\n\n" + df.to_markdown(index=False, floatfmt=".4g") + "\n")):
+                       (Path(md_path), f"# {title}\n\n{note}\n\n" + df.to_markdown(index=False, floatfmt=floatfmt) + "\n"),
+                       (html_path, html_table(df, title, note, floatfmt))):
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(text)

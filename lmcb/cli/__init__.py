@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from lmcb.analysis.publish import add_parser as add_publish_parser
     from lmcb.cli.study import add_parser as add_accuracy_cost_parser
-    from lmcb.cli.study import add_calibration_parser, add_record_parser, add_stability_parser
+    from lmcb.cli.study import add_calibration_parser, add_job_parsers, add_record_parser, add_stability_parser
     from lmcb.engine.export import add_parser as add_export_parser
 
     add_commands(sub)
@@ -136,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_stability_parser(sub)
     add_calibration_parser(sub)
     add_record_parser(sub)
+    add_job_parsers(sub)
     add_publish_parser(sub)
     add_db_parser(sub)
     add_export_parser(sub)
@@ -167,10 +168,11 @@ def _refusals() -> tuple:
     from lmcb.analysis.publish import PublishError
     from lmcb.study.calibration import CalibrationError
     from lmcb.study.record import RecordError
+    from lmcb.study.jobs import ResourcesError
     from lmcb.study.stability import SuiteError
 
     return (GridError, ClaimsError, CompareError, FigureError, ReductionError, StudyError, DatabaseError, SuiteError,
-            PublishError, CalibrationError, RecordError)
+            PublishError, CalibrationError, RecordError, ResourcesError)
 
 
 def main(argv=None) -> int:

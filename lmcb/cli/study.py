@@ -4,15 +4,19 @@
     lmcb stability run|list [--suite FILE] ...                                   (lmcb.study.stability)
     lmcb calibration runs|scene|table [--calibration FILE] ...                   (lmcb.study.calibration)
     lmcb record add|check|list|restore [--root results-of-record] ...             (lmcb.study.record)
+    lmcb run-job --scene-yaml TEXT --out DIR --log FILE [--threads N]          (lmcb.study.jobs)
+    lmcb job-resources CASE_ID --profile P [--resources FILE]                 (lmcb.study.jobs)
 """
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from lmcb import experiments
 from lmcb.study import accuracy_cost as ac
 from lmcb.study import calibration
+from lmcb.study import jobs
 from lmcb.study import record
 from lmcb.study import stability
 
@@ -223,4 +227,36 @@ def _cmd_record_list(args) -> int:
 def _cmd_record_restore(args) -> int:
     record.restore(args.root, args.name, args.out)
     print(f"{args.out}: restored {args.name}")
+    return 0
+
+
+# --- lmcb run-job, lmcb job-resources -----------------------------------------------------------------------
+def add_job_parsers(sub) -> None:
+    """Add ``run-job`` (one SPH run as a workflow job) and ``job-resources`` to the ``lmcb`` subparsers."""
+    p = sub.add_parser("run-job", help="one run as a workflow job: DIR/case.yaml, resume, log and history.log",
+                       description=jobs.__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scene-yaml", required=True, help="the resolved scene (YAML text)")
+    p.add_argument("--out", required=True, help="the run's directory")
+    p.add_argument("--log", required=True, help="the job's log (emptied; DIR/history.log is appended to)")
+    p.add_argument("--threads", type=int, default=1, help="numba threads of the run")
+    p.set_defaults(func=_cmd_run_job)
+    r = sub.add_parser("job-resources", help="threads, mem_mb and runtime of one case's run (workflow/resources.yaml)")
+    r.add_argument("case_id")
+    r.add_argument("--profile", default="quick")
+    r.add_argument("--resources", default="workflow/resources.yaml")
+    r.set_defaults(func=_cmd_job_resources)
+
+
+def _cmd_run_job(args) -> int:
+    status = jobs.run_scene_job(args.scene_yaml, args.out, args.log, args.threads)
+    if status != 0:
+        print(f"lmcb run-job: lmcb run exited {status} (see {args.log})", file=sys.stderr)
+    return status
+
+
+def _cmd_job_resources(args) -> int:
+    res = jobs.job_resources(jobs.load_resources(args.resources), args.case_id, args.profile)
+    fam = jobs.family(jobs.load_resources(args.resources), args.case_id)["name"]
+    print(f"{args.case_id} ({fam}, {args.profile}): threads={res['threads']} mem_mb={res['mem_mb']} "
+          f"runtime={res['runtime']} min")
     return 0

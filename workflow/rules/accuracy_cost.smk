@@ -10,20 +10,6 @@
 # results/<profile>/accuracy_cost/{table.csv,table.md,runs.csv,pareto.png,verdict.md}. The LMCB
 # cost column reads the results database (config db_url) when the collect step runs: it is not
 # an input, so ingesting new LMCB runs does not rerun anything until the collect step is forced.
-import sys
-
-from lmcb.caseid import CHOICE_PATTERN
-from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
-
-AC_STUDY_FILE = "experiments/accuracy_cost.yaml"
-AC_STUDY = load_study(AC_STUDY_FILE)
-AC_OUT = f"{OUT}/accuracy_cost"
-AC_JOBS = ac_jobs(AC_STUDY, PROFILE)
-
-
-def ac_job_spec(wildcards):
-    """The job's resolved scene overrides: a param, so that editing one choice reruns its jobs only."""
-    return repr(scene_overrides(AC_STUDY, wildcards.choice, wildcards.problem, wildcards.res, wildcards.profile))
 
 
 rule accuracy_cost_run:
@@ -35,14 +21,17 @@ rule accuracy_cost_run:
         res=r"[0-9.]+",
     params:
         spec=ac_job_spec,
+        study=AC_STUDY_FILE,
     log:
         f"{RESULTS}/{{profile}}/accuracy_cost/logs/{{choice}}/{{problem}}-{{res}}.log",
+    conda:
+        ENV
     threads: 1
     resources:
         mem_mb=2000,
         runtime=60,
     shell:
-        "NUMBA_NUM_THREADS={threads} lmcb accuracy-cost run --study {AC_STUDY_FILE:q} "
+        "NUMBA_NUM_THREADS={threads} lmcb accuracy-cost run --study {params.study:q} "
         "--profile {wildcards.profile} --choice {wildcards.choice} --problem {wildcards.problem} "
         "--resolution {wildcards.res} --out {output:q} > {log:q} 2>&1"
 
@@ -51,17 +40,21 @@ rule accuracy_cost_bench:
     output:
         f"{RESULTS}/{{profile}}/accuracy_cost/cost_bench.json",
     params:
-        spec=lambda w: repr((AC_STUDY["profiles"][w.profile]["bench"], list(dict.fromkeys(c for c, _, _ in ac_jobs(AC_STUDY, w.profile))))),
+        spec=ac_bench_spec,
+        study=AC_STUDY_FILE,
     log:
         f"{RESULTS}/{{profile}}/accuracy_cost/logs/cost_bench.log",
-    # All the workflow's cores, so that no job of ours runs beside the benchmark; it steps on one
+    conda:
+        ENV
+    # Every local core (--cores), so that no job of ours runs beside the benchmark; it steps on one
     # numba thread, so that the ratios are those of the pair loops, not of their parallel scaling.
-    threads: workflow.cores
+    # Read when the job is planned (local_cores), not at parse time: a cluster run gives no --cores.
+    threads: local_cores
     resources:
         mem_mb=2000,
         runtime=60,
     shell:
-        "NUMBA_NUM_THREADS=1 lmcb accuracy-cost bench --study {AC_STUDY_FILE:q} "
+        "NUMBA_NUM_THREADS=1 lmcb accuracy-cost bench --study {params.study:q} "
         "--profile {wildcards.profile} --out {output:q} > {log:q} 2>&1"
 
 
@@ -74,13 +67,21 @@ rule accuracy_cost_collect:
         table_csv=f"{AC_OUT}/table.csv",
         table_md=f"{AC_OUT}/table.md",
         runs_csv=f"{AC_OUT}/runs.csv",
-        pareto=f"{AC_OUT}/pareto.png",
+        pareto=report(f"{AC_OUT}/pareto.png", caption=f"{CAPTIONS}/accuracy_cost.rst", category="Accuracy and cost",
+                      labels={"figure": "Pareto front"}),
         verdict=f"{AC_OUT}/verdict.md",
+    params:
+        study=AC_STUDY_FILE,
+        profile=PROFILE,
+        db_url=DB_URL,
+        out=output_dir("table_csv"),
     log:
         f"{AC_OUT}/logs/collect.log",
+    conda:
+        ENV
     shell:
-        "lmcb accuracy-cost collect --study {AC_STUDY_FILE:q} --profile {PROFILE} "
-        "--runs {input.runs:q} --bench {input.bench:q} --db-url {DB_URL:q} --out {AC_OUT:q} > {log:q} 2>&1"
+        "lmcb accuracy-cost collect --study {params.study:q} --profile {params.profile} "
+        "--runs {input.runs:q} --bench {input.bench:q} --db-url {params.db_url:q} --out {params.out:q} > {log:q} 2>&1"
 
 
 rule accuracy_cost:

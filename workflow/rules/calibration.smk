@@ -5,19 +5,6 @@
 #   snakemake calibration --cores 2                          results/calibration/calibration.md
 #   snakemake calibration --cores 2 --config from_record=false
 
-from lmcb.study import calibration as calibration_mod
-
-CALIBRATION = calibration_mod.load(config["calibration"])
-CALIB_OUT = f"{RESULTS}/calibration"
-CALIB_RUNS = [f"{r}/{c}" for r, c in calibration_mod.runs(CALIBRATION)]
-CALIB_RECORDED = [n for n in record_mod.recorded(RECORD, "calibration") if n in CALIB_RUNS] \
-    if from_record("calibration") else []
-
-
-def calibration_scene(wildcards):
-    """The run's resolved scene: a param, so editing a reading reruns its runs only."""
-    return scene_mod.dump(calibration_mod.reading_scene(GRID, CALIBRATION, wildcards.reading, wildcards.case))
-
 
 rule calibration_run:
     output:
@@ -27,12 +14,14 @@ rule calibration_run:
         dir=lambda w: f"{CALIB_OUT}/{w.reading}/{w.case}",
     log:
         f"{CALIB_OUT}/{{reading}}/{{case}}/run.log",
-    threads: config["threads_per_case"]
+    conda:
+        ENV
+    threads: calibration_resource("threads")
     resources:
-        mem_mb=8000,
-        runtime=48 * 60,
-    run:
-        run_scene_job(params.scene, params.dir, log[0], threads)
+        mem_mb=calibration_resource("mem_mb"),
+        runtime=calibration_resource("runtime"),
+    shell:
+        "lmcb run-job --scene-yaml {params.scene:q} --out {params.dir:q} --log {log:q} --threads {threads}"
 
 
 rule calibration_reduce:
@@ -45,8 +34,10 @@ rule calibration_reduce:
         dir=lambda w: f"{CALIB_OUT}/{w.reading}/{w.case}",
     log:
         f"{CALIB_OUT}/{{reading}}/{{case}}/reduce.log",
+    conda:
+        ENV
     shell:
-        "lmcb reduce {params.dir} --out {output} > {log} 2>&1"
+        "lmcb reduce {params.dir:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule calibration_restore:
@@ -59,10 +50,15 @@ rule calibration_restore:
         rates=f"{CALIB_OUT}/{{run}}/rates.csv",
     wildcard_constraints:
         run=one_of(CALIB_RECORDED),
+    params:
+        root=RECORD,
+        out=lambda w: f"{CALIB_OUT}/{w.run}",
     log:
         f"{CALIB_OUT}/{{run}}/restore.log",
+    conda:
+        ENV
     shell:
-        "lmcb record restore calibration/{wildcards.run} --root {RECORD:q} --out {CALIB_OUT}/{wildcards.run} > {log} 2>&1"
+        "lmcb record restore calibration/{wildcards.run} --root {params.root:q} --out {params.out:q} > {log:q} 2>&1"
 
 
 ruleorder: calibration_restore > calibration_run
@@ -77,10 +73,17 @@ rule calibration:
     output:
         md=f"{CALIB_OUT}/calibration.md",
         csv=f"{CALIB_OUT}/calibration.csv",
+        html=report(f"{CALIB_OUT}/calibration.html", caption=f"{CAPTIONS}/calibration.rst", category="Calibration",
+                    labels={"table": "stream calibration"}),
         summary=f"{CALIB_OUT}/calibration_summary.md",
+        summary_html=report(f"{CALIB_OUT}/calibration_summary.html", caption=f"{CAPTIONS}/calibration.rst",
+                            category="Calibration", labels={"table": "calibration summary"}),
     params:
         datasets=" ".join(f"--dataset {run}={CALIB_OUT}/{run}/profiles.nc" for run in CALIB_RUNS),
+        out=output_dir("csv"),
     log:
         f"{CALIB_OUT}/calibration.log",
+    conda:
+        ENV
     shell:
-        "lmcb calibration table --calibration {input.spec:q} {params.datasets} --out {CALIB_OUT} > {log} 2>&1"
+        "lmcb calibration table --calibration {input.spec:q} {params.datasets} --out {params.out:q} > {log:q} 2>&1"

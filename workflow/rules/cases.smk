@@ -1,12 +1,4 @@
-# One case: run (lmcb run on the resolved scene), reduce (profile dataset), ingest (results DB).
-
-
-def resolved_scene(wildcards):
-    """The case's resolved scene: a param, so editing the case reruns it (and only it)."""
-    try:
-        return GRID.scene_yaml(wildcards.case, wildcards.profile)
-    except GridError as exc:
-        raise ValueError(f"run_case: {exc}") from None
+# One case: run (lmcb run-job on the resolved scene), reduce (profile dataset), ingest (results DB).
 
 
 rule run_case:
@@ -19,16 +11,16 @@ rule run_case:
         f"{RESULTS}/{{profile}}/{{case}}/run.log",
     benchmark:
         f"{RESULTS}/{{profile}}/{{case}}/benchmark.tsv"
-    threads: config["threads_per_case"]
+    conda:
+        ENV
+    # Per profile and case family (workflow/resources.yaml): a smoke case asks for one core and
+    # minutes, a paper-profile viscous Werf case for 4 cores and 48 h (then resumes in the next attempt).
+    threads: case_resource("threads")
     resources:
-        mem_mb=4000,
-        runtime=24 * 60,
-    run:
-        run_scene_job(params.scene, params.dir, log[0], threads)
-
-
-# A recorded run (results-of-record/<profile>/<case>, lmcb.study.record) is restored, not run.
-RECORDED_CASES = record_mod.recorded(RECORD, PROFILE) if from_record(PROFILE) else []
+        mem_mb=case_resource("mem_mb"),
+        runtime=case_resource("runtime"),
+    shell:
+        "lmcb run-job --scene-yaml {params.scene:q} --out {params.dir:q} --log {log:q} --threads {threads}"
 
 
 rule restore_case:
@@ -42,11 +34,15 @@ rule restore_case:
     wildcard_constraints:
         profile=one_of([PROFILE]),
         case=one_of(RECORDED_CASES),
+    params:
+        root=RECORD,
+        out=lambda w: case_dir(w.case, w.profile),
     log:
         f"{RESULTS}/{{profile}}/{{case}}/restore.log",
+    conda:
+        ENV
     shell:
-        "lmcb record restore {wildcards.profile}/{wildcards.case} --root {RECORD:q} "
-        "--out {RESULTS}/{wildcards.profile}/{wildcards.case} > {log} 2>&1"
+        "lmcb record restore {wildcards.profile}/{wildcards.case} --root {params.root:q} --out {params.out:q} > {log:q} 2>&1"
 
 
 ruleorder: restore_case > run_case
@@ -59,10 +55,14 @@ rule reduce_case:
         record=f"{RESULTS}/{{profile}}/{{case}}/record.json",
     output:
         f"{RESULTS}/{{profile}}/{{case}}/profiles.nc",
+    params:
+        dir=lambda w: case_dir(w.case, w.profile),
     log:
         f"{RESULTS}/{{profile}}/{{case}}/reduce.log",
+    conda:
+        ENV
     shell:
-        "lmcb reduce {RESULTS}/{wildcards.profile}/{wildcards.case} --profile {wildcards.profile} --out {output} > {log} 2>&1"
+        "lmcb reduce {params.dir:q} --profile {wildcards.profile} --out {output:q} > {log:q} 2>&1"
 
 
 rule ingest_case:
@@ -72,11 +72,16 @@ rule ingest_case:
         profiles=f"{RESULTS}/{{profile}}/{{case}}/profiles.nc",
     output:
         f"{RESULTS}/{{profile}}/{{case}}/ingested.json",
+    params:
+        db_url=DB_URL,
+        dir=lambda w: case_dir(w.case, w.profile),
     log:
         f"{RESULTS}/{{profile}}/{{case}}/ingest.log",
+    conda:
+        ENV
     shell:
-        "lmcb db --url {DB_URL:q} ingest {RESULTS}/{wildcards.profile}/{wildcards.case} --profile {wildcards.profile} "
-        "--marker {output} > {log} 2>&1"
+        "lmcb db --url {params.db_url:q} ingest {params.dir:q} --profile {wildcards.profile} "
+        "--marker {output:q} > {log:q} 2>&1"
 
 
 rule combine_profiles:
@@ -85,8 +90,12 @@ rule combine_profiles:
         datasets_of(CASES),
     output:
         f"{OUT}/profiles.nc",
+    log:
+        f"{OUT}/logs/combine_profiles.log",
+    conda:
+        ENV
     shell:
-        "lmcb combine {input} --out {output}"
+        "lmcb combine {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule all_cases:

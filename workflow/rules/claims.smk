@@ -4,16 +4,24 @@
 rule claims:
     localrule: True
     input:
-        config["claims"],
-        datasets_of(CASES),
-        [f"{case_dir(c)}/ingested.json" for c in CASES],
-        [f"{OUT}/figures/{f}.png" for f in FIGURES_RUN],  # the claims' HTML shows the figure each rests on
+        spec=config["claims"],
+        datasets=datasets_of(CASES),
+        ingested=[f"{case_dir(c)}/ingested.json" for c in CASES],
+        figures=[f"{OUT}/figures/{f}.png" for f in FIGURES_RUN],  # the claims' HTML shows the figure each rests on
     output:
         csv=f"{OUT}/claims/claims.csv",
         md=f"{OUT}/claims/claims.md",
-        html=f"{OUT}/claims/claims.html",
+        html=report(f"{OUT}/claims/claims.html", caption=f"{CAPTIONS}/claims.rst", category="Claims",
+                    labels={"table": "claims C1-C14"}),
+    params:
+        profile=PROFILE,
+        results=results_root,
+        db_url=DB_URL,
+        out=output_dir("csv"),
     log:
         f"{OUT}/claims/claims.log",
+    conda:
+        ENV
     shell:
-        "lmcb claims --claims {config[claims]:q} --profile {PROFILE} --results {RESULTS} --db-url {DB_URL:q} "
-        "--out {OUT}/claims > {log} 2>&1"
+        "lmcb claims --claims {input.spec:q} --profile {params.profile} --results {params.results:q} "
+        "--db-url {params.db_url:q} --out {params.out:q} > {log:q} 2>&1"

@@ -1,13 +1,19 @@
-# The grid, the profile and the paths every rule shares.
+# The grid, the profile, the paths every rule shares, and every helper function of the workflow
+# (the rules files hold rules only: `snakemake --lint`). The jobs' own code is lmcb.study.jobs.
 import os
 import sys
 from pathlib import Path
 
-from lmcb.study.grid import Grid, GridError
+from lmcb.caseid import CHOICE_PATTERN
 from lmcb.analysis.figures import load_figure_specs
 from lmcb.engine import scene as scene_mod
+from lmcb.engine.provenance import code_version
 from lmcb.engine.scene import load_yaml
+from lmcb.study import calibration as calibration_mod
+from lmcb.study import jobs as jobs_mod
 from lmcb.study import record as record_mod
+from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
+from lmcb.study.grid import Grid, GridError
 
 GRID = Grid.load(config["grid"])
 try:
@@ -26,14 +32,25 @@ FIGURES = load_figure_specs(config["figures"])
 REPORTS = load_yaml(Path(config["reports"]).read_text())
 DB_URL = config["db_url"] or f"sqlite:///{RESULTS}/lmcb.sqlite"
 RECORD = config["record"]
+RESOURCES = jobs_mod.load_resources(config["resources"])
+# One environment for every rule (--software-deployment-method conda); paths are relative to the
+# rules files.
+ENV = "../envs/lmcb.yaml"
+# Captions of the report (snakemake --report results/report.html), relative to the rules files.
+CAPTIONS = "../report"
 
+KERNEL_OUT = f"{RESULTS}/kernels"
+VERIFY_OUT = f"{RESULTS}/verification"
+STABILITY_OUT = f"{RESULTS}/stability"
 
-def from_record(kind):
-    """Whether recorded runs of ``kind`` (a profile name, or "calibration") are restored, not run."""
-    value = str(config["from_record"]).lower()
-    return kind in ("paper", "calibration") if value == "auto" else value == "true"
+AC_STUDY_FILE = config["accuracy_cost"]
+AC_STUDY = load_study(AC_STUDY_FILE)
+AC_OUT = f"{OUT}/accuracy_cost"
+AC_JOBS = ac_jobs(AC_STUDY, PROFILE)
 
-from lmcb.engine.provenance import code_version
+CALIBRATION = calibration_mod.load(config["calibration"])
+CALIB_OUT = f"{RESULTS}/calibration"
+CALIB_RUNS = [f"{r}/{c}" for r, c in calibration_mod.runs(CALIBRATION)]
 
 if code_version().endswith(".dirty"):
     # Runs record the code version; results of a tree with uncommitted edits cannot be traced to a commit.
@@ -45,6 +62,18 @@ wildcard_constraints:
     profile=r"[a-z0-9_]+",
 
 
+def from_record(kind):
+    """Whether recorded runs of ``kind`` (a profile name, or "calibration") are restored, not run."""
+    value = str(config["from_record"]).lower()
+    return kind in ("paper", "calibration") if value == "auto" else value == "true"
+
+
+# A recorded run (results-of-record/<profile>/<case>, lmcb.study.record) is restored, not run.
+RECORDED_CASES = record_mod.recorded(RECORD, PROFILE) if from_record(PROFILE) else []
+CALIB_RECORDED = [n for n in record_mod.recorded(RECORD, "calibration") if n in CALIB_RUNS] \
+    if from_record("calibration") else []
+
+
 def case_dir(case, profile=PROFILE):
     return f"{RESULTS}/{profile}/{case}"
 
@@ -53,40 +82,75 @@ def datasets_of(cases, profile=PROFILE):
     return [f"{case_dir(c, profile)}/profiles.nc" for c in cases]
 
 
-def run_logged(cmd, log_path, history_path, env):
-    """Run ``cmd``, its output to the job's log and appended to ``history_path``; raise if it fails.
-
-    Snakemake empties a job's log before rerunning the job, so the log of a resumed run holds its
-    last leg only; the history (not an output, never removed) keeps every leg, each headed by the
-    time it started.
-    """
-    import subprocess
-    import time
-
-    with open(log_path, "w") as log, open(history_path, "a") as history:
-        history.write(f"=== {time.strftime('%Y-%m-%d %H:%M:%S')} {' '.join(map(str, cmd))}\n")
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-        for line in proc.stdout:
-            for out in (log, history):
-                out.write(line)
-                out.flush()
-        if proc.wait() != 0:
-            raise subprocess.CalledProcessError(proc.returncode, cmd)
-
-
-def run_scene_job(scene_yaml, run_dir, log_path, threads):
-    """``lmcb run`` of a resolved scene in ``run_dir`` (its case.yaml), resuming a checkpoint of the
-    same scene; a health failure is a result (record.json says failed), an interrupt or a bad scene
-    is not."""
-    Path(run_dir).mkdir(parents=True, exist_ok=True)
-    scene_file = Path(run_dir) / "case.yaml"
-    scene_file.write_text(scene_yaml)
-    run_logged(["lmcb", "run", str(scene_file), "--out", str(run_dir), "--resume-if-same", "--failure-ok"],
-               log_path, Path(run_dir) / "history.log", {**os.environ, "NUMBA_NUM_THREADS": str(threads)})
-
-
 def one_of(names):
     """A wildcard constraint matching exactly these names (an empty list matches nothing)."""
     import re
 
     return "|".join(re.escape(n) for n in names) or "(?!)"
+
+
+def resolved_scene(wildcards):
+    """The case's resolved scene: a param, so editing the case reruns it (and only it)."""
+    try:
+        return GRID.scene_yaml(wildcards.case, wildcards.profile)
+    except GridError as exc:
+        raise ValueError(f"run_case: {exc}") from None
+
+
+def calibration_scene(wildcards):
+    """The run's resolved scene: a param, so editing a reading reruns its runs only."""
+    return scene_mod.dump(calibration_mod.reading_scene(GRID, CALIBRATION, wildcards.reading, wildcards.case))
+
+
+def ac_job_spec(wildcards):
+    """The job's resolved scene overrides: a param, so that editing one choice reruns its jobs only."""
+    return repr(scene_overrides(AC_STUDY, wildcards.choice, wildcards.problem, wildcards.res, wildcards.profile))
+
+
+def ac_bench_spec(wildcards):
+    """The benchmark's settings and choices: a param, so that editing them reruns it."""
+    choices = list(dict.fromkeys(c for c, _, _ in ac_jobs(AC_STUDY, wildcards.profile)))
+    return repr((AC_STUDY["profiles"][wildcards.profile]["bench"], choices))
+
+
+def run_resources(case, profile):
+    """threads, mem_mb and runtime of one SPH run (workflow/resources.yaml; threads_per_case overrides)."""
+    return jobs_mod.job_resources(RESOURCES, case, profile, config["threads_per_case"])
+
+
+def case_resource(name):
+    """A resource of a case's run (the run_case rule) as Snakemake asks for it, a function of the job's wildcards."""
+    return lambda wildcards: run_resources(wildcards.case, wildcards.profile)[name]
+
+
+def calibration_resource(name):
+    """A resource of a calibration run (rule calibration_run), the case at the calibration's profile."""
+    return lambda wildcards: run_resources(wildcards.case, CALIBRATION["profile"])[name]
+
+
+def output_dir(name):
+    """A param: the folder of the rule's output ``name`` (named from the output, not hardcoded)."""
+    return lambda wildcards, output: str(Path(output[name]).parent)
+
+
+def input_dir(name):
+    """A param: the folder of the rule's input ``name``."""
+    return lambda wildcards, input: str(Path(input[name][0] if not isinstance(input[name], str) else input[name]).parent)
+
+
+def results_root(wildcards):
+    """A param: the results root, which the claims and comparison commands search for the cases."""
+    return RESULTS
+
+
+def rst_text(text):
+    """``text`` escaped for a reStructuredText caption (workflow/report/*.rst): * ` | _ \\ are markup there."""
+    import re
+
+    return re.sub(r"([\\*`|_])", r"\\\1", " ".join(str(text).split()))
+
+
+def local_cores(wildcards):
+    """Every core of a local run (--cores), one job's worth on a cluster: the workflow's cores are
+    read when a job is planned, never at parse time (a cluster run gives no --cores)."""
+    return workflow.resource_settings.cores or 1

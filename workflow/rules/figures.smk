@@ -13,11 +13,23 @@ for _fig, _spec in FIGURES_RUN.items():
         input:
             datasets_of([c for c in _spec["cases"] if c in CASES]),
         output:
-            f"{OUT}/figures/{_fig}.png",
+            report(
+                f"{OUT}/figures/{_fig}.png",
+                caption=f"{CAPTIONS}/figure.rst",
+                category="Figures of the paper",
+                subcategory=_spec["family"],
+                labels={"figure": f"Fig. {int(_fig[3:])}", "family": _spec["family"]},
+            ),
         params:
             fig=_fig,
+            figures=config["figures"],
+            caption=rst_text(_spec["caption"]),  # shown by the report (workflow/report/figure.rst)
+        log:
+            f"{OUT}/logs/figures/{_fig}.log",
+        conda:
+            ENV
         shell:
-            "lmcb figure {params.fig} --figures {config[figures]} --datasets {input} --out {output}"
+            "lmcb figure {params.fig} --figures {params.figures:q} --datasets {input:q} --out {output:q} > {log:q} 2>&1"
 
 
 rule all_figures:

@@ -1,21 +1,25 @@
 # Kernel products of the paper (App. A.2): Table A.1 and Figs. A.40/A.41, from lmcb.engine.kernels.
 
-KERNEL_OUT = f"{RESULTS}/kernels"
-
 
 rule kernel_products:
     localrule: True
     output:
         table_csv=f"{KERNEL_OUT}/table_A1.csv",
         table_md=f"{KERNEL_OUT}/table_A1.md",
-        fig40=f"{KERNEL_OUT}/figA40.png",
+        fig40=report(f"{KERNEL_OUT}/figA40.png", caption=f"{CAPTIONS}/kernels.rst", category="Kernels (App. A.2)",
+                     labels={"figure": "Fig. A.40"}),
         fig40_nc=f"{KERNEL_OUT}/figA40.nc",
-        fig41=f"{KERNEL_OUT}/figA41.png",
+        fig41=report(f"{KERNEL_OUT}/figA41.png", caption=f"{CAPTIONS}/kernels.rst", category="Kernels (App. A.2)",
+                     labels={"figure": "Fig. A.41"}),
         fig41_nc=f"{KERNEL_OUT}/figA41.nc",
+    params:
+        out=output_dir("table_csv"),
     log:
         f"{KERNEL_OUT}/logs/kernel_products.log",
+    conda:
+        ENV
     shell:
-        "lmcb kernels --out {KERNEL_OUT} > {log} 2>&1"
+        "lmcb kernels --out {params.out:q} > {log:q} 2>&1"
 
 
 rule tableA1:

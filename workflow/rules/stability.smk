@@ -2,8 +2,6 @@
 # run fresh, judged (finite, rho > 0, eps > 0, energy bound, its own check) and tabulated. An
 # UNSTABLE row is a result (--failure-ok): it shows in the table instead of stopping the workflow.
 
-STABILITY_OUT = f"{RESULTS}/stability"
-
 
 rule stability:
     localrule: True
@@ -12,8 +10,14 @@ rule stability:
     output:
         md=f"{STABILITY_OUT}/stability.md",
         csv=f"{STABILITY_OUT}/stability.csv",
+        html=report(f"{STABILITY_OUT}/stability.html", caption=f"{CAPTIONS}/stability.rst", category="Tables",
+                    labels={"table": "stability suite"}),
+    params:
+        out=output_dir("csv"),
     log:
         f"{STABILITY_OUT}/logs/stability.log",
     threads: 2
+    conda:
+        ENV
     shell:
-        "lmcb stability run --suite {input.suite} --out {STABILITY_OUT} --failure-ok > {log} 2>&1"
+        "lmcb stability run --suite {input.suite:q} --out {params.out:q} --failure-ok > {log:q} 2>&1"

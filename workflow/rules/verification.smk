@@ -1,7 +1,5 @@
 # Verification scenes against exact solutions (Sod: Riemann; Sedov: similarity solution).
 
-VERIFY_OUT = f"{RESULTS}/verification"
-
 
 rule run_verification:
     localrule: True
@@ -10,15 +8,21 @@ rule run_verification:
     output:
         summary=f"{VERIFY_OUT}/summary.md",
         summary_json=f"{VERIFY_OUT}/summary.json",
-        sod=f"{VERIFY_OUT}/sod.png",
-        sedov=f"{VERIFY_OUT}/sedov.png",
+        sod=report(f"{VERIFY_OUT}/sod.png", caption=f"{CAPTIONS}/verification.rst", category="Verification",
+                   labels={"problem": "Sod shock tube"}),
+        sedov=report(f"{VERIFY_OUT}/sedov.png", caption=f"{CAPTIONS}/verification.rst", category="Verification",
+                     labels={"problem": "Sedov-Taylor blast"}),
     log:
         f"{VERIFY_OUT}/logs/verification.log",
     params:
+        scenes=input_dir("scenes"),
+        out=output_dir("summary"),
         quick="--quick" if PROFILE == "smoke" else "",  # CI's smoke run: lowest resolutions only
     threads: 2
+    conda:
+        ENV
     shell:
-        "lmcb verify --scenes experiments/scenes --out {VERIFY_OUT} {params.quick} > {log} 2>&1"
+        "lmcb verify --scenes {params.scenes:q} --out {params.out:q} {params.quick} > {log:q} 2>&1"
 
 
 rule verification:

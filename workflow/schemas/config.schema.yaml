@@ -2,8 +2,8 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 description: Configuration of the LMCB workflow (workflow/config.yaml).
 type: object
 additionalProperties: false
-required: [profile, selection, grid, figures, reports, claims, calibration, record, from_record, results, db_url,
-  threads_per_case]
+required: [profile, selection, grid, figures, reports, claims, calibration, accuracy_cost, resources, record, from_record,
+  results, db_url, threads_per_case]
 properties:
   profile:
     type: string
@@ -18,6 +18,8 @@ properties:
   reports: {type: string, description: the standard comparison reports}
   claims: {type: string, description: the paper's claims, their cases and thresholds}
   calibration: {type: string, description: the stream calibration's readings, cases and targets}
+  accuracy_cost: {type: string, description: the accuracy-cost study's choices, problems and profiles}
+  resources: {type: string, description: 'job resources of one run per profile and case family (lmcb.study.jobs)'}
   record: {type: string, description: folder of the shipped results of record (lmcb record)}
   from_record:
     description: >-
@@ -26,4 +28,7 @@ properties:
     enum: [auto, true, false, "true", "false"]
   results: {type: string, description: output root}
   db_url: {type: string, description: results database URL (empty = SQLite under results)}
-  threads_per_case: {type: integer, minimum: 1, description: numba threads per run}
+  threads_per_case:
+    type: [integer, "null"]
+    minimum: 1
+    description: numba threads per run (null = the profile's, from the resources file)
