@@ -60,6 +60,24 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -q -m slow || test $$? -eq 5  # exit 5: nothing selected
 
+# The cluster path for real (tests/cluster/run.sh): a one-node SLURM on this machine (Debian's
+# slurm-wlm and munge, apt-get installed when missing and root), three smoke cases through
+# snakemake-executor-plugin-slurm with profiles/slurm, outputs and requested resources checked, the
+# daemons stopped. ~3-5 min with the packages installed (+~3 min to install them). TIME_LIMIT=1 adds
+# a case stopped by a 1-minute time limit and resumed by the next attempt.
+test-cluster: $(STAMP)
+	BIN=$(CURDIR)/$(BIN) bash tests/cluster/run.sh
+
+# snakemake --lint (clean) and a dry run of the whole grid at every profile.
+lint: $(STAMP)
+	$(BIN)/snakemake --lint
+	for p in smoke quick paper; do $(BIN)/snakemake -n reproduce-all --config profile=$$p --quiet rules || exit 1; done
+
+# The results as one self-contained HTML page, after `make reproduce` (or `make smoke`: PROFILE=smoke).
+PROFILE ?= quick
+report: $(STAMP)
+	$(BIN)/snakemake reproduce-all --config profile=$(PROFILE) --report results/report.html
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_effects.py

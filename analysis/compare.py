@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
+from lmcb.analysis.reduce import emission_line  # noqa: E402
 from lmcb.analysis.tables import mean_rates  # noqa: E402
 
 # metric: (relative tolerance, reason). The run-to-run differences the study cares about.
@@ -266,7 +267,7 @@ def overlay_figures(items) -> dict:
             if "rate_time" in ds.coords:
                 axes[0].plot(ds["rate_time"].values, ds["accreted"].values, lw=1, label=f"{it.label} accreted")
                 axes[0].plot(ds["rate_time"].values, ds["injected"].values, lw=0.6, ls=":")
-            axes[1].plot(ds["v_los"].values, ds["emission_line"].sel(view="x+y").values, lw=1, label=it.label)
+            axes[1].plot(ds["v_los"].values, emission_line(ds, "x+y").values, lw=1, label=it.label)
         axes[0].set_xlabel("t")
         axes[0].set_title("cumulative accreted (solid) and injected (dotted)")
         axes[1].set_xlabel(r"$v_{los}$ [v$_0$]")

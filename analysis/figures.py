@@ -23,6 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
+from lmcb.analysis.reduce import emission_line  # noqa: E402
 from lmcb.engine.yamlio import load_yaml  # noqa: E402
 
 FAMILIES = ("xy_map", "rz_map", "profiles", "histograms", "rates", "emission_line")
@@ -209,8 +210,8 @@ def _emission(fig_id, spec, datasets, out):
         ax.set_title(_panel_title(case, ds), fontsize=7)
         if ds is None:
             continue
-        for view in ds["view"].values:
-            ax.plot(ds["v_los"].values, ds["emission_line"].sel(view=view).values, lw=0.8, label=str(view))
+        for view in ds["view_name"].values:
+            ax.plot(ds["v_los"].values, emission_line(ds, str(view)).values, lw=0.8, label=str(view))
         ax.set_ylabel("flux / peak(-z)")
     axes[-1].set_xlabel(r"$\Delta\lambda/\lambda$ [v$_0$]")
     axes[0].legend(fontsize=6, ncol=4)

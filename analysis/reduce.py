@@ -17,10 +17,19 @@ attribute, never used) and returns an ``xarray.Dataset`` with
 - ``particle``: the scatter of the last snapshot (positions, inertial velocities, ρ, ε, h,
   N_n, mass, disc flag) that the xy and (r_xy, z) maps draw;
 - ``(view, v_los)``: optically thin emission-line profiles of the last snapshot (SPEC §8);
+  ``view`` is a numeric code (``flag_values`` 0-3, ``flag_meanings``) with the labels of
+  ``VIEWS`` (``-z``, ``+x``, ``+y``, ``x+y``) as the auxiliary coordinate ``view_name``:
+  ``emission_line(ds, "x+y")`` selects one;
 - ``rate_time``: the cumulative counts of ``rates.csv`` and the rates (their differences).
 
-Values are dimensionless; each variable's ``units`` attribute is the CF/udunits string of its
-code unit in cgs (e.g. ``"3.98 g cm-3"``), so a reader converts without guessing.
+The files follow CF-1.8 (``tests/test_cf.py`` runs ``cfchecks`` on one): every variable has a
+``long_name`` and a ``units`` valid for UDUNITS-2; the values are dimensionless code units, and
+each ``units`` is the cgs value of its code unit (e.g. ``"3.98 g cm-3"``), so a reader converts
+without guessing. Time is the exception CF's time rules ask for: ``time`` and ``rate_time`` are in
+units of t0 (``units: "1"``, the value of t0 in ``t0_s``, an attribute of the dataset and of each),
+and the auxiliary coordinates ``time_s`` and ``rate_time_s`` give them in seconds. No CF standard
+name describes these astrophysical quantities (the table's densities, speeds and energies are of
+air, sea water, ...), so none is set rather than a wrong one.
 """
 from __future__ import annotations
 
@@ -68,7 +77,7 @@ def _units(record: dict) -> dict:
     u = record["units"]
     length, mass, time = u["length_cm"], u["mass_g"], u["time_s"]
     v = length / time
-    return {"r0": f"{length:.6g} cm", "t0": f"{time:.6g} s", "rho0": f"{mass / length**3:.6g} g cm-3",
+    return {"r0": f"{length:.6g} cm", "t0": "1", "t0_s": time, "rho0": f"{mass / length**3:.6g} g cm-3",
             "v0": f"{v:.6g} cm s-1", "eps0": f"{v * v:.6g} erg g-1", "m0": f"{mass:.6g} g",
             "rate0": f"{1.0 / time:.6g} s-1", "1": "1"}
 
@@ -214,24 +223,29 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
         nh.append(np.histogram(np.maximum(nnb, 1), NN_EDGES)[0])
 
     centre = lambda e: 0.5 * (e[1:] + e[:-1])  # noqa: E731
-    ds = xr.Dataset(coords={"time": ("time", np.array(times), {"units": units["t0"], "long_name": "time"}),
+    t0_s = units["t0_s"]
+    time_attrs = {"units": "1", "long_name": "simulation time in units of t0", "t0_s": t0_s}
+    ds = xr.Dataset(coords={"time": ("time", np.array(times), time_attrs),
+                            "time_s": ("time", np.array(times) * t0_s, {"units": "s", "long_name": "simulation time"}),
                             "r_bin": ("r_bin", centre(R_EDGES), {"units": units["r0"], "long_name": "r_xy bin centre"}),
                             "z_bin": ("z_bin", centre(Z_EDGES), {"units": units["r0"], "long_name": "z bin centre"}),
                             "h_bin": ("h_bin", np.sqrt(H_EDGES[1:] * H_EDGES[:-1]),
                                       {"units": units["r0"], "long_name": "h bin centre (geometric)"}),
                             "nn_bin": ("nn_bin", np.sqrt(NN_EDGES[1:] * NN_EDGES[:-1]),
                                        {"units": "1", "long_name": "neighbour-count bin centre (geometric)"})})
+    ds.attrs["t0_s"] = t0_s
     diag_units = {"n_total": "1", "disc_n": "1", "disc_mass": units["m0"], "disc_radius": units["r0"],
                   "disc_thickness": "1", "torus_peak": units["r0"], "kepler_deviation": "1",
                   "s_fit": units["eps0"], "nn_median": "1"}
     for name, unit in diag_units.items():
-        ds[name] = ("time", np.array([d[name] for d in diags]), {"units": unit})
+        ds[name] = ("time", np.array([d[name] for d in diags]), {"units": unit, "long_name": DIAG_LONG_NAMES[name]})
     qty_units = {"rho": units["rho0"], "eps": units["eps0"], "v": units["v0"]}
     for dim, rows in (("r_bin", radial), ("z_bin", vertical)):
         prefix = "radial" if dim == "r_bin" else "vertical"
         for key in rows[0]:
             unit = "1" if key == "count" else qty_units[key.split("_")[0]]
-            ds[f"{prefix}_{key}"] = (("time", dim), np.array([r[key] for r in rows]), {"units": unit})
+            ds[f"{prefix}_{key}"] = (("time", dim), np.array([r[key] for r in rows]),
+                                     {"units": unit, "long_name": _binned_long_name(prefix, key)})
     ds["h_hist"] = (("time", "h_bin"), np.array(hh), {"units": "1", "long_name": "particles per h bin"})
     ds["nn_hist"] = (("time", "nn_bin"), np.array(nh), {"units": "1", "long_name": "particles per N_n bin"})
 
@@ -244,19 +258,29 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
     scatter_units = {"x": "r0", "y": "r0", "z": "r0", "vx": "v0", "vy": "v0", "vz": "v0", "rho": "rho0",
                      "eps": "eps0", "h": "r0", "nn": "1", "mass": "m0"}
     for name, arr in scatter.items():
-        ds[f"particle_{name}"] = ("particle", np.asarray(arr), {"units": units[scatter_units[name]]})
+        ds[f"particle_{name}"] = ("particle", np.asarray(arr), {"units": units[scatter_units[name]],
+                                                                "long_name": f"{SCATTER_LONG_NAMES[name]} of each particle "
+                                                                             "at the last snapshot"})
     ds["particle_in_disc"] = ("particle", disc_mask(pos, binary).astype(np.int8) if len(pos) else np.zeros(0, np.int8),
-                              {"units": "1", "long_name": "inside the primary's Roche lobe (SPEC §8)"})
+                              {"long_name": "inside the primary's Roche lobe (SPEC §8)",
+                               "flag_values": np.array([0, 1], np.int8), "flag_meanings": "outside_disc in_disc"})
     ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
 
-    ds = ds.assign_coords(view=("view", list(VIEWS)), v_los=("v_los", centre(V_LOS_EDGES), {"units": units["v0"]}))
+    ds = ds.assign_coords(view=("view", np.arange(len(VIEWS), dtype=np.int8),
+                                {"long_name": "direction of the line of sight", "units": "1", "flag_values": np.arange(len(VIEWS), dtype=np.int8),
+                                 "flag_meanings": " ".join(VIEW_MEANINGS[v] for v in VIEWS)}),
+                          view_name=("view", list(VIEWS), {"long_name": "line of sight (label of view)"}),
+                          v_los=("v_los", centre(V_LOS_EDGES), {"units": units["v0"],
+                                                                "long_name": "line-of-sight velocity (bin centre)"}))
     ds["emission_line"] = (("view", "v_los"), emission_lines(pos, vel, last["Density"], last["InternalEnergy"],
                                                              last["Masses"], gamma, mu, binary.omega),
                            {"units": "1", "long_name": "line profile normalised to the peak of the -z view"})
 
     rates = read_rates(run_dir)
     if rates is not None and len(rates):
-        ds = ds.assign_coords(rate_time=("rate_time", rates["time"].to_numpy(), {"units": units["t0"]}))
+        rate_t = rates["time"].to_numpy()
+        ds = ds.assign_coords(rate_time=("rate_time", rate_t, {**time_attrs, "long_name": "time of the rate sample in units of t0"}),
+                              rate_time_s=("rate_time", rate_t * t0_s, {"units": "s", "long_name": "time of the rate sample"}))
         for col in ("n_domain", "injected", "accreted", "lost"):
             ds[col] = ("rate_time", rates[col].to_numpy(dtype=float), {"units": "1", "long_name": f"cumulative {col}"})
         for col in ("injected_rate", "accreted_rate", "lost_rate"):
@@ -274,14 +298,56 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
                     Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
                     source="lmcb.analysis.reduce from the run's snapshots, rates.csv and record.json")
     if axes is not None:
-        ds = ds.assign_coords({k: v for k, v in axes.items()})
+        ds = ds.assign_coords({k: ((), v, AXIS_ATTRS.get(k, {})) for k, v in axes.items()})
     return ds
+
+
+#: long_name of each disc diagnostic (SPEC §8 and §11).
+DIAG_LONG_NAMES = {
+    "n_total": "number of particles", "disc_n": "number of disc particles", "disc_mass": "mass of the disc",
+    "disc_radius": "disc radius (95th percentile of r_xy of disc particles)",
+    "disc_thickness": "disc angular thickness (90th percentile of |z|/r_xy)",
+    "torus_peak": "r_xy of the maximum of the binned mean density", "kepler_deviation":
+        "median |v/v_K - 1| of disc particles with r_xy < 0.15",
+    "s_fit": "least-squares S of eps = S r_xy^-3/2 (disc particles near the midplane)",
+    "nn_median": "median neighbour count of disc particles"}
+SCATTER_LONG_NAMES = {"x": "x position", "y": "y position", "z": "z position", "vx": "inertial x velocity",
+                      "vy": "inertial y velocity", "vz": "inertial z velocity", "rho": "density",
+                      "eps": "specific thermal energy", "h": "smoothing length", "nn": "neighbour count", "mass": "mass"}
+_QUANTITY_NAMES = {"rho": "density", "eps": "specific thermal energy", "v": "inertial speed"}
+#: flag_meanings words of the emission-line views (CF: one word each).
+VIEW_MEANINGS = {"-z": "minus_z_face_on", "+x": "plus_x_edge_on", "+y": "plus_y_edge_on", "x+y": "x_plus_y_edge_on"}
+#: Attributes of the case-axis scalar coordinates (``case_axes_coords``).
+AXIS_ATTRS = {"kernel": {"long_name": "smoothing kernel"}, "adaptive": {"long_name": "smoothing-length mode"},
+              "dissipation": {"long_name": "dissipation scheme"},
+              "refine": {"long_name": "kernel refinements on (1) or off (0)", "units": "1"},
+              "xsph": {"long_name": "XSPH on (1) or off (0)", "units": "1"},
+              "gamma": {"long_name": "adiabatic index", "units": "1"},
+              "viscosity": {"long_name": "turbulent viscosity parameter M (0: inviscid)", "units": "1"},
+              "case_id": {"long_name": "case id (SPEC §10)"}}
+
+
+def _binned_long_name(prefix: str, key: str) -> str:
+    where = "r_xy" if prefix == "radial" else "z"
+    if key == "count":
+        return f"disc particles per {where} bin"
+    qty, stat = key.split("_", 1)
+    stat = "mean" if stat == "mean" else f"{stat[1:]}th percentile"
+    return f"{stat} of the {_QUANTITY_NAMES[qty]} of disc particles per {where} bin"
+
+
+def emission_line(ds: xr.Dataset, view: str) -> xr.DataArray:
+    """The emission-line profile of one view, by its label (``VIEWS``: ``-z``, ``+x``, ``+y``, ``x+y``)."""
+    names = [str(v) for v in ds["view_name"].values]
+    if view not in names:
+        raise ReductionError(f"no view {view!r} in the dataset; views: {', '.join(names)}")
+    return ds["emission_line"].isel(view=names.index(view))
 
 
 def write_dataset(ds: xr.Dataset, path) -> None:
     """Write atomically: a killed job leaves no half-written netCDF under the final name.
 
-    Every variable is zlib-compressed, and the last snapshot's particle scatter (``particle_*``,
+    Every variable is zlib-compressed, strings are written as character arrays (CF), and the last snapshot's particle scatter (``particle_*``,
     what the maps and scatter plots draw) is stored in float32: a paper-profile dataset is then
     ~2.3x smaller (4.4 -> 1.9 MB at 35 000 particles), which keeps the shipped results of record
     small; the diagnostics and profiles stay float64.
@@ -294,6 +360,9 @@ def write_dataset(ds: xr.Dataset, path) -> None:
         encoding[name] = {"zlib": True, "complevel": 4}
         if name.startswith("particle_") and var.dtype == np.float64:
             encoding[name]["dtype"] = "float32"
+    for name, var in ds.variables.items():
+        if var.dtype.kind in "OU":  # labels as character arrays: CF-1.8 has no netCDF-4 string type
+            encoding.setdefault(name, {})["dtype"] = "S1"
     ds.to_netcdf(tmp, encoding=encoding)
     tmp.replace(path)
 
@@ -318,7 +387,8 @@ def combine(paths) -> xr.Dataset:
             keep = [v for v in ds.data_vars if "particle" not in ds[v].dims and "view" not in ds[v].dims
                     and "rate_time" not in ds[v].dims]
             part = ds[keep]
-            part = part.drop_vars([c for c in ("view", "v_los", "rate_time") if c in part.coords]).load()
+            part = part.drop_vars([c for c in ("view", "view_name", "v_los", "rate_time", "rate_time_s", "time_s")
+                                   if c in part.coords]).load()
         axes = {a: part[a].item() for a in (*CASE_AXES, "case_id") if a in part.coords}
         part = part.drop_vars(list(axes)).expand_dims("case").assign_coords({a: ("case", [v]) for a, v in axes.items()})
         for attr in ("status", "t_reached", "wall_s", "particle_steps"):
@@ -331,4 +401,7 @@ def combine(paths) -> xr.Dataset:
     for axis in CASE_AXES:
         if axis not in combined.coords:
             raise ReductionError(f"combine: dataset without the case coordinate {axis!r}")
+    if "t0_s" in combined.attrs and "time" in combined.coords:  # the same t0 for every case (one binary)
+        combined = combined.assign_coords(time_s=("time", combined["time"].values * combined.attrs["t0_s"],
+                                                  {"units": "s", "long_name": "simulation time"}))
     return combined.set_index(case=list(CASE_AXES))

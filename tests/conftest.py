@@ -33,7 +33,7 @@ def make_particles(physics, pos, vel=None, h=0.05, rho=1.0, eint=1.0, mass=None)
 
 #: Modules whose tests must share one pytest-xdist worker (``make test`` runs two): the stability
 #: suite judges the smoke pipeline's run through SESSION_OUTPUTS, which lives in one process.
-SHARED_WORKER = {"test_pipeline": "pipeline", "test_stability": "pipeline"}
+SHARED_WORKER = {"test_pipeline": "pipeline", "test_stability": "pipeline", "test_cf": "pipeline", "test_report": "pipeline"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -47,4 +47,6 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         module = item.module.__name__.rsplit(".", 1)[-1]
         item.add_marker(pytest.mark.xdist_group(SHARED_WORKER.get(module, module)))
-    items.sort(key=lambda item: item.module.__name__.rsplit(".", 1)[-1] not in SHARED_WORKER)
+    # The pipeline's module first of its group: the others read its results (SESSION_OUTPUTS).
+    items.sort(key=lambda item: (item.module.__name__.rsplit(".", 1)[-1] not in SHARED_WORKER,
+                                 item.module.__name__.rsplit(".", 1)[-1] != "test_pipeline"))

@@ -123,7 +123,12 @@ def test_reduce_run_dataset_and_torus_drift(tmp_path, rng):
     assert ds.sizes["particle"] == 2000 and ds.attrs["scatter_time"] == 2.0
     # rates: 30 injected per unit time in the synthetic rates.csv
     assert np.nanmean(ds.injected_rate.values) == pytest.approx(30, rel=0.1)
-    assert "g cm-3" in ds.radial_rho_mean.attrs["units"] and ds.time.attrs["units"] == "1941 s"
+    assert "g cm-3" in ds.radial_rho_mean.attrs["units"]
+    # CF: time in units of t0 (units "1", t0 in t0_s) and in seconds (time_s)
+    assert ds.time.attrs["units"] == "1" and ds.time.attrs["t0_s"] == pytest.approx(1941)
+    assert ds.time_s.attrs["units"] == "s" and ds.time_s.values == pytest.approx(ds.time.values * 1941)
+    assert ds["view"].dtype.kind == "i" and list(ds["view_name"].values) == ["-z", "+x", "+y", "x+y"]
+    assert all("long_name" in ds[v].attrs for v in [*ds.data_vars, *ds.coords])
     path = tmp_path / "profiles.nc"
     write_dataset(ds, path)
     with xr.open_dataset(path) as back:
