@@ -233,14 +233,33 @@ def _png(fig) -> str:
     return base64.b64encode(buf.getvalue()).decode()
 
 
+def _code_unit(items, var: str, symbol: str) -> str:
+    """``[symbol = value]`` of a code unit, read from the first dataset that has ``var`` (its ``units``,
+    or ``t0_s`` for time); ``[symbol]`` alone when no dataset says; empty for a pure number."""
+    for it in items:
+        ds = it.dataset
+        if ds is None or var not in ds.variables:
+            continue
+        attrs = ds[var].attrs
+        if "t0_s" in attrs:
+            return f" [{symbol} = {attrs['t0_s']:.4g} s]"
+        unit = attrs.get("units", "")
+        return "" if unit in ("", "1") else f" [{symbol} = {unit}]"
+    return f" [{symbol}]" if symbol else ""
+
+
 def overlay_figures(items) -> dict:
     figs = {}
+    t_label = "t" + _code_unit(items, "time", "$t_0$")
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), layout="constrained")
+    ylabels = {"disc_n": "disc particles", "disc_radius": "disc radius" + _code_unit(items, "disc_radius", "$r_0$"),
+               "disc_thickness": "angular thickness |z|/$r_{xy}$ (90th percentile)"}
     for ax, name in zip(axes, ("disc_n", "disc_radius", "disc_thickness")):
         for it in items:
             t, v = _series(it, name)
             ax.plot(t, v, lw=1, label=it.label)
-        ax.set_xlabel("t")
+        ax.set_xlabel(t_label)
+        ax.set_ylabel(ylabels[name])
         ax.set_title(name)
     axes[0].legend(fontsize=6)
     figs["Disc diagnostics against time"] = _png(fig)
@@ -252,7 +271,10 @@ def overlay_figures(items) -> dict:
             for it in with_ds:
                 ds = it.dataset
                 ax.plot(ds["r_bin"].values, ds[f"radial_{q}_p50"].isel(time=-1).values, lw=1, label=it.label)
-            ax.set_xlabel("$r_{xy}$")
+            ax.set_xlabel("$r_{xy}$" + _code_unit(with_ds, "r_bin", "$r_0$"))
+            symbol = {"rho": r"$\rho_0$", "eps": r"$\varepsilon_0$", "v": "$v_0$"}[q]
+            ax.set_ylabel({"rho": r"$\rho$", "eps": r"$\varepsilon$", "v": "v"}[q]
+                          + _code_unit(with_ds, f"radial_{q}_p50", symbol))
             ax.set_title(f"median {q} of disc particles at the last snapshot")
             if q != "v":
                 ax.set_yscale("log")
@@ -268,9 +290,11 @@ def overlay_figures(items) -> dict:
                 axes[0].plot(ds["rate_time"].values, ds["accreted"].values, lw=1, label=f"{it.label} accreted")
                 axes[0].plot(ds["rate_time"].values, ds["injected"].values, lw=0.6, ls=":")
             axes[1].plot(ds["v_los"].values, emission_line(ds, "x+y").values, lw=1, label=it.label)
-        axes[0].set_xlabel("t")
+        axes[0].set_xlabel("t" + _code_unit(with_ds, "rate_time", "$t_0$"))
+        axes[0].set_ylabel("particles (cumulative)")
         axes[0].set_title("cumulative accreted (solid) and injected (dotted)")
-        axes[1].set_xlabel(r"$v_{los}$ [v$_0$]")
+        axes[1].set_xlabel("$v_{los}$" + _code_unit(with_ds, "v_los", "$v_0$"))
+        axes[1].set_ylabel("line flux / peak of the -z view")
         axes[1].set_title("edge-on (x+y) emission line, normalised to the -z peak")
         axes[1].legend(fontsize=6)
         figs["Rates and emission lines"] = _png(fig)
@@ -307,8 +331,11 @@ def build_report(items, title: str, description: str = "") -> tuple[str, str]:
         body += [f"<h2>{html.escape(caption)}</h2>", f'<img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">']
     if notes:
         body += ["<h2>Notes</h2><ul>"] + [f"<li>{html.escape(n[2:])}</li>" for n in notes] + ["</ul>"]
-    style = ("body{font-family:sans-serif;max-width:1400px;margin:auto} table{border-collapse:collapse;font-size:12px}"
-             "td,th{padding:2px 6px;border-bottom:1px solid #ddd} img{max-width:100%}")
+    # Tables fit the page: long cells (errors, case ids, configs) wrap instead of widening the table.
+    style = ("body{font-family:sans-serif;max-width:1400px;margin:auto;padding:0 1em}"
+             "table{border-collapse:collapse;font-size:12px;width:100%;table-layout:auto}"
+             "td,th{padding:2px 6px;border-bottom:1px solid #ddd;vertical-align:top;overflow-wrap:anywhere;"
+             "word-break:break-word;max-width:28em} img{max-width:100%}")
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
     return page, md

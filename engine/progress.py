@@ -28,8 +28,11 @@ class Progress:
         if getattr(self.stream, "isatty", lambda: False)():
             from tqdm import tqdm
 
+            # The status goes in the description: tqdm writes its postfix as ", " + postfix, which
+            # printed "t=, 4.16/10" with the old "t={postfix}" format.
+            self.label = label
             self.bar = tqdm(total=t_end - t0, desc=label, unit="t", file=self.stream, dynamic_ncols=True,
-                            bar_format="{desc} {percentage:3.0f}%|{bar}| t={postfix}")
+                            bar_format="{desc} {percentage:3.0f}%|{bar}|")
 
     def update(self, sim) -> None:
         now = time.perf_counter()
@@ -44,7 +47,7 @@ class Progress:
                 f"{rate:.3g} particle-steps/s ETA {eta:.0f} s")
         if self.bar is not None:
             self.bar.n = sim.t - self.t0
-            self.bar.postfix = text
+            self.bar.set_description_str(f"{self.label} t={text}", refresh=False)
             if now - self.last > 0.2:
                 self.bar.refresh()
                 self.last = now

@@ -52,8 +52,9 @@ def test_progress_bar_on_a_terminal_shows_time_dt_n_rate_eta():
     progress.update(_FakeSim(0.25))
     progress.close()
     text = stream.getvalue()
-    for fragment in ("case", "0.25/1", "dt=0.001 (courant)", "N=100", "particle-steps/s", "ETA"):
+    for fragment in ("case", "t=0.25/1 ", "dt=0.001 (courant)", "N=100", "particle-steps/s", "ETA"):
         assert fragment in text, fragment
+    assert "t=," not in text and ", 0.25" not in text  # tqdm's ", " + postfix glitch (issue 28)
 
 
 def test_progress_logs_plain_lines_off_a_terminal(caplog):
