@@ -15,6 +15,11 @@ from lmcb.study import record as record_mod
 from lmcb.study.accuracy_cost import job_path, jobs as ac_jobs, load_study, scene_overrides
 from lmcb.study.grid import Grid, GridError
 
+# The rules call `lmcb`: the one installed beside the Python that runs Snakemake comes first on PATH,
+# so that `.venv/bin/snakemake ...` works without activating the venv (a conda environment of
+# --software-deployment-method conda is activated in front of it, and wins).
+os.environ.update(PATH=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]))
+
 GRID = Grid.load(config["grid"])
 try:
     GRID.profile(config["profile"])
