@@ -5,6 +5,7 @@ renders it (the report is a JavaScript application: the DOM is checked after it 
 
 Runs in the pipeline's worker, after tests/test_pipeline.py (SESSION_OUTPUTS); skips without it,
 and the Chromium part skips without Debian's chromium (apt-get install chromium)."""
+import re
 import shutil
 import subprocess
 import tempfile
@@ -53,7 +54,11 @@ def test_headless_chromium_renders_the_report(report):
                        capture_output=True, text=True, timeout=180)
     dom = res.stdout
     assert res.returncode == 0 and "<body" in dom, res.stderr[-2000:]
-    # the application ran: its menu lists the results' categories (absent from the static page's markup)
-    for category in CATEGORIES:
+    # the application ran: the page's markup has no menu, the rendered DOM has one with the results
+    assert "<nav" not in report.read_text() and "<nav" in dom
+    menu = re.sub(r"<[^>]+>", " ", dom[dom.index("<nav"):dom.index("</nav>")])
+    for entry in ("Workflow", "Statistics", "Results"):
+        assert entry in menu, (entry, menu[:500])
+    for category in CATEGORIES:  # the results' data, read by the application
         assert category in dom, category
     assert shot.stat().st_size > 10_000  # a picture of the page, for a person to look at
