@@ -486,7 +486,8 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
             f"{COMPACT_MIN_NEIGHBOURS:.0f} for a compact kernel); an under-resolved claim still shows the value "
             "its cases give."
             + (f" {provenance}" if provenance else ""))
-    write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note)
+    write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note,
+                html=False)  # claims.html is the page below, with the figures
     parts = [f"<h1>The paper's claims, profile {html.escape(profile)}</h1><p>{html.escape(note)}</p>"]
     for v in verdicts:
         colour = {"holds": "#2a2", "fails": "#c22", "inconclusive": "#888"}[v.verdict]

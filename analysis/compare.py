@@ -28,7 +28,7 @@ import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from lmcb.analysis.reduce import emission_line  # noqa: E402
-from lmcb.analysis.tables import mean_rates  # noqa: E402
+from lmcb.analysis.tables import breakable_headers, mean_rates  # noqa: E402
 
 # metric: (relative tolerance, reason). The run-to-run differences the study cares about.
 TOLERANCES = {
@@ -306,6 +306,18 @@ def _md(df: pd.DataFrame) -> str:
     return df.to_markdown(index=False, floatfmt=".4g") if len(df) else "_none_"
 
 
+def _by_item(summary: pd.DataFrame) -> pd.DataFrame:
+    """The summary with one column per item and one row per quantity: two to five items fit a page
+    side by side, where some twenty quantities as columns ran off it."""
+    def fmt(v):
+        return "—" if v is None or (isinstance(v, float) and math.isnan(v)) else (
+            format(v, ".4g") if isinstance(v, float) else v)
+
+    table = summary.set_index("item").T.map(fmt)
+    table.columns.name = None
+    return table.rename_axis("quantity").reset_index()
+
+
 def build_report(items, title: str, description: str = "") -> tuple[str, str]:
     """(html, markdown) of a comparison."""
     params, summary = parameter_table(items), summary_table(items)
@@ -320,22 +332,24 @@ def build_report(items, title: str, description: str = "") -> tuple[str, str]:
         "## Tolerances", _md(tol),
     ] + (["## Notes", "\n".join(notes)] if notes else [])) + "\n"
     figs = overlay_figures(items)
-    table = lambda df: df.to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="—", border=0)  # noqa: E731
+    table = lambda df: breakable_headers(df).to_html(index=False, float_format=lambda x: f"{x:.4g}", na_rep="—",  # noqa: E731
+                                                     border=0)
     body = [f"<h1>{html.escape(title)}</h1>", f"<p>{html.escape(description)}</p>",
             f"<p>Reference: <b>{html.escape(items[0].label)}</b></p>",
             "<h2>Parameters that differ</h2>", table(params) if len(params) else "<p>none</p>",
-            "<h2>Status, health, cost and disc at the end</h2>", table(summary),
+            "<h2>Status, health, cost and disc at the end</h2>", table(_by_item(summary)),
             "<h2>Differences beyond tolerance</h2>", table(diffs) if len(diffs) else "<p>none</p>",
             "<h2>Tolerances</h2>", table(tol)]
     for caption, data in figs.items():
         body += [f"<h2>{html.escape(caption)}</h2>", f'<img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">']
     if notes:
         body += ["<h2>Notes</h2><ul>"] + [f"<li>{html.escape(n[2:])}</li>" for n in notes] + ["</ul>"]
-    # Tables fit the page: long cells (errors, case ids, configs) wrap instead of widening the table.
+    # Tables fit the page: headers break after their underscores, case ids at their hyphens, long
+    # text (errors) at its spaces, instead of the table running off the page.
     style = ("body{font-family:sans-serif;max-width:1400px;margin:auto;padding:0 1em}"
              "table{border-collapse:collapse;font-size:12px;width:100%;table-layout:auto}"
-             "td,th{padding:2px 6px;border-bottom:1px solid #ddd;vertical-align:top;overflow-wrap:anywhere;"
-             "word-break:break-word;max-width:28em} img{max-width:100%}")
+             "td,th{padding:2px 5px;border-bottom:1px solid #ddd;vertical-align:top;overflow-wrap:break-word}"
+             "th{font-size:11px} img{max-width:100%}")
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
     return page, md

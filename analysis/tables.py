@@ -62,28 +62,35 @@ def _inline_markdown(text: str) -> str:
     return re.sub(r"`(.+?)`", r"<code>\1</code>", text)
 
 
+def breakable_headers(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with a break opportunity (a zero-width space) after each underscore of its column names,
+    so that an HTML table of many columns wraps its headers instead of running off the page."""
+    return df.rename(columns=lambda c: str(c).replace("_", "_\u200b"))
+
+
 def html_table(df: pd.DataFrame, title: str, note: str = "", floatfmt: str = ".4g") -> str:
     """A table as a standalone HTML page: its title, note and the table, wrapping within the page."""
-    body = df.to_html(index=False, na_rep="–", float_format=lambda x: format(x, floatfmt), border=0,
-                      classes="lmcb-table")
+    body = breakable_headers(df).to_html(index=False, na_rep="–", float_format=lambda x: format(x, floatfmt),
+                                         border=0, classes="lmcb-table")
     style = ("body{font-family:sans-serif;margin:1em;max-width:100%} p{max-width:60em}"
              "table.lmcb-table{border-collapse:collapse;font-size:0.85em;width:100%;table-layout:auto}"
-             "table.lmcb-table th,table.lmcb-table td{border:1px solid #ccc;padding:2px 6px;text-align:left;"
-             "overflow-wrap:anywhere;word-break:break-word;vertical-align:top}"
-             "table.lmcb-table th{background:#eee}")
+             "table.lmcb-table th,table.lmcb-table td{border:1px solid #ccc;padding:2px 5px;text-align:left;"
+             "overflow-wrap:break-word;vertical-align:top}"
+             "table.lmcb-table th{background:#eee;font-size:0.9em}")
     return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
             f"<style>{style}</style></head>\n<body><h1>{html.escape(title)}</h1>\n<p>{_inline_markdown(note)}</p>\n"
             f"{body}\n</body></html>\n")
 
 
-def write_table(df: pd.DataFrame, csv_path, md_path, title: str, note: str = "", html_path=None,
+def write_table(df: pd.DataFrame, csv_path, md_path, title: str, note: str = "", html: bool = True,
                 floatfmt: str = ".4g") -> None:
-    """CSV, Markdown and HTML side by side (the HTML beside the Markdown unless ``html_path``), each
-    written atomically."""
-    html_path = Path(md_path).with_suffix(".html") if html_path is None else Path(html_path)
-    for path, text in ((Path(csv_path), df.to_csv(index=False)),
-                       (Path(md_path), f"# {title}\n\n{note}\n\n" + df.to_markdown(index=False, floatfmt=floatfmt) + "\n"),
-                       (html_path, html_table(df, title, note, floatfmt))):
+    """CSV and Markdown side by side, and the HTML page of the table beside the Markdown (``html``:
+    what the Snakemake report shows), each written atomically."""
+    files = [(Path(csv_path), df.to_csv(index=False)),
+             (Path(md_path), f"# {title}\n\n{note}\n\n" + df.to_markdown(index=False, floatfmt=floatfmt) + "\n")]
+    if html:
+        files.append((Path(md_path).with_suffix(".html"), html_table(df, title, note, floatfmt)))
+    for path, text in files:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
         tmp.write_text(text)

@@ -158,4 +158,5 @@ def rst_text(text):
 def local_cores(wildcards):
     """Every core of a local run (--cores), one job's worth on a cluster: the workflow's cores are
     read when a job is planned, never at parse time (a cluster run gives no --cores)."""
-    return workflow.resource_settings.cores or 1
+    # (a job's own Snakemake on a cluster node has unbounded cores: the node's CPUs bound it)
+    return max(1, min(workflow.resource_settings.cores or 1, os.cpu_count() or 1))
