@@ -71,7 +71,7 @@ test-cluster: $(STAMP)
 # snakemake --lint (clean) and a dry run of the whole grid at every profile.
 lint: $(STAMP)
 	$(BIN)/snakemake --lint
-	for p in smoke quick paper; do $(BIN)/snakemake -n reproduce-all --config profile=$$p --quiet rules || exit 1; done
+	for p in smoke quick paper; do $(BIN)/snakemake -n reproduce-all --config profile=$$p --quiet all && echo "dry run, profile $$p: ok" || exit 1; done
 
 # The results as one self-contained HTML page, after `make reproduce` (or `make smoke`: PROFILE=smoke).
 PROFILE ?= quick
