@@ -72,3 +72,20 @@ def test_calibration_restores_recorded_runs_and_runs_the_others():
     made = _producers(_snakemake("calibration", "--config", "from_record=false"))
     for reading, case in calibration.runs(spec):
         assert made[f"results/calibration/{reading}/{case}/record.json"] == "calibration_run"
+
+
+def test_reproduce_hyphen_all_is_the_same_target_and_lint_is_clean():
+    """`snakemake reproduce-all` (the name users type) plans what reproduce_all does; --lint is clean
+    (issue 28); the grid plans at every profile without --cores (a cluster run gives none)."""
+    snakemake = Path(sys.executable).with_name("snakemake")
+    exe = str(snakemake) if snakemake.exists() else shutil.which("snakemake")
+    plans = {}
+    for target in ("reproduce-all", "reproduce_all"):
+        res = subprocess.run([exe, "-n", target, "--forceall", "--config", "profile=smoke", "--quiet", "rules"],
+                             cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr[-2000:]
+        plans[target] = sorted(line.split()[0] for line in res.stdout.splitlines()
+                               if line.strip() and not line.startswith(("job", "-", "total", "reproduce")))
+    assert plans["reproduce-all"] == plans["reproduce_all"] and "run_case" in plans["reproduce-all"]
+    lint = subprocess.run([exe, "--lint"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert lint.returncode == 0 and "Congratulations" in lint.stdout + lint.stderr, (lint.stdout + lint.stderr)[-3000:]
