@@ -75,7 +75,7 @@ def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None
     scene = scene_mod.validate(scene)
     done = _continue_from(run_dir, scene, span, out) if run_dir is not None else 0
     start = time.perf_counter()
-    record = Run(scene, out, resume=run_dir is not None).execute()
+    record = Run(scene, out, resume=run_dir is not None, force=run_dir is None).execute()
     wall = time.perf_counter() - start
     snaps = list_snapshots(out) or list_snapshots(run_dir)
     snap = read_snapshot(snaps[-1])

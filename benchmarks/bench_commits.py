@@ -45,7 +45,7 @@ def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> d
     scene = scene_mod.validate(scene)
     with tempfile.TemporaryDirectory() as out:
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        record = Run(scene, Path(out)).execute()
+        record = Run(scene, Path(out), force=True).execute()
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         fields = read_snapshot(list_snapshots(Path(out))[-1])["fields"]
     digest = hashlib.sha1()

@@ -313,11 +313,15 @@ FORMATS = ("phantom",)
 def _cmd_export(args) -> int:
     import sys
 
+    from lmcb.engine.rundir import RunDirError, refuse_own_input
     from lmcb.engine.snapshots import SnapshotError
 
+    snapshot = Path(args.snapshot)
+    inputs = [snapshot] + ([snapshot.parent.parent] if snapshot.parent.name == "snapshots" else [])
     try:
+        refuse_own_input("lmcb export", args.out, inputs)
         out = export_phantom(args.snapshot, args.out)
-    except (FileNotFoundError, SnapshotError, ExportError, ImportError) as exc:
+    except (FileNotFoundError, SnapshotError, ExportError, ImportError, RunDirError) as exc:
         print(f"lmcb export: {exc}", file=sys.stderr)
         return EXIT_CONFIG
     print(f"{args.snapshot} -> {out} (Phantom dump, double precision)")

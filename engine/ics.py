@@ -383,6 +383,31 @@ IC_DIMENSIONS = {"shock_tube": (1,), "sedov": (3,), "blob": (1, 2, 3), "empty": 
 assert set(GENERATORS) == set(IC_SCHEMAS) == set(IC_DIMENSIONS)
 
 
+def particle_count(ic: dict, dim: int) -> float:
+    """An upper bound of the rows a generator allocates (its particles, or the lattice it cuts them
+    from), computed from the parameters alone: ``lmcb.engine.limits`` refuses a scene whose arrays
+    would not fit before anything is allocated. A float: a careless ``n_side`` overflows nothing."""
+    kind = ic["type"]
+    if kind == "shock_tube":
+        return abs(float(ic["x_hi"]) - float(ic["x_lo"])) * float(ic["n_per_length"]) + 1.0
+    if kind == "sedov":
+        return float(ic["n_side"]) ** 3
+    if kind == "blob":  # a lattice candidate grid spans the sphere's bounding cube: (2r)^d / spacing^d
+        return float(ic["n"]) * (2.0 ** dim if ic["arrangement"] == "lattice" else 1.0)
+    if kind == "empty":
+        return 0.0
+    if kind == "keplerian_ring":  # rings `spacing` apart holding >= 3 particles each, <= area / spacing^2 in all
+        d, lo, hi = float(ic["spacing"]), float(ic["r_min"]), float(ic["r_max"])
+        return math.pi * abs(hi * hi - lo * lo) / d**2 + 3.0 * abs(hi - lo) / d + 3.0
+    if kind == "particles":
+        return float(len(ic["pos"])) + float(ic["lattice_n"]) ** dim
+    if kind == "binary_ring":  # the lattice of the ring's bounding box before the cut
+        d = float(ic["spacing"])
+        side = (2.0 * float(ic["radius"]) + float(ic["width"])) / d + 1.0
+        return side * side * max(float(ic["thickness"]) / d + 1.0, 1.0)
+    raise KeyError(kind)
+
+
 def make_initial_conditions(ic: dict, dim: int, gamma: float) -> dict:
     """Particle arrays of a resolved ``initial_conditions`` mapping."""
     return GENERATORS[ic["type"]](ic, dim, gamma)

@@ -36,6 +36,13 @@ def base_sites(sites: np.ndarray) -> int:
     return int(np.isclose(sites[:, 0], sites[:, 0].min()).sum())
 
 
+def site_count(delta: float, opening: float, height: float, dim: int) -> float:
+    """An upper bound of ``len(native_sites(...))`` (and of the candidates it loops over), from the
+    parameters alone: layer i of height/delta holds at most (2 i tan(opening/2) + 1)^(dim-1) sites."""
+    layers = math.floor(height / delta + 1e-9)
+    return float(layers) * (2.0 * layers * math.tan(0.5 * opening) + 1.0) ** (dim - 1)
+
+
 def native_sites(apex_x: float, delta: float, opening: float, height: float, dim: int) -> np.ndarray:
     """Lattice points of spacing delta inside the cone (apex excluded), as an (k, 3) array."""
     if not (delta > 0 and height >= delta and 0 < opening < math.pi):

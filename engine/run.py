@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lmcb.engine import checkpoint
-from lmcb.engine.atomic import jsonable, write_text_atomic
+from lmcb.engine import checkpoint, limits, rundir
+from lmcb.engine.atomic import describe_io_error, jsonable, write_text_atomic
 from lmcb.engine import scene as scene_mod
 from lmcb.engine.health import HealthError
 from lmcb.engine.ics import make_initial_conditions
@@ -191,12 +191,26 @@ class Run:
         whose scene differs only in ``RESUMABLE_KEYS`` is of the same scene for both.
     stop_after_steps : int, optional
         Stop as if interrupted after this many steps of this invocation (tests of restart).
+    force : bool
+        Start afresh even where ``out`` holds a run or other files (``--force``): the run's own
+        files are replaced (``announce`` says which), files of other names are kept. Without it
+        (and without ``resume``) such a directory is refused (``lmcb.engine.rundir``).
+    allow_large : bool
+        Skip the resource bounds of ``lmcb.engine.limits`` (``--allow-large``).
+    announce : callable, optional
+        Receives the sentence saying what ``force`` replaces (default: a warning in the log).
     """
 
-    def __init__(self, scene: dict, out, resume: bool = False, stop_after_steps: int | None = None):
+    def __init__(self, scene: dict, out, resume: bool = False, stop_after_steps: int | None = None,
+                 force: bool = False, allow_large: bool = False, announce=None):
+        if force and resume:
+            raise ValueError("Run: force and resume exclude each other")
         self.scene = scene
-        self.out = Path(out)
+        self.out = Path(out) if not isinstance(out, str) or out.strip() else out
         self.resume = resume
+        self.force = force
+        self.allow_large = allow_large
+        self.announce = announce or (lambda text: log.warning("%s", text))
         self.stop_after_steps = stop_after_steps
         self.case_id = scene["name"]
         self.version = code_version()
@@ -221,9 +235,15 @@ class Run:
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
-        write_text_atomic(self.out / "record.json", json.dumps(self.record, indent=2, default=jsonable) + "\n")
-        # A copy that survives the pipeline deleting record.json of a failed or interrupted job.
-        write_text_atomic(self.out / LAST_RECORD, json.dumps(self.record, indent=2, default=jsonable) + "\n")
+        text = json.dumps(self.record, indent=2, default=jsonable) + "\n"
+        # LAST_RECORD: a copy that survives the pipeline deleting record.json of a failed or interrupted job.
+        for name in ("record.json", LAST_RECORD):
+            try:
+                write_text_atomic(self.out / name, text)
+            except OSError:
+                # A record that cannot be replaced (a full disk) must not stay behind with an older status.
+                (self.out / name).unlink(missing_ok=True)
+                raise
 
     def _previous_status(self) -> str | None:
         for name in (LAST_RECORD, LAST_STATUS):
@@ -258,8 +278,22 @@ class Run:
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
                 "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable)),
                 "legs": np.bytes_(json.dumps(self.record["legs"], default=jsonable))}
-        checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
+        checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml, check=self._checkpoint_problem)
         self._last_checkpoint = time.perf_counter()
+
+    def _checkpoint_problem(self, clock: dict, loop: dict) -> str | None:
+        """The scene's checks of a checkpoint (``checkpoint.load_latest``'s ``check``): its time
+        within the scene's, its next snapshot within the scene's list."""
+        t = self.scene["time"]
+        t_ck = float(clock["t"])
+        tol = 1e-9 * max(1.0, abs(t["t_start"]), abs(t["t_end"]))
+        if not t["t_start"] - tol <= t_ck <= t["t_end"] + tol:
+            return f"its time t = {t_ck!r} lies outside time.t_start = {t['t_start']!r} .. time.t_end = {t['t_end']!r}"
+        if "next_snapshot" in loop:
+            snaps = len(self._event_times()[0])
+            if int(loop["next_snapshot"]) > snaps:
+                return f"next_snapshot = {int(loop['next_snapshot'])} is beyond the scene's {snaps} snapshots"
+        return None
 
     def _timings(self) -> dict:
         """wall_s, cpu_s and compile_s since ``timed_from``: the earlier legs' and this one's so far."""
@@ -281,7 +315,8 @@ class Run:
         if self.resume and checkpoint.exists(self.out):
             particles = Particles(1, effects=physics.effects())
             clock, loop, path, changes = checkpoint.load_latest(self.out, particles, self.scene_yaml,
-                                                                scene_mod.resumable_changes)
+                                                                scene_mod.resumable_changes,
+                                                                check=self._checkpoint_problem)
             self.accounting = Accounting.from_dict(json.loads(bytes(loop["accounting"]).decode()))
             earlier = _loop_json(loop, "integration_changes", [])
             sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
@@ -348,38 +383,93 @@ class Run:
         return min(o["dt_snapshot"], o["dt_rates"])
 
     # -- the run ----------------------------------------------------------------------------
-    def validate(self) -> None:
-        """Refuse a run that cannot start before anything in the directory is touched."""
+    def _mode(self) -> str:
+        """How the run treats what ``out`` holds (``lmcb.engine.rundir.check_contents``)."""
+        if self.force:
+            return "force"
+        return {"if-same": "if-same", True: "resume"}.get(self.resume, "fresh")
+
+    def _same_scene(self, stored_yaml: str) -> bool:
+        if stored_yaml == self.scene_yaml:
+            return True
+        try:
+            return scene_mod.resumable_changes(stored_yaml, self.scene_yaml) is not None
+        except Exception:  # noqa: BLE001  (an unreadable scene.yaml is not this scene's)
+            return False
+
+    def check_scene(self) -> Physics:
+        """Refuse a scene that cannot start (bad physics, beyond the resource bounds, initial
+        conditions that cannot be built) before anything is written."""
         try:
             physics = physics_from_scene(self.scene)
         except ValueError as exc:
             raise scene_mod.SceneError(str(exc)) from None
-        if self.resume and checkpoint.exists(self.out):
-            try:
-                checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
-                                       scene_mod.resumable_changes)
-                previous = self._previous_status()
-                if self.resume != "if-same" or previous not in ("completed", "failed"):
-                    return
-                # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
-                log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)
-                self.resume = False
-            except checkpoint.CheckpointError as exc:
-                if self.resume != "if-same":
-                    raise
-                # The pipeline's mode: a checkpoint of an edited case belongs to another experiment.
-                log.warning("%s: not resuming (%s); starting from the initial conditions", self.case_id, exc)
-                self.resume = False
+        if not self.allow_large:
+            fresh = not (self.resume and checkpoint.exists(self.out))
+            limits.check(self.scene, physics.effects(), out=self.out if fresh else None)
         self._initial = particles_from_scene(self.scene, physics)
+        return physics
+
+    def check_checkpoint(self, physics: Physics) -> None:
+        """With ``resume``: refuse (or, ``"if-same"``, give up) a checkpoint that cannot be resumed."""
+        if not (self.resume and checkpoint.exists(self.out)):
+            return
+        try:
+            checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
+                                   scene_mod.resumable_changes, check=self._checkpoint_problem, warn=False)
+            previous = self._previous_status()
+            if self.resume != "if-same" or previous not in ("completed", "failed"):
+                return
+            # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
+            log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)
+            self.resume = False
+        except checkpoint.CheckpointError as exc:
+            if self.resume != "if-same":
+                raise
+            # The pipeline's mode: a checkpoint of an edited case belongs to another experiment.
+            log.warning("%s: not resuming (%s); starting from the initial conditions", self.case_id, exc)
+            self.resume = False
+
+    def validate(self) -> None:
+        """Refuse a run that cannot start, writing nothing (the checks ``execute`` makes first)."""
+        self.out = rundir.check_path(self.out)
+        physics = self.check_scene()
+        rundir.probe(self.out)
+        rundir.check_contents(self.out, self._mode(), self._same_scene)
+        self.check_checkpoint(physics)
 
     def execute(self) -> dict:
-        self.validate()
-        self.out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
+        """Run under the directory's lock (``lmcb.engine.rundir``); returns the record.
+
+        Refusals before the lock is taken write nothing; under the lock the directory's contents
+        are checked again (another run may have written them meanwhile), then the checkpoint, and
+        the temporaries of a crashed run are removed.
+        """
+        self.out = rundir.check_path(self.out)
+        physics = self.check_scene()
+        rundir.probe(self.out)
+        rundir.check_contents(self.out, self._mode(), self._same_scene)
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise rundir.RunDirError(f"cannot create the output directory {self.out}: {exc.strerror}") from None
+        with rundir.Lock(self.out, self.case_id):
+            replaced = rundir.check_contents(self.out, self._mode(), self._same_scene)
+            self.check_checkpoint(physics)
+            if replaced:
+                self.announce(f"--force: {replaced}")
+            removed = rundir.clean_temporaries(self.out)
+            if removed:
+                log.info("%s: removed %d temporary file(s) of an earlier run: %s", self.case_id, len(removed),
+                         ", ".join(removed))
+            return self._execute()
+
+    def _execute(self) -> dict:
         self._wall0, self._cpu0 = wall0, cpu0 = time.perf_counter(), time.process_time()
         handlers = self._install_signal_handlers()
         sim = None
         try:
+            write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
             sim, next_snap, rates = self._start()
             self.record["leg_compile_s"] = time.perf_counter() - wall0
             self._last_checkpoint = time.perf_counter()
@@ -392,6 +482,12 @@ class Run:
         except Interrupted as exc:
             self.record.update(status="interrupted", error=str(exc))
             log.warning("%s", exc)
+        except OSError as exc:  # a full disk, an I/O error: the run ends, its record says where and why
+            info = describe_io_error(exc)
+            self.record.update(status="failed", io_error=info,
+                               error=f"I/O error writing {info['file']}: {info['message']} "
+                                     f"(errno {info['errno']}{' ' + info['code'] if info['code'] else ''})")
+            log.error("%s failed: %s (last good checkpoint kept)", self.case_id, self.record["error"])
         except Exception as exc:  # a bug, not a physics failure: record it, then let it surface
             self.record.update(status="failed", error=f"internal error: {exc.__class__.__name__}: {exc}")
             raise
@@ -404,7 +500,12 @@ class Run:
                                    health=self._health(sim), accounting=self.accounting.as_dict(),
                                    n_final=sim.p.n)
             self.record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-            self.write_record()
+            try:
+                self.write_record()
+            except OSError as exc:  # the disk is full even for the record: say so on stderr (lmcb.cli)
+                info = describe_io_error(exc)
+                self.record["record_error"] = f"could not write {info['file']}: {info['message']} (errno {info['errno']})"
+                log.error("%s: %s", self.case_id, self.record["record_error"])
         return self.record
 
     def _event_times(self):
@@ -506,7 +607,9 @@ def _loop_json(loop: dict, name: str, absent):
     return json.loads(bytes(loop[name]).decode()) if name in loop else absent
 
 
-def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None) -> dict:
-    """Load, validate and run a scene file; returns the record."""
+def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None, force=False, allow_large=False,
+              announce=None) -> dict:
+    """Load, validate and run a scene file; returns the record (``Run`` for the arguments)."""
     scene = scene_mod.load_scene(path, overrides)
-    return Run(scene, out, resume=resume, stop_after_steps=stop_after_steps).execute()
+    return Run(scene, out, resume=resume, stop_after_steps=stop_after_steps, force=force, allow_large=allow_large,
+               announce=announce).execute()

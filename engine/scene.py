@@ -17,7 +17,7 @@ import yaml
 
 from lmcb.engine.ics import IC_DIMENSIONS, IC_SCHEMAS
 from lmcb.engine.kernels import KERNELS
-from lmcb.engine.yamlio import SceneLoader, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
+from lmcb.engine.yamlio import SceneLoader, describe_error, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
 
 NUMBER = {"type": "number"}
 
@@ -328,11 +328,26 @@ def _describe(error) -> str:
     return f"{path}: {error.message}" + (f" ({hint})" if hint else "")
 
 
+def _check_finite(node, path: str = "") -> None:
+    """Refuse infinities and NaNs anywhere in a scene (``1e999``, ``.inf``, ``.nan``): JSON Schema's
+    ``number`` admits them, and an infinite t_end or gamma fails much later with a message about
+    something else (or never ends)."""
+    if isinstance(node, float) and not math.isfinite(node):
+        raise SceneError(f"{path or '(top level)'}: {node!r} is not a finite number")
+    if isinstance(node, dict):
+        for key, value in node.items():
+            _check_finite(value, f"{path}.{key}" if path else str(key))
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            _check_finite(value, f"{path}[{i}]")
+
+
 def validate(scene: dict) -> dict:
     """Validate a scene dict, fill defaults, check combinations; returns the resolved copy."""
-    resolved = copy.deepcopy(scene)
-    if not isinstance(resolved, dict):
+    if not isinstance(scene, dict):
         raise SceneError(f"a scene must be a mapping of keys to values, got {type(scene).__name__}")
+    _check_finite(scene)
+    resolved = copy.deepcopy(scene)
     errors = sorted(_Validator(SCHEMA).iter_errors(resolved), key=lambda e: list(e.absolute_path))
     if errors:
         raise SceneError("invalid scene: " + "; ".join(_describe(e) for e in errors))
@@ -454,18 +469,36 @@ def parse_override(text: str) -> tuple[str, object]:
     try:
         return key.strip(), load_yaml(raw)
     except yaml.YAMLError as exc:
-        raise SceneError(f"--set {text!r}: value is not valid YAML ({exc})") from None
+        raise SceneError(f"--set {text!r}: value is not valid YAML ({describe_error(exc)})") from None
+
+
+#: Largest scene file read (bytes): a scene is a page of keys; an explicit ``particles`` list of the
+#: 20,000 positions ``rho: kernel_sum`` takes at most is about 1 MB.
+MAX_SCENE_BYTES = 4 * 2**20
 
 
 def load_scene(path, overrides=()) -> dict:
     """Read a scene file, apply ``key.path=value`` overrides, validate and resolve it."""
     path = Path(path)
     if not path.is_file():
-        raise SceneError(f"scene file {str(path)!r} does not exist")
+        what = "is a directory, not a scene file" if path.is_dir() else "does not exist"
+        raise SceneError(f"scene file {str(path)!r} {what}")
     try:
-        scene = load_yaml(path.read_text())
+        size = path.stat().st_size
+        if size > MAX_SCENE_BYTES:
+            raise SceneError(f"scene file {str(path)!r} holds {size} bytes, more than a scene needs (limit "
+                             f"{MAX_SCENE_BYTES}, lmcb.engine.scene.MAX_SCENE_BYTES)")
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"scene file {str(path)!r} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    except OSError as exc:
+        raise SceneError(f"scene file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    if "\x00" in text:
+        raise SceneError(f"scene file {str(path)!r} is not a text file (it holds NUL bytes)")
+    try:
+        scene = load_yaml(text)
     except yaml.YAMLError as exc:
-        raise SceneError(f"scene file {str(path)!r} is not valid YAML: {exc}") from None
+        raise SceneError(f"scene file {str(path)!r} is not valid YAML: {describe_error(exc)}") from None
     if not isinstance(scene, dict):
         raise SceneError(f"scene file {str(path)!r} must hold a mapping of keys to values")
     for item in overrides:

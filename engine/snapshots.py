@@ -57,6 +57,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from lmcb.engine.atomic import write_hdf5_atomic
+
 __all__ = [
     "FieldSpec",
     "FIELD_SPECS",
@@ -405,24 +407,13 @@ def _var_description(spec: FieldSpec) -> str:
     return " ".join(terms + [f"[{spec.units}]"])
 
 
-def _write_file(target: Path, header: dict, units: dict, config_yaml: str, arrays, specs) -> None:
-    # Mode "x" refuses to clobber a file of the same name rather than
-    # silently truncating it.
-    with h5py.File(target, "x") as f:
-        f.create_group("Header").attrs.update(header)
-        f.create_group("Units").attrs.update(_units_attrs(units))
-        f.create_group("Config").attrs["yaml"] = config_yaml
-        part = f.create_group("PartType0")
-        for name, arr in arrays.items():
-            _write_dataset(part, name, arr, specs[name], units)
-
-
-def _fsync_path(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+def _fill_file(f, header: dict, units: dict, config_yaml: str, arrays, specs) -> None:
+    f.create_group("Header").attrs.update(header)
+    f.create_group("Units").attrs.update(_units_attrs(units))
+    f.create_group("Config").attrs["yaml"] = config_yaml
+    part = f.create_group("PartType0")
+    for name, arr in arrays.items():
+        _write_dataset(part, name, arr, specs[name], units)
 
 
 def write_snapshot(
@@ -509,25 +500,10 @@ def write_snapshot(
     path.parent.mkdir(parents=True, exist_ok=True)
     # pid for humans inspecting leftovers, random token so that two threads
     # of one process writing the same snapshot cannot share a temp file.
+    # The file is built in memory and written with plain I/O: a full disk
+    # raises one OSError naming the snapshot (lmcb.engine.atomic).
     tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    try:
-        _write_file(tmp, header, units, config_yaml, arrays, specs)
-        _fsync_path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    _fsync_directory(path.parent)
-
-
-def _fsync_directory(directory: Path) -> None:
-    # Makes the rename itself durable.  Best effort: some platforms and
-    # filesystems cannot open or sync a directory, and the snapshot is
-    # already complete under its final name at this point.
-    try:
-        _fsync_path(directory)
-    except OSError:
-        pass
+    write_hdf5_atomic(path, lambda f: _fill_file(f, header, units, config_yaml, arrays, specs), tmp=tmp)
 
 
 # --------------------------------------------------------------------------

@@ -16,23 +16,47 @@ import sys
 from lmcb import experiments
 
 EXIT_FAILED = 1       # the run stopped at a health limit (record.json: status failed)
-EXIT_CONFIG = 2       # refused before it started: bad scene, case id, profile or checkpoint
+EXIT_CONFIG = 2       # a user error, refused with one line on stderr: bad scene, case id, profile,
+                      # checkpoint, output directory (in use, not empty, dangerous), beyond a resource bound
 EXIT_INTERRUPTED = 3  # SIGINT/SIGTERM: a checkpoint was written, --resume continues
+EXIT_IO = 4           # the run could not write its outputs (a full disk, an I/O error): record.json
+                      # says failed with the errno and the file (--failure-ok does not cover it)
+EXIT_INTERNAL = 70    # a bug (sysexits' EX_SOFTWARE): one line, the traceback with --debug
+
+#: The longest message printed for an error (a schema error can quote a whole value).
+MAX_MESSAGE = 2000
+
+
+def one_line(text) -> str:
+    """A message on one line: newlines and runs of spaces collapsed, cut at ``MAX_MESSAGE``."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= MAX_MESSAGE else text[: MAX_MESSAGE - 3] + "..."
+
+
+def _error(command: str, text) -> None:
+    print(f"lmcb {command}: {one_line(text)}", file=sys.stderr)
 
 
 def _cmd_run(args) -> int:
     from lmcb.engine.checkpoint import CheckpointError
+    from lmcb.engine.rundir import RunDirError
     from lmcb.engine.run import run_scene
     from lmcb.engine.scene import SceneError
 
     try:
         resume = "if-same" if args.resume_if_same else args.resume
-        record = run_scene(args.scene, args.out, overrides=args.set or (), resume=resume)
-    except (SceneError, CheckpointError) as exc:
-        print(f"lmcb run: {exc}", file=sys.stderr)
+        record = run_scene(args.scene, args.out, overrides=args.set or (), resume=resume, force=args.force,
+                           allow_large=args.allow_large, announce=lambda text: _error("run", text))
+    except (SceneError, CheckpointError, RunDirError) as exc:
+        _error("run", exc)
         return EXIT_CONFIG
     print(f"{record['case_id']}: {record['status']} in {record['wall_s']:.1f} s, {record['steps']} steps"
           + (f" — {record['error']}" if record["error"] else ""))
+    if record.get("record_error"):  # record.json itself could not be written: the one place that says so
+        _error("run", f"{record['record_error']}; the run {record['status']}"
+               + (f": {record['error']}" if record["error"] else ""))
+    if record.get("io_error") or record.get("record_error"):
+        return EXIT_IO
     if record["status"] == "completed":
         return 0
     if record["status"] == "interrupted":
@@ -92,18 +116,35 @@ def _cmd_kernels(args) -> int:
     return 0
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with its usage errors on one line (``lmcb run: error: ...``), exit status 2."""
+
+    def error(self, message):
+        self.exit(EXIT_CONFIG, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="lmcb", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = Parser(prog="lmcb", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (anywhere on the command line)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run one scene")
     run.add_argument("scene", help="scene YAML file")
     run.add_argument("--out", required=True, help="output directory")
     run.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="override a scene key (repeatable)")
-    run.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.h5")
-    run.add_argument("--resume-if-same", action="store_true",
-                     help="resume when DIR holds a usable checkpoint of this same scene, else start fresh")
+    how = run.add_mutually_exclusive_group()
+    how.add_argument("--resume", action="store_true", help="continue from DIR/checkpoint.h5")
+    how.add_argument("--resume-if-same", action="store_true",
+                     help="resume when DIR holds a usable checkpoint of this same scene, else start fresh "
+                          "(replacing the run's own files in DIR; the pipeline's mode)")
+    how.add_argument("--force", action="store_true",
+                     help="start afresh even where DIR holds a run (its files are replaced, and named) or "
+                          "other files (kept)")
+    run.add_argument("--allow-large", "--no-limits", dest="allow_large", action="store_true",
+                     help="run a scene beyond the resource bounds (snapshots, rate rows, particle memory, "
+                          "disk: lmcb.engine.limits)")
     run.add_argument("--failure-ok", action="store_true",
                      help="exit 0 when the run failed a health check (the record says so); the pipeline uses it")
     run.set_defaults(func=_cmd_run)
@@ -173,13 +214,56 @@ def _refusals() -> tuple:
             PublishError, CalibrationError, RecordError)
 
 
+def _user_errors() -> tuple:
+    """Errors of what the user gave (one line, exit 2): the refusals, and the engine's own."""
+    from lmcb.engine.checkpoint import CheckpointError
+    from lmcb.engine.rundir import RunDirError
+    from lmcb.engine.scene import SceneError
+    from lmcb.engine.snapshots import SnapshotError
+
+    return (*_refusals(), SceneError, CheckpointError, RunDirError, SnapshotError)
+
+
+def _describe_os_error(exc: OSError) -> str:
+    import errno
+
+    code = errno.errorcode.get(exc.errno, "") if exc.errno else ""
+    where = f"{exc.filename}: " if exc.filename else ""
+    return f"{where}{exc.strerror or exc}" + (f" ({code})" if code else "")
+
+
 def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv  # anywhere on the line, not only before the command
+    if debug:
+        argv = ["--debug"] + [a for a in argv if a != "--debug"]
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
+    command = getattr(args, "command", "")
     try:
         return args.func(args)
-    except _refusals() as exc:
-        print(f"lmcb {args.command}: {exc}", file=sys.stderr)
-        return EXIT_CONFIG
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        _error(command, "interrupted")
+        return 130
+    except Exception as exc:  # noqa: BLE001  (every error is one line; the traceback with --debug)
+        if debug:
+            raise
+        try:
+            user = _user_errors()
+        except Exception:  # noqa: BLE001  (a module that cannot be imported is a bug, said below)
+            user = ()
+        if isinstance(exc, user):
+            _error(command, exc)
+            return EXIT_CONFIG
+        if isinstance(exc, OSError):  # a file that is missing, unreadable, not writable
+            _error(command, _describe_os_error(exc))
+            return EXIT_CONFIG
+        if isinstance(exc, MemoryError):
+            _error(command, "out of memory (MemoryError); the scene asks for more than this machine has")
+            return EXIT_CONFIG
+        _error(command, f"internal error: {exc.__class__.__name__}: {exc} (rerun with --debug for the traceback)")
+        return EXIT_INTERNAL
 

@@ -20,9 +20,12 @@ log = logging.getLogger("lmcb.analysis")
 
 def _cmd_reduce(args) -> int:
     from lmcb.analysis.reduce import case_axes_coords, reduce_run, write_dataset
+    from lmcb.engine.rundir import refuse_own_input
     from lmcb.study.grid import Grid, GridError
 
     run_dir = Path(args.run_dir)
+    if args.out is not None:
+        refuse_own_input("lmcb reduce", args.out, [run_dir])
     axes = None
     try:
         axes = case_axes_coords(Grid.load(args.grid or experiments.path("grid.yaml")).parse(run_dir.name))
@@ -38,7 +41,9 @@ def _cmd_reduce(args) -> int:
 
 def _cmd_combine(args) -> int:
     from lmcb.analysis.reduce import combine, write_dataset
+    from lmcb.engine.rundir import refuse_own_input
 
+    refuse_own_input("lmcb combine", args.out, args.datasets)
     ds = combine(args.datasets)
     write_dataset(ds.reset_index("case"), args.out)  # netCDF stores the case axes as plain coordinates
     print(f"{args.out}: {ds.sizes['case']} cases")
@@ -50,6 +55,9 @@ def _cmd_figure(args) -> int:
 
     from lmcb.analysis.figures import draw_figure, load_figure_specs
 
+    from lmcb.engine.rundir import refuse_own_input
+
+    refuse_own_input("lmcb figure", args.out, args.datasets or ())
     specs = load_figure_specs(args.figures or experiments.path("figures.yaml"))
     datasets = {}
     for path in args.datasets or ():

@@ -230,13 +230,13 @@ def run_job(study: dict, choice_name: str, problem: str, resolution, profile: st
         return result
     warm = run_dir.with_name(run_dir.name + ".warmup")
     try:
-        Run(scene, warm, stop_after_steps=WARMUP_STEPS).execute()
+        Run(scene, warm, stop_after_steps=WARMUP_STEPS, force=True).execute()
     except Exception as exc:  # the timed run below meets it again and records it
         log.warning("%s: warm-up raised %s", run_dir.name, exc)
     shutil.rmtree(warm, ignore_errors=True)
     t0 = time.perf_counter()
     try:
-        record = Run(scene, run_dir).execute()
+        record = Run(scene, run_dir, force=True).execute()  # the study owns its run directories
     except Exception as exc:  # an internal error of the engine (Run recorded it, then re-raised)
         record = _read_json(run_dir / "record.json") or {}
         record.update(status="error", error=f"{exc.__class__.__name__}: {exc}")

@@ -96,7 +96,7 @@ def run_case(case: HardCase, out: Path) -> dict:
     from lmcb.engine.run import Run
 
     scene = case.scene()
-    record = Run(scene, out).execute()
+    record = Run(scene, out, force=True).execute()  # the suite owns its run directories
     return judge(case, scene, record, out)
 
 

@@ -32,7 +32,8 @@ def run_verification(out, scenes, quick: bool = False) -> dict:
             run_dir = out / f"sod-{label}"
             t0 = time.perf_counter()
             record = run_scene(scenes / "sod.yaml", run_dir,
-                               overrides=[("physics.gamma", gamma), ("initial_conditions.n_per_length", n)])
+                               overrides=[("physics.gamma", gamma), ("initial_conditions.n_per_length", n)],
+                               force=True)  # `lmcb verify` owns its run directories
             final = list_snapshots(run_dir)[-1]
             err = sod_errors(final)
             err.update(gamma=gamma, n_per_length=n, status=record["status"], wall_s=time.perf_counter() - t0)
@@ -41,7 +42,7 @@ def run_verification(out, scenes, quick: bool = False) -> dict:
         sod_plots.append((f"gamma = {gamma:.4g}, n = {resolutions[-1]}", final))
     plot_sod(sod_plots, out / "sod.png")
     record = run_scene(scenes / "sedov.yaml", out / "sedov",
-                       overrides=[("initial_conditions.n_side", 24)] if quick else [])
+                       overrides=[("initial_conditions.n_side", 24)] if quick else [], force=True)
     shock = sedov_shock(list_snapshots(out / "sedov")[-1])
     plot_sedov(shock, out / "sedov.png")
     summary["sedov"] = {k: v for k, v in shock.items() if not k.startswith("profile")}
