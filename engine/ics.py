@@ -331,7 +331,7 @@ def particles(ic: dict, dim: int, gamma: float) -> dict:
     if np.any(pos[:, dim:] != 0.0) or np.any(vel[:, dim:] != 0.0):
         raise ValueError(f"pos/vel have components beyond dimension {dim}")
     pos[listed:, :dim] = lattice
-    rho = 1.0 if ic["rho"] == "kernel_sum" else ic["rho"]  # kernel_sum: lmcb.engine.run.particles_from_scene
+    rho = 1.0 if ic["rho"] == "kernel_sum" else ic["rho"]  # kernel_sum: lmcb.engine.assemble.particles_from_scene
     return {"pos": pos, "vel": vel, "mass": np.full(n, ic["mass"]), "h": np.full(n, ic["h"]),
             "rho": np.full(n, rho), "eint": np.full(n, ic["eint"])}
 

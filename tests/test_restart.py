@@ -10,6 +10,7 @@ import pytest
 
 from lmcb.engine import checkpoint
 from lmcb.engine.run import run_scene
+from lmcb.engine.rundir import LOCK
 from lmcb.engine.snapshots import list_snapshots, read_snapshot
 
 from conftest import ROOT, SCENES
@@ -135,16 +136,21 @@ def test_corrupt_checkpoint_falls_back_then_refuses(tmp_path):
     current.write_bytes(current.read_bytes()[: current.stat().st_size // 2])  # truncated
     resumed = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, resume=True, stop_after_steps=1)
     assert resumed["resumed_from"] == checkpoint.PREVIOUS
-    # Both corrupt: a clear error and nothing in the directory touched.
+    # Both corrupt: a clear error and nothing in the directory touched (but the lock file, which
+    # the refused run held while it looked: lmcb.engine.rundir).
     for name in (checkpoint.CURRENT, checkpoint.PREVIOUS):
         (out / name).write_bytes(b"not an HDF5 file")
-    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+
+    def state():
+        return {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.name != LOCK}
+
+    before = state()
     res = subprocess.run([sys.executable, "-m", "lmcb.cli", "run", str(SCENES / "sedov.yaml"), "--out", str(out),
                           "--resume"] + [f"--set={k}={v}" for k, v in SEDOV_SMALL],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert res.returncode == 2
     assert "no usable checkpoint" in res.stderr and "corrupt" in res.stderr
-    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+    assert state() == before
 
 
 def test_resume_refuses_a_checkpoint_of_another_scene(tmp_path):
