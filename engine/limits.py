@@ -55,7 +55,9 @@ def _gb(nbytes: float) -> str:
 
 
 def _times(t: dict, dt: float) -> float:
-    return (float(t["t_end"]) - float(t["t_start"])) / float(dt) + 1.0
+    """Output times from t_start to t_end every dt, both ends included (``Run._event_times``)."""
+    q = (float(t["t_end"]) - float(t["t_start"])) / float(dt)
+    return float(math.ceil(q - 1e-9) + 1) if math.isfinite(q) else math.inf
 
 
 def estimate(scene: dict, effects=()) -> dict:

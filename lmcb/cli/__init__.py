@@ -48,6 +48,8 @@ def _cmd_run(args) -> int:
         record = run_scene(args.scene, args.out, overrides=args.set or (), resume=resume, force=args.force,
                            allow_large=args.allow_large, announce=lambda text: _error("run", text))
     except (SceneError, CheckpointError, RunDirError) as exc:
+        if args.debug:
+            raise
         _error("run", exc)
         return EXIT_CONFIG
     print(f"{record['case_id']}: {record['status']} in {record['wall_s']:.1f} s, {record['steps']} steps"
