@@ -57,6 +57,16 @@ class ReductionError(RuntimeError):
     """A run directory that cannot be reduced (no record, no usable snapshot)."""
 
 
+def open_profiles(path) -> xr.Dataset:
+    """``xr.open_dataset`` of a profile dataset, a ``ReductionError`` naming the file when it is
+    missing or not a dataset (xarray says only that no backend matched)."""
+    try:
+        return xr.open_dataset(path)
+    except (OSError, ValueError) as exc:
+        what = "does not exist" if not Path(path).exists() else f"is not a readable netCDF dataset ({exc.__class__.__name__})"
+        raise ReductionError(f"{path} {what}") from None
+
+
 def binary_of_config(config: dict) -> Binary:
     """The binary of a resolved scene, in code units (M0 = M1 + M2 = 1, r0 = d12)."""
     b = config["binary"]
@@ -314,7 +324,7 @@ def combine(paths) -> xr.Dataset:
     """
     parts = []
     for path in paths:
-        with xr.open_dataset(path) as ds:
+        with open_profiles(path) as ds:
             keep = [v for v in ds.data_vars if "particle" not in ds[v].dims and "view" not in ds[v].dims
                     and "rate_time" not in ds[v].dims]
             part = ds[keep]

@@ -45,8 +45,10 @@ def mean_rates(ds: xr.Dataset, fraction: float = WINDOW_FRACTION) -> dict:
 
 def rates_table(dataset_paths) -> pd.DataFrame:
     rows = []
+    from lmcb.analysis.reduce import open_profiles
+
     for path in dataset_paths:
-        with xr.open_dataset(path) as ds:
+        with open_profiles(path) as ds:
             rows.append(mean_rates(ds))
     return pd.DataFrame(rows)
 

@@ -1,11 +1,15 @@
 """The ``lmcb`` command line (SPEC §10).
 
-    lmcb run SCENE.yaml --out DIR [--set key.path=value ...] [--resume]
+    lmcb run SCENE.yaml --out DIR [--set key.path=value ...] [--resume | --force] [--allow-large]
     lmcb verify --out DIR          run the verification scenes and write their figures
     lmcb kernels --out DIR         Table A.1 and the kernel profiles of Figs. A.40/A.41
     lmcb cases [--profile P] [--selection paper|full]     the grid's case ids, one a line
     lmcb case CASE_ID [--profile P]                       the resolved scene YAML of one case
     lmcb rerun CASE_ID [--profile P]                      rerun one case and what depends on it
+
+A user error is one line on stderr and exit status 2 (--debug, anywhere, shows its traceback);
+`lmcb run` exits 0 when the run completed, 1 when it failed a health check, 3 when interrupted
+and 4 when it could not write its outputs (docs/design.md, "The run directory").
 """
 from __future__ import annotations
 

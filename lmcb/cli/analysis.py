@@ -51,17 +51,16 @@ def _cmd_combine(args) -> int:
 
 
 def _cmd_figure(args) -> int:
-    import xarray as xr
-
     from lmcb.analysis.figures import draw_figure, load_figure_specs
-
     from lmcb.engine.rundir import refuse_own_input
 
     refuse_own_input("lmcb figure", args.out, args.datasets or ())
     specs = load_figure_specs(args.figures or experiments.path("figures.yaml"))
     datasets = {}
+    from lmcb.analysis.reduce import open_profiles
+
     for path in args.datasets or ():
-        ds = xr.open_dataset(path)
+        ds = open_profiles(path)
         datasets[ds.attrs["case_id"]] = ds
     draw_figure(args.fig_id, datasets, args.out, specs)
     print(f"{args.out}")
