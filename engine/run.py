@@ -32,11 +32,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lmcb.engine import checkpoint
-from lmcb.engine.atomic import jsonable, write_text_atomic
+from lmcb.engine import checkpoint, limits, rundir
 from lmcb.engine import scene as scene_mod
+# The scene's builders live in lmcb.engine.assemble; imported from here too by tests and benchmarks.
+from lmcb.engine.assemble import (effects_from_scene, particles_from_scene, physics_from_scene,  # noqa: F401
+                                  units_of_scene)
+from lmcb.engine.atomic import describe_io_error, jsonable, write_text_atomic
+from lmcb.engine.domain import Accounting
 from lmcb.engine.health import HealthError
-from lmcb.engine.ics import make_initial_conditions
+from lmcb.engine.injection import L1Injector
 from lmcb.engine.particles import Particles
 from lmcb.engine.physics.external import roche_potential_array
 from lmcb.engine.progress import Progress
@@ -44,12 +48,7 @@ from lmcb.engine.provenance import code_version
 from lmcb.engine.scheme import Physics
 from lmcb.engine.simulation import Simulation
 from lmcb.engine.snapshots import list_snapshots, snapshot_path, write_snapshot
-from lmcb.engine.domain import Accounting, ShellBoundary
-from lmcb.engine.injection import L1Injector, full_opening
-from lmcb.engine.kernels import KERNELS
-from lmcb.engine.physics.smoothing import asph_h_of_number_density
-from lmcb.engine.merging import PairMerging
-from lmcb.engine.units import CODE_UNITS, UnitSystem
+from lmcb.engine.units import CODE_UNITS
 
 log = logging.getLogger("lmcb.run")
 
@@ -60,119 +59,6 @@ LAST_STATUS = ".last_status.json"  # the status alone, written by earlier versio
 
 class Interrupted(RuntimeError):
     """SIGINT or SIGTERM arrived; the run stopped at the end of a step."""
-
-
-def units_of_scene(scene: dict):
-    """The scene's unit system: the binary's (SPEC §1) or, without a binary, code units = cgs."""
-    if "binary" not in scene:
-        return None
-    b = scene["binary"]
-    return UnitSystem(b["m1_msun"], b["m2_msun"], b["separation_cm"])
-
-
-def _eos_count_mass(scene: dict) -> float:
-    """The mass of what B.41's n counts (``Physics.eos_count_mass``): 0 for SPH particles."""
-    if scene["physics"]["eos_damping"]["number_density"] == "particles":
-        return 0.0
-    return units_of_scene(scene).molecule_mass(scene["physics"]["mu"])
-
-
-def physics_from_scene(scene: dict) -> Physics:
-    """The engine's ``Physics`` of a resolved scene."""
-    ph = scene["physics"]
-    binary = None
-    if "binary" in scene:
-        m1, m2 = scene["binary"]["m1_msun"], scene["binary"]["m2_msun"]
-        binary = (m1 / (m1 + m2), m2 / (m1 + m2), 1.0)
-    b = scene["boundaries"]
-    t = scene["time"]
-    dim = scene["dimension"]
-    lo = (list(b["box_lo"]) + [0.0, 0.0, 0.0])[:3]
-    hi = (list(b["box_hi"]) + [1.0, 1.0, 1.0])[:3]
-    return Physics(dim=dim, kernel=ph["kernel"], adaptive=ph["adaptive"],
-                   density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
-                   gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
-                   xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
-                   dt_min=t["dt_min"], block_levels=t["block_levels"],
-                   periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
-                   refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
-                   mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
-                   eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
-                   eos_count_mass=_eos_count_mass(scene),
-                   asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
-                   asph_symmetrisation=ph["asph"]["symmetrisation"], asph_grad_h=ph["asph"]["grad_h"],
-                   asph_tol=ph["asph"]["tol"],
-                   viscosity=ph["viscosity"]["model"], nu_shear=ph["viscosity"]["nu_shear"],
-                   nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
-                   ns_m_shear=ph["viscosity"]["m_shear"], ns_m_bulk=ph["viscosity"]["m_bulk"],
-                   ns_bracket_per_m=(units_of_scene(scene).viscosity_bracket(ph["mu"]) if "binary" in scene else 0.0),
-                   mixing_length_max=ph["viscosity"]["l_max"], m97_k=ph["monaghan97"]["k"],
-                   m97_beta=ph["monaghan97"]["beta"],
-                   conduction=ph["conduction"]["model"], kappa=ph["conduction"]["kappa"],
-                   c_cond=ph["conduction"]["c_cond"],
-                   point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None)
-
-
-def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:
-    """The per-step effects that add or remove particles, in the order they apply."""
-    effects = []
-    if scene["physics"]["merge_fraction"] > 0.0:
-        effects.append(PairMerging(scene["physics"]["merge_fraction"]))
-    if "binary" not in scene:
-        return effects
-    units = units_of_scene(scene)
-    binary = physics.binary_obj
-    inj = scene.get("injection")
-    if inj is not None and inj["enabled"]:
-        h_inj = inj["h"]
-        if physics.adaptive == "asph":  # SPEC §1: ASPH runs inject with h from the native-site density
-            h_inj = asph_h_of_number_density(inj["delta"] ** -scene["dimension"], scene["dimension"],
-                                             KERNELS[physics.kernel].support, physics.asph_n_p, physics.asph_h_max)
-        effects.append(L1Injector(
-            binary, inj["delta"], units.velocity_from_km_s(inj["v_km_s"]), units.density_from_cgs(inj["rho_g_cm3"]),
-            units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), h_inj,
-            full_opening(inj["opening_rad"], inj["opening_measure"]), inj["height"], scene["dimension"], accounting,
-            velocity=inj["velocity"]))
-    if "domain" in scene:
-        effects.append(ShellBoundary(scene["domain"]["r_in"], scene["domain"]["r_out"], binary, accounting))
-    return effects
-
-
-def particles_from_scene(scene: dict, physics: Physics) -> Particles:
-    """The initial particle set of a resolved scene, with the arrays its effects need.
-
-    Raises ``SceneError`` when the initial conditions cannot be built or do not fit the
-    scene (particles outside the periodic box, non-positive h, density or energy).
-    """
-    try:
-        arrays = make_initial_conditions(scene["initial_conditions"], scene["dimension"], scene["physics"]["gamma"])
-    except ValueError as exc:
-        raise scene_mod.SceneError(f"initial_conditions: {exc}") from None
-    dim = scene["dimension"]
-    ic = scene["initial_conditions"]
-    if ic["type"] == "particles" and ic["rho"] == "kernel_sum":
-        from lmcb.engine.ics import kernel_sum_density
-
-        arrays["rho"] = kernel_sum_density(arrays["pos"], arrays["mass"], arrays["h"],
-                                           KERNELS[scene["physics"]["kernel"]], dim)
-    b = scene["boundaries"]
-    if b["periodic"]:
-        lo, hi = np.asarray(b["box_lo"][:dim]), np.asarray(b["box_hi"][:dim])
-        x = arrays["pos"][:, :dim]
-        if np.any(x < lo) or np.any(x >= hi):
-            raise scene_mod.SceneError(
-                f"initial_conditions: particles lie outside the periodic box [{lo.tolist()}, {hi.tolist()}) "
-                f"(they span [{x.min(axis=0).tolist()}, {x.max(axis=0).tolist()}]); set boundaries.box_lo/box_hi "
-                "to the initial conditions' domain")
-    for key in ("h", "rho", "eint", "mass"):
-        if not np.all(np.asarray(arrays[key]) > 0.0):
-            raise scene_mod.SceneError(f"initial_conditions: {key} must be positive for every particle")
-    n = arrays["pos"].shape[0]
-    p = Particles(n, effects=physics.effects())
-    p.add(arrays["pos"], arrays["vel"], arrays["mass"], arrays["h"], arrays["rho"], arrays["eint"])
-    return p
-
-
 
 
 class Run:
@@ -191,12 +77,26 @@ class Run:
         whose scene differs only in ``RESUMABLE_KEYS`` is of the same scene for both.
     stop_after_steps : int, optional
         Stop as if interrupted after this many steps of this invocation (tests of restart).
+    force : bool
+        Start afresh even where ``out`` holds a run or other files (``--force``): the run's own
+        files are replaced (``announce`` says which), files of other names are kept. Without it
+        (and without ``resume``) such a directory is refused (``lmcb.engine.rundir``).
+    allow_large : bool
+        Skip the resource bounds of ``lmcb.engine.limits`` (``--allow-large``).
+    announce : callable, optional
+        Receives the sentence saying what ``force`` replaces (default: a warning in the log).
     """
 
-    def __init__(self, scene: dict, out, resume: bool = False, stop_after_steps: int | None = None):
+    def __init__(self, scene: dict, out, resume: bool = False, stop_after_steps: int | None = None,
+                 force: bool = False, allow_large: bool = False, announce=None):
+        if force and resume:
+            raise ValueError("Run: force and resume exclude each other")
         self.scene = scene
-        self.out = Path(out)
+        self.out = Path(out) if not isinstance(out, str) or out.strip() else out
         self.resume = resume
+        self.force = force
+        self.allow_large = allow_large
+        self.announce = announce or (lambda text: log.warning("%s", text))
         self.stop_after_steps = stop_after_steps
         self.case_id = scene["name"]
         self.version = code_version()
@@ -221,9 +121,15 @@ class Run:
 
     # -- files ------------------------------------------------------------------------------
     def write_record(self) -> None:
-        write_text_atomic(self.out / "record.json", json.dumps(self.record, indent=2, default=jsonable) + "\n")
-        # A copy that survives the pipeline deleting record.json of a failed or interrupted job.
-        write_text_atomic(self.out / LAST_RECORD, json.dumps(self.record, indent=2, default=jsonable) + "\n")
+        text = json.dumps(self.record, indent=2, default=jsonable) + "\n"
+        # LAST_RECORD: a copy that survives the pipeline deleting record.json of a failed or interrupted job.
+        for name in ("record.json", LAST_RECORD):
+            try:
+                write_text_atomic(self.out / name, text)
+            except OSError:
+                # A record that cannot be replaced (a full disk) must not stay behind with an older status.
+                (self.out / name).unlink(missing_ok=True)
+                raise
 
     def _previous_status(self) -> str | None:
         for name in (LAST_RECORD, LAST_STATUS):
@@ -258,8 +164,22 @@ class Run:
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
                 "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable)),
                 "legs": np.bytes_(json.dumps(self.record["legs"], default=jsonable))}
-        checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml)
+        checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml, check=self._checkpoint_problem)
         self._last_checkpoint = time.perf_counter()
+
+    def _checkpoint_problem(self, clock: dict, loop: dict) -> str | None:
+        """The scene's checks of a checkpoint (``checkpoint.load_latest``'s ``check``): its time
+        within the scene's, its next snapshot within the scene's list."""
+        t = self.scene["time"]
+        t_ck = float(clock["t"])
+        tol = 1e-9 * max(1.0, abs(t["t_start"]), abs(t["t_end"]))
+        if not t["t_start"] - tol <= t_ck <= t["t_end"] + tol:
+            return f"its time t = {t_ck!r} lies outside time.t_start = {t['t_start']!r} .. time.t_end = {t['t_end']!r}"
+        if "next_snapshot" in loop:
+            snaps = len(self._event_times()[0])
+            if int(loop["next_snapshot"]) > snaps:
+                return f"next_snapshot = {int(loop['next_snapshot'])} is beyond the scene's {snaps} snapshots"
+        return None
 
     def _timings(self) -> dict:
         """wall_s, cpu_s and compile_s since ``timed_from``: the earlier legs' and this one's so far."""
@@ -281,7 +201,8 @@ class Run:
         if self.resume and checkpoint.exists(self.out):
             particles = Particles(1, effects=physics.effects())
             clock, loop, path, changes = checkpoint.load_latest(self.out, particles, self.scene_yaml,
-                                                                scene_mod.resumable_changes)
+                                                                scene_mod.resumable_changes,
+                                                                check=self._checkpoint_problem)
             self.accounting = Accounting.from_dict(json.loads(bytes(loop["accounting"]).decode()))
             earlier = _loop_json(loop, "integration_changes", [])
             sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
@@ -348,38 +269,96 @@ class Run:
         return min(o["dt_snapshot"], o["dt_rates"])
 
     # -- the run ----------------------------------------------------------------------------
-    def validate(self) -> None:
-        """Refuse a run that cannot start before anything in the directory is touched."""
+    def _mode(self) -> str:
+        """How the run treats what ``out`` holds (``lmcb.engine.rundir.check_contents``)."""
+        if self.force:
+            return "force"
+        return {"if-same": "if-same", True: "resume"}.get(self.resume, "fresh")
+
+    def _same_scene(self, stored_yaml: str) -> bool:
+        if stored_yaml == self.scene_yaml:
+            return True
+        try:
+            return scene_mod.resumable_changes(stored_yaml, self.scene_yaml) is not None
+        except Exception:  # noqa: BLE001  (an unreadable scene.yaml is not this scene's)
+            return False
+
+    def check_scene(self) -> Physics:
+        """Refuse a scene that cannot start (bad physics, beyond the resource bounds, initial
+        conditions that cannot be built) before anything is written."""
         try:
             physics = physics_from_scene(self.scene)
         except ValueError as exc:
             raise scene_mod.SceneError(str(exc)) from None
-        if self.resume and checkpoint.exists(self.out):
-            try:
-                checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
-                                       scene_mod.resumable_changes)
-                previous = self._previous_status()
-                if self.resume != "if-same" or previous not in ("completed", "failed"):
-                    return
-                # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
-                log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)
-                self.resume = False
-            except checkpoint.CheckpointError as exc:
-                if self.resume != "if-same":
-                    raise
-                # The pipeline's mode: a checkpoint of an edited case belongs to another experiment.
-                log.warning("%s: not resuming (%s); starting from the initial conditions", self.case_id, exc)
-                self.resume = False
+        if not self.allow_large:
+            fresh = not (self.resume and checkpoint.exists(self.out))
+            limits.check(self.scene, physics.effects(), out=self.out if fresh else None)
         self._initial = particles_from_scene(self.scene, physics)
+        return physics
+
+    def check_checkpoint(self, physics: Physics) -> None:
+        """With ``resume``: refuse (or, ``"if-same"``, give up) a checkpoint that cannot be resumed."""
+        if not (self.resume and checkpoint.exists(self.out)):
+            return
+        try:
+            checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
+                                   scene_mod.resumable_changes, check=self._checkpoint_problem, warn=False)
+            previous = self._previous_status()
+            if self.resume != "if-same" or previous not in ("completed", "failed"):
+                return
+            # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
+            log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)
+            self.resume = False
+        except checkpoint.CheckpointError as exc:
+            if self.resume != "if-same":
+                raise
+            # The pipeline's mode: a checkpoint of an edited case belongs to another experiment.
+            log.warning("%s: not resuming (%s); starting from the initial conditions", self.case_id, exc)
+            self.resume = False
+
+    def validate(self) -> None:
+        """Refuse a run that cannot start, writing nothing (the checks ``execute`` makes first)."""
+        self.out = rundir.check_path(self.out)
+        physics = self.check_scene()
+        rundir.probe(self.out)
+        rundir.check_contents(self.out, self._mode(), self._same_scene)
+        self.check_checkpoint(physics)
 
     def execute(self) -> dict:
-        self.validate()
-        self.out.mkdir(parents=True, exist_ok=True)
-        write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
+        """Run under the directory's lock (``lmcb.engine.rundir``); returns the record.
+
+        Refusals before the lock is taken write nothing; under the lock the directory's contents
+        are checked again (another run may have written them meanwhile), then the checkpoint, and
+        the temporaries of a crashed run are removed.
+        """
+        self.out = rundir.check_path(self.out)
+        physics = self.check_scene()
+        rundir.probe(self.out)
+        rundir.check_contents(self.out, self._mode(), self._same_scene)
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise rundir.RunDirError(f"cannot create the output directory {self.out}: {exc.strerror}") from None
+        with rundir.Lock(self.out, self.case_id) as lock:
+            if lock.previous:  # the kernel released a run's lock as it ended, however it ended
+                log.info("%s: %s was last locked by pid %s on %s, which has ended", self.case_id, self.out,
+                         lock.previous.get("pid"), lock.previous.get("host"))
+            replaced = rundir.check_contents(self.out, self._mode(), self._same_scene)
+            self.check_checkpoint(physics)
+            if replaced:
+                self.announce(f"--force: {replaced}")
+            removed = rundir.clean_temporaries(self.out)
+            if removed:
+                log.info("%s: removed %d temporary file(s) of an earlier run: %s", self.case_id, len(removed),
+                         ", ".join(removed))
+            return self._execute()
+
+    def _execute(self) -> dict:
         self._wall0, self._cpu0 = wall0, cpu0 = time.perf_counter(), time.process_time()
         handlers = self._install_signal_handlers()
         sim = None
         try:
+            write_text_atomic(self.out / "scene.yaml", self.scene_yaml)
             sim, next_snap, rates = self._start()
             self.record["leg_compile_s"] = time.perf_counter() - wall0
             self._last_checkpoint = time.perf_counter()
@@ -392,6 +371,12 @@ class Run:
         except Interrupted as exc:
             self.record.update(status="interrupted", error=str(exc))
             log.warning("%s", exc)
+        except OSError as exc:  # a full disk, an I/O error: the run ends, its record says where and why
+            info = describe_io_error(exc)
+            self.record.update(status="failed", io_error=info,
+                               error=f"I/O error writing {info['file']}: {info['message']} "
+                                     f"(errno {info['errno']}{' ' + info['code'] if info['code'] else ''})")
+            log.error("%s failed: %s (last good checkpoint kept)", self.case_id, self.record["error"])
         except Exception as exc:  # a bug, not a physics failure: record it, then let it surface
             self.record.update(status="failed", error=f"internal error: {exc.__class__.__name__}: {exc}")
             raise
@@ -404,7 +389,12 @@ class Run:
                                    health=self._health(sim), accounting=self.accounting.as_dict(),
                                    n_final=sim.p.n)
             self.record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
-            self.write_record()
+            try:
+                self.write_record()
+            except OSError as exc:  # the disk is full even for the record: say so on stderr (lmcb.cli)
+                info = describe_io_error(exc)
+                self.record["record_error"] = f"could not write {info['file']}: {info['message']} (errno {info['errno']})"
+                log.error("%s: %s", self.case_id, self.record["record_error"])
         return self.record
 
     def _event_times(self):
@@ -506,7 +496,9 @@ def _loop_json(loop: dict, name: str, absent):
     return json.loads(bytes(loop[name]).decode()) if name in loop else absent
 
 
-def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None) -> dict:
-    """Load, validate and run a scene file; returns the record."""
+def run_scene(path, out, overrides=(), resume=False, stop_after_steps=None, force=False, allow_large=False,
+              announce=None) -> dict:
+    """Load, validate and run a scene file; returns the record (``Run`` for the arguments)."""
     scene = scene_mod.load_scene(path, overrides)
-    return Run(scene, out, resume=resume, stop_after_steps=stop_after_steps).execute()
+    return Run(scene, out, resume=resume, stop_after_steps=stop_after_steps, force=force, allow_large=allow_large,
+               announce=announce).execute()
