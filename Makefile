@@ -8,6 +8,8 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/.numba_cache
 # Snakemake rules call `lmcb`, so the venv's bin goes first on PATH.
 export PATH := $(CURDIR)/$(BIN):$(PATH)
 CORES ?= 2
+# auto: restore the runs shipped in results-of-record/ (the quick and paper profiles); false: rerun them.
+FROM_RECORD ?= auto
 
 .PHONY: venv lock reproduce smoke test test-slow test-cluster lint report bench clean
 
@@ -41,7 +43,7 @@ venv: $(STAMP)
 
 # The main job: the paper's grid at the default (quick) profile of workflow/config.yaml.
 reproduce: $(STAMP)
-	$(BIN)/snakemake reproduce-all --cores $(CORES)
+	$(BIN)/snakemake reproduce-all --cores $(CORES) --config from_record=$(FROM_RECORD)
 	@echo "results/quick/: figures/ (Figs. 1-39), tables/rates.md, claims/claims.md, reports/*.html, profiles.nc;"
 	@echo "results/kernels/ (Table A.1, Figs. A.40/A.41), results/verification/, results/lmcb.sqlite"
 

@@ -7,7 +7,7 @@
 #
 # energy_bound: |Delta E| / |E| at t_end (record.json health.energy_error). Every pair form
 # here conserves energy exactly, so what is left is the leapfrog's error through the hard event;
-# each bound is about 10x the error measured on 2026-12-16 (in the comment beside it; the
+# each bound is about 10x the error its case measured (in the comment beside it; the
 # generated results/stability/stability.md shows the current value), so a regression trips it
 # and run-to-run noise does not.
 # expect_error: a limit the case crosses on purpose; it must stop with an error containing this.

@@ -122,7 +122,9 @@ def test_binary_with_block_steps_keeps_its_budget(tmp_path):
     end and its energy budget error stays below 2.5 % (measured 0.25 %, against 0.011 % for the global
     step, which over-resolves most particles, docs/design.md), with a sixth of the work (measured
     315 493 particle-steps against 2 014 194)."""
-    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 3.0), ("time.block_levels", 3)]
+    # SPEC's narrower stream (full-angle cone), at which the numbers above were measured
+    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 3.0), ("time.block_levels", 3),
+            ("injection.opening_measure", "full")]
     record = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=over)
     assert record["status"] == "completed", record["error"]
     h = record["health"]

@@ -151,7 +151,8 @@ def test_smoke_binary_run_forms_a_keplerian_disc(tmp_path):
     from lmcb.analysis.disc import kepler_check
 
     res = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=[
-        ("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 10.0), ("output.dt_snapshot", 2.0)])
+        ("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 10.0), ("output.dt_snapshot", 2.0),
+        ("injection.opening_measure", "full")])  # SPEC's narrower stream, at which the numbers above were measured
     assert res["status"] == "completed"
     rows = list(csv.DictReader((tmp_path / "rates.csv").open()))
     assert len(rows) == 101

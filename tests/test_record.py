@@ -65,3 +65,25 @@ def test_the_shipped_record_checks():
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "every file checks" in res.stdout
+
+
+def test_a_record_restores_only_the_scene_it_ran(tmp_path):
+    """A case edited since it was recorded is rerun: its record ran another scene."""
+    from lmcb.study.grid import Grid
+
+    grid = Grid.load(ROOT / "experiments" / "grid.yaml")
+    case = "cubic-const-av-g1.1-inviscid"
+    scene = grid.scene_yaml(case, "quick")
+    run = tmp_path / "runs" / case
+    _run_dir(run)
+    (run / "scene.yaml").write_text(scene)
+    root = tmp_path / "ror"
+    record.add(run, f"quick/{case}", root)
+    assert record.ran_scene(root, f"quick/{case}", scene)
+    # the same scene written in another key order is the same scene
+    import yaml
+    reordered = yaml.safe_dump(dict(reversed(list(yaml.safe_load(scene).items()))))
+    assert record.ran_scene(root, f"quick/{case}", reordered)
+    # the paper profile's scene of that case (other h and delta), or an unrecorded case, is not
+    assert not record.ran_scene(root, f"quick/{case}", grid.scene_yaml(case, "paper"))
+    assert not record.ran_scene(root, "quick/cubic-asph-av-g1.1-inviscid", scene)

@@ -11,7 +11,7 @@ sha256 and each run's code version, host, dates and wall time:
     lmcb record list
 
 The workflow restores a recorded run into ``results/`` instead of running it (``from_record``,
-on by default for the paper profile and the calibration), so its figures, tables and claims are
+on by default for every profile but smoke, and for the calibration), so its figures, tables and claims are
 rebuilt in minutes; rerunning one case replaces its entry (``lmcb compare`` against the record
 says what changed).
 """
@@ -116,6 +116,17 @@ def recorded(root, prefix: str) -> list[str]:
     """The recorded runs under ``prefix`` (e.g. ``paper`` or ``calibration``), as names relative to it."""
     runs = read_manifest(root)["runs"]
     return sorted(n[len(prefix) + 1:] for n in runs if n.startswith(prefix + "/"))
+
+
+def ran_scene(root, name: str, scene_yaml: str) -> bool:
+    """Whether the recorded run ``name`` ran the scene ``scene_yaml`` (compared as parsed YAML).
+
+    A record of a scene since edited (its case in the grid, the profile, a default the grid fills
+    in) is not that case's result any more: the workflow reruns the case rather than restore it."""
+    import yaml
+
+    path = Path(root) / name / "scene.yaml"
+    return path.is_file() and yaml.safe_load(path.read_text()) == yaml.safe_load(scene_yaml)
 
 
 def restore(root, name: str, dest) -> None:

@@ -68,13 +68,31 @@ wildcard_constraints:
 
 
 def from_record(kind):
-    """Whether recorded runs of ``kind`` (a profile name, or "calibration") are restored, not run."""
+    """Whether recorded runs of ``kind`` (a profile name, or "calibration") are restored, not run.
+
+    ``auto`` restores every kind but smoke, whose runs take seconds and are what CI exercises."""
     value = str(config["from_record"]).lower()
-    return kind in ("paper", "calibration") if value == "auto" else value == "true"
+    return kind != "smoke" if value == "auto" else value == "true"
 
 
 # A recorded run (results-of-record/<profile>/<case>, lmcb.study.record) is restored, not run.
-RECORDED_CASES = record_mod.recorded(RECORD, PROFILE) if from_record(PROFILE) else []
+# A record of another scene than the grid's today (the case was edited) is rerun, and said so.
+def _current_records(profile):
+    current = []
+    for case in record_mod.recorded(RECORD, profile):
+        try:
+            same = record_mod.ran_scene(RECORD, f"{profile}/{case}", GRID.scene_yaml(case, profile))
+        except GridError:
+            same = False
+        if same:
+            current.append(case)
+        else:
+            print(f"lmcb: {RECORD}/{profile}/{case} ran another scene than the grid's; it is rerun, "
+                  f"not restored", file=sys.stderr)
+    return current
+
+
+RECORDED_CASES = _current_records(PROFILE) if from_record(PROFILE) else []
 CALIB_RECORDED = [n for n in record_mod.recorded(RECORD, "calibration") if n in CALIB_RUNS] \
     if from_record("calibration") else []
 

@@ -23,7 +23,7 @@ properties:
   record: {type: string, description: folder of the shipped results of record (lmcb record)}
   from_record:
     description: >-
-      restore recorded runs into results/ instead of running them: auto (for the paper profile and the
+      restore recorded runs into results/ instead of running them: auto (every profile but smoke, and the
       calibration), true (every recorded run), false (run everything)
     enum: [auto, true, false, "true", "false"]
   results: {type: string, description: output root}
