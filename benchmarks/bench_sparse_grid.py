@@ -53,7 +53,7 @@ def build_times(pos, h, repeats):
     n = pos.shape[0]
     lists, best = {}, {}
     for mode in ("sparse", "dense"):
-        nb.SPARSE_MAX_CELLS = 2**62 if mode == "sparse" else 0
+        nb.grid.SPARSE_MAX_CELLS = 2**62 if mode == "sparse" else 0
         nl = nb.NeighbourList(3, 2.0, n, skin=0.0)
         p, q = pos.copy(), h.copy()
 
@@ -66,13 +66,13 @@ def build_times(pos, h, repeats):
         best[mode] = np.inf
     for _ in range(repeats):
         for mode in ("sparse", "dense"):
-            nb.SPARSE_MAX_CELLS = 2**62 if mode == "sparse" else 0
+            nb.grid.SPARSE_MAX_CELLS = 2**62 if mode == "sparse" else 0
             nl, p, q = lists[mode]
             nl._have_list = False
             t0 = time.perf_counter()
             nl.update(p, q, n, lambda order: None)
             best[mode] = min(best[mode], time.perf_counter() - t0)
-    nb.SPARSE_MAX_CELLS = 2**62
+    nb.grid.SPARSE_MAX_CELLS = 2**62
     (ns, ps, _), (nd, pd, _) = lists["sparse"], lists["dense"]
     same = np.array_equal(ps, pd) and np.array_equal(ns.nnb[:n], nd.nnb[:n]) and all(
         np.array_equal(ns.nbr[i, : ns.nnb[i]], nd.nbr[i, : nd.nnb[i]]) for i in range(n))

@@ -379,7 +379,7 @@ def test_max_h_lists_with_a_skin_change_nothing(monkeypatch):
     for label, skin in (("none", 0.0), ("default", Physics().skin), ("forced", 1.0)):
         with monkeypatch.context() as m:
             if label == "forced":
-                m.setattr(nbv, "MIN_LIFETIME", 0.0)
+                m.setattr(nbv.neighbour_list, "MIN_LIFETIME", 0.0)
             runs[label] = sim = _scene_simulation(SCENES / "sedov.yaml", GRADH_SEDOV, skin)
             assert sim.scheme.neighbour_module is nbv
             sim.advance_to(0.01)

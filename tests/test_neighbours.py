@@ -155,15 +155,15 @@ def test_sparse_grid_gives_the_dense_grids_list(dim, skin, monkeypatch):
     """A set too spread out for the dense budget is binned on its occupied cells (cells stay 2h
     wide instead of growing): the list is the brute force's and, row for row, the one the dense
     grid with grown cells gives (``SPARSE_MAX_CELLS = 0`` forces that fallback)."""
-    import lmcb.engine.neighbours as neighbours
+    from lmcb.engine.neighbours import grid  # where plan_grid reads SPARSE_MAX_CELLS
 
     pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 40 + dim)
     n = pos.shape[0]
     g = plan_grid(pos, n, dim, (2.0 + skin) * h.max(), sparse_ok=True)
     assert g.sparse and g.cell_size == (2.0 + skin) * h.max() and g.ntot > MAX_CELLS_PER_PARTICLE * n
     results = []
-    for sparse_max in (neighbours.SPARSE_MAX_CELLS, 0):
-        monkeypatch.setattr(neighbours, "SPARSE_MAX_CELLS", sparse_max)
+    for sparse_max in (grid.SPARSE_MAX_CELLS, 0):
+        monkeypatch.setattr(grid, "SPARSE_MAX_CELLS", sparse_max)
         nl = NeighbourList(dim, 2.0, n, stride=4, skin=skin)
         arrays = Arrays(pos, h)
         pairs, _ = _update(nl, arrays)
@@ -181,6 +181,7 @@ def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch)
     (``exact_rows`` with ``nocc`` > 0) are, row for row, the brute force's and the dense fallback's; the
     other rows keep what they held."""
     import lmcb.engine.neighbours as neighbours
+    from lmcb.engine.neighbours import grid  # where plan_grid reads SPARSE_MAX_CELLS
 
     pos, h = _thin_disc({1: 400, 2: 1500, 3: 3000}[dim], dim, 50 + dim)
     n = pos.shape[0]
@@ -193,8 +194,8 @@ def test_active_rows_on_a_sparse_grid_are_the_brute_force_rows(dim, monkeypatch)
     rows = np.union1d(rows, np.flatnonzero(np.abs(pos[:, 0]) > 0.6))
     assert rows.size <= neighbours.ACTIVE_ROWS_MAX * n
     results = []
-    for sparse_max in (neighbours.SPARSE_MAX_CELLS, 0):
-        monkeypatch.setattr(neighbours, "SPARSE_MAX_CELLS", sparse_max)
+    for sparse_max in (grid.SPARSE_MAX_CELLS, 0):
+        monkeypatch.setattr(grid, "SPARSE_MAX_CELLS", sparse_max)
         nl = NeighbourList(dim, 2.0, n, stride=4, skin=0.0)  # tiny stride: the rows grow it
         nl.nnb[:] = 0
         nl.nbr[:] = -7  # what an inactive row held

@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-import lmcb.engine.neighbours as nbmod
+import lmcb.engine.neighbours.neighbour_list as nbmod  # where NeighbourList reads its tunables and helpers
 from lmcb.engine.domain import Accounting
 from lmcb.engine.injection import L1Injector
 from lmcb.engine.neighbours import NeighbourList, brute_force_pairs, skin_used
