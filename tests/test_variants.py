@@ -143,3 +143,22 @@ def test_second_process_loads_the_variant_from_cache(tmp_path):
                                   check=True).stdout)
     # Compiling the step costs seconds; loading it from the cache a fraction of that.
     assert second < 0.5 * first, (first, second)
+
+
+def test_the_neighbour_variant_is_a_whole_copy_of_the_package():
+    """The ``PAIR_H_MAX`` variant of the package ``lmcb.engine.neighbours`` copies every module of it, and
+    they import one another (relatively): no part of the variant calls the default's pair tests."""
+    import lmcb.engine.neighbours as default
+
+    nbv = load_variant("lmcb.engine.neighbours", {"PAIR_H_MAX": True})
+    assert nbv.__file__.startswith(str(variant_dir())) and nbv.PAIR_H_MAX and not default.PAIR_H_MAX
+    modules = sorted(p.stem for p in Path(default.__file__).parent.glob("*.py") if p.stem != "__init__")
+    assert {"pairs", "gather", "filtering", "skin", "reference", "neighbour_list"} <= set(modules)
+    for name in modules:
+        module = getattr(nbv, name)
+        assert module.__name__ == f"{nbv.__name__}.{name}"
+        assert getattr(module, "PAIR_H_MAX", True), name
+        for value in vars(module).values():
+            owner = getattr(getattr(value, "py_func", value), "__module__", None) or ""
+            assert not owner.startswith("lmcb.engine.neighbours"), (name, value)
+    assert nbv.NeighbourList is nbv.neighbour_list.NeighbourList and nbv.NeighbourList is not default.NeighbourList
