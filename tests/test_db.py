@@ -1,4 +1,4 @@
-"""The results database (analysis/db.py, lmcb/cli/db.py) on fake run directories: no engine runs.
+"""The results database (analysis/db/, lmcb/cli/db.py) on fake run directories: no engine runs.
 
 Each run directory holds a record.json and a rates.csv as `lmcb run` writes them, and a small
 profiles.nc written with xarray. PostgreSQL is exercised only when LMCB_TEST_PG_URL names a server.
@@ -236,7 +236,7 @@ def test_failure_midway_rolls_back_everything(tmp_path, db, monkeypatch):
             raise RuntimeError("disk full (simulated)")
         real(conn, table, rid, rows)
 
-    monkeypatch.setattr(dbm, "_replace_rows", failing)
+    monkeypatch.setattr(dbm.results, "_replace_rows", failing)  # where ResultsDB.ingest_run finds it
     rewrite_record(run_dir, status="interrupted", steps=7)
     (run_dir / "rates.csv").write_text("time,n_domain,injected,accreted,lost\n0,0,0,0,0\n")
     with pytest.raises(RuntimeError):

@@ -104,7 +104,7 @@ def test_the_walk_sees_every_module_and_catches_a_wrong_import(tmp_path, monkeyp
     """The check can fail: a module of the engine that imports the analysis is reported."""
     names = {m for m, _ in modules()}
     assert {"lmcb.engine.run", "lmcb.engine.physics.dissipation", "lmcb.analysis.claims", "lmcb.study.grid",
-            "lmcb.cli", "lmcb.exact.riemann"} <= names
+            "lmcb.cli", "lmcb.exact.riemann", "lmcb.analysis.db", "lmcb.analysis.db.results"} <= names
     bad = tmp_path / "engine"
     bad.mkdir()
     (bad / "leak.py").write_text("def f():\n    from lmcb.analysis import claims\n    return claims\n")
@@ -124,3 +124,14 @@ def test_the_folders_do_not_import_under_their_bare_names(name, monkeypatch):
     sys.modules.pop(name, None)
     with pytest.raises(ImportError, match=f"lmcb.{name}"):
         importlib.import_module(name)
+
+
+def test_pyproject_lists_every_package():
+    """pyproject.toml lists the packages rather than finding them: a subpackage left out of the list
+    imports in the editable checkout but is missing from a built wheel."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {"lmcb"} | {".".join([package, *init.parent.relative_to(folder).parts])
+                        for package, folder in FOLDERS.items() for init in folder.rglob("__init__.py")}
+    assert found - listed == set(), "add these to [tool.setuptools] packages in pyproject.toml"

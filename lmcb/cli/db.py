@@ -1,4 +1,4 @@
-"""``lmcb db``: the results database from the command line (``analysis/db.py``).
+"""``lmcb db``: the results database from the command line (``analysis/db/``).
 
     lmcb db list [--profile P] [--case C] [--status S]     one line per run
     lmcb db show RUN_ID|CASE_ID [--profile P] [--config]   a run, its metrics and artefacts
