@@ -50,7 +50,6 @@ import os
 import re
 import uuid
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +57,8 @@ import h5py
 import numpy as np
 
 from lmcb.engine.atomic import write_hdf5_atomic
+from lmcb.engine.snapshot_fields import (FIELD_SPECS, REQUIRED_FIELDS, FieldSpec, _prepare_fields,
+                                         cgs_factor)
 
 __all__ = [
     "FieldSpec",
@@ -77,84 +78,11 @@ class SnapshotError(RuntimeError):
     """A file is not a readable, complete snapshot in the expected layout."""
 
 
-@dataclass(frozen=True)
-class FieldSpec:
-    """Metadata of one per-particle dataset.
-
-    Parameters
-    ----------
-    description : str
-        Human-readable meaning, stored as the ``description`` attribute.
-    units : str
-        cgs unit obtained after multiplying by the conversion factor.
-    dims : tuple of int
-        Exponents ``(length, mass, time)`` of the code units in the quantity;
-        the cgs factor is ``length_cm**a * mass_g**b * time_s**c``.
-    dtype : numpy dtype-like
-        Stored dtype.  Integer dtypes require integer input.
-    vector : bool
-        True for ``N x d`` arrays (``d <= 3``) stored as ``N x 3``.
-    """
-
-    description: str
-    units: str
-    dims: tuple[int, int, int]
-    dtype: Any = np.float64
-    vector: bool = False
-
-
-# Dimensionless quantities: IDs, counts, switches.
-_NODIM = (0, 0, 0)
-
-FIELD_SPECS: dict[str, FieldSpec] = {
-    "ParticleIDs": FieldSpec("Unique particle identifier", "1", _NODIM, np.int64),
-    "Coordinates": FieldSpec("Particle positions", "cm", (1, 0, 0), vector=True),
-    "Velocities": FieldSpec("Particle velocities", "cm/s", (1, 0, -1), vector=True),
-    "Masses": FieldSpec("Particle masses", "g", (0, 1, 0)),
-    "Density": FieldSpec("SPH mass density", "g/cm^3", (-3, 1, 0)),
-    "InternalEnergy": FieldSpec(
-        "Specific thermal energy (per unit mass)", "erg/g", (2, 0, -2)
-    ),
-    "SmoothingLength": FieldSpec("SPH smoothing length h", "cm", (1, 0, 0)),
-    "Pressure": FieldSpec("Thermal pressure", "erg/cm^3", (-1, 1, -2)),
-    "NeighbourCount": FieldSpec(
-        "Number of neighbours within the kernel support", "1", _NODIM, np.int32
-    ),
-    # Optional arrays the engine is known to produce.
-    "Alpha": FieldSpec("Artificial viscosity coefficient alpha", "1", _NODIM),
-    "VelocityDivergence": FieldSpec("SPH velocity divergence", "1/s", (0, 0, -1)),
-    "Accelerations": FieldSpec(
-        "Particle accelerations", "cm/s^2", (1, 0, -2), vector=True
-    ),
-    "InternalEnergyRate": FieldSpec(
-        "Rate of change of the specific thermal energy", "erg/(g s)", (2, 0, -3)
-    ),
-    "SoundSpeed": FieldSpec("Adiabatic sound speed", "cm/s", (1, 0, -1)),
-    "BalsaraSwitch": FieldSpec("Balsara shear-viscosity limiter", "1", _NODIM),
-    "Potential": FieldSpec("Specific gravitational potential", "erg/g", (2, 0, -2)),
-    "TimeSteps": FieldSpec("Individual particle time step", "s", (0, 0, 1)),
-}
-
-REQUIRED_FIELDS: tuple[str, ...] = (
-    "ParticleIDs",
-    "Coordinates",
-    "Velocities",
-    "Masses",
-    "Density",
-    "InternalEnergy",
-    "SmoothingLength",
-    "Pressure",
-    "NeighbourCount",
-)
-
 _UNIT_KEYS = ("length_cm", "mass_g", "time_s")
 _SWIFT_FACTOR_ATTR = "Conversion factor to CGS (not including cosmological corrections)"
 # Seconds in a Julian gigayear (pynbody's and the IAU's year of 365.25 days).
 _GYR_S = 3.15576e16
 _SNAP_RE = re.compile(r"^snap_(\d{5,})\.h5$")
-# GADGET stores particle numbers as 32-bit words; beyond that the HighWord
-# bookkeeping would be needed, which no run of this engine approaches.
-_MAX_PARTICLES = 2**32 - 1
 
 
 # --------------------------------------------------------------------------
@@ -214,24 +142,6 @@ def list_snapshots(outdir: str | os.PathLike) -> list[Path]:
 # --------------------------------------------------------------------------
 
 
-def cgs_factor(dims: tuple[int, int, int], units: Mapping[str, float]) -> float:
-    """Return the factor converting a code-unit value of ``dims`` to cgs.
-
-    Parameters
-    ----------
-    dims : tuple of int
-        Exponents ``(length, mass, time)``.
-    units : mapping
-        ``length_cm``, ``mass_g`` and ``time_s`` of the code units.
-
-    Returns
-    -------
-    float
-    """
-    a, b, c = dims
-    return float(units["length_cm"] ** a * units["mass_g"] ** b * units["time_s"] ** c)
-
-
 def _check_units(units: Mapping[str, float]) -> dict[str, float]:
     if not isinstance(units, Mapping):
         raise TypeError(
@@ -247,84 +157,6 @@ def _check_units(units: Mapping[str, float]) -> dict[str, float]:
             raise ValueError(f"units[{key!r}] must be a positive finite number, got {units[key]!r}")
         checked[key] = value
     return checked
-
-
-def _as_integer(name: str, arr: np.ndarray, dtype: Any) -> np.ndarray:
-    # A silent float->int cast would truncate, and an int64->int32 cast
-    # would wrap: both would corrupt IDs or counts without any sign.
-    if arr.dtype.kind not in "iu":
-        raise ValueError(f"field {name!r} must have an integer dtype, got {arr.dtype}")
-    info = np.iinfo(dtype)
-    if arr.size and (arr.min() < info.min or arr.max() > info.max):
-        raise ValueError(f"field {name!r} has values outside the range of {np.dtype(dtype)}")
-    return np.ascontiguousarray(arr, dtype=dtype)
-
-
-def _as_float(name: str, arr: np.ndarray) -> np.ndarray:
-    if arr.dtype.kind not in "iuf":
-        raise ValueError(f"field {name!r} must be real numeric, got dtype {arr.dtype}")
-    return np.ascontiguousarray(arr, dtype=np.float64)
-
-
-def _pad_vector(name: str, arr: np.ndarray, dimension: int) -> np.ndarray:
-    if arr.ndim == 1:
-        arr = arr[:, None]
-    if arr.ndim != 2 or not 1 <= arr.shape[1] <= 3:
-        raise ValueError(
-            f"field {name!r} must have shape (N,) or (N, d) with d <= 3, got {arr.shape}"
-        )
-    if arr.shape[1] < dimension:
-        raise ValueError(
-            f"field {name!r} has {arr.shape[1]} columns but the run is {dimension}-dimensional"
-        )
-    if arr.shape[1] == 3:
-        return arr
-    padded = np.zeros((arr.shape[0], 3), dtype=arr.dtype)
-    padded[:, : arr.shape[1]] = arr
-    return padded
-
-
-def _prepare_field(name: str, value: Any, spec: FieldSpec, dimension: int) -> np.ndarray:
-    arr = np.asarray(value)
-    if np.issubdtype(np.dtype(spec.dtype), np.integer):
-        arr = _as_integer(name, arr, spec.dtype)
-    else:
-        arr = _as_float(name, arr)
-    if spec.vector:
-        return _pad_vector(name, arr, dimension)
-    if arr.ndim != 1:
-        raise ValueError(f"field {name!r} must be one-dimensional (N,), got shape {arr.shape}")
-    return arr
-
-
-def _prepare_fields(
-    fields: Mapping[str, Any],
-    dimension: int,
-    field_specs: Mapping[str, FieldSpec],
-) -> tuple[dict[str, np.ndarray], dict[str, FieldSpec], int]:
-    missing = [k for k in REQUIRED_FIELDS if k not in fields]
-    if missing:
-        raise ValueError(
-            f"snapshot fields missing required key(s) {missing}; "
-            f"required fields are {list(REQUIRED_FIELDS)}"
-        )
-    specs = {**FIELD_SPECS, **field_specs}
-    unknown = sorted(k for k in fields if k not in specs)
-    if unknown:
-        # Writing a dataset without knowing its units would give it a wrong
-        # cgs factor, which downstream analysis would trust.
-        raise ValueError(
-            f"no unit metadata for field(s) {unknown}; known fields are "
-            f"{sorted(specs)}; pass a FieldSpec for each through field_specs"
-        )
-    arrays = {name: _prepare_field(name, fields[name], specs[name], dimension) for name in fields}
-    lengths = {name: arr.shape[0] for name, arr in arrays.items()}
-    n = lengths["ParticleIDs"]
-    if any(length != n for length in lengths.values()):
-        raise ValueError(f"snapshot fields disagree on the particle count N: {lengths}")
-    if n > _MAX_PARTICLES:
-        raise ValueError(f"{n} particles exceed the 32-bit GADGET particle count")
-    return arrays, {name: specs[name] for name in arrays}, n
 
 
 def _header_attrs(
@@ -416,6 +248,32 @@ def _fill_file(f, header: dict, units: dict, config_yaml: str, arrays, specs) ->
         _write_dataset(part, name, arr, specs[name], units)
 
 
+def _check_header_values(
+    *, time: Any, step: Any, dimension: Any, box_size: Any, texts: Mapping[str, Any]
+) -> tuple[float, int, int, float]:
+    """The scalar and text arguments of :func:`write_snapshot`, checked: ``(time, step, dimension, box_size)``
+    as the header stores them, or ValueError/TypeError naming the first bad one."""
+    dimension = operator.index(dimension)
+    if dimension not in (1, 2, 3):
+        raise ValueError(f"dimension must be 1, 2 or 3, got {dimension}")
+    step = operator.index(step)
+    time, box_size = float(time), float(box_size)
+    if not math.isfinite(time):
+        raise ValueError(f"time must be finite, got {time}")
+    if not (math.isfinite(box_size) and box_size >= 0.0):
+        raise ValueError(f"box_size must be finite and >= 0, got {box_size}")
+    for label, text in texts.items():
+        if not isinstance(text, str):
+            raise TypeError(f"{label} must be str, got {type(text).__name__}")
+    return time, step, dimension, box_size
+
+
+def _temporary_path(path: Path) -> Path:
+    """``<path>.tmp-<pid>-<token>`` beside ``path``: the pid for humans inspecting leftovers, a random
+    token so that two threads of one process writing the same snapshot cannot share a temp file."""
+    return path.with_name(f"{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+
+
 def write_snapshot(
     path: str | os.PathLike,
     fields: Mapping[str, Any],
@@ -477,19 +335,10 @@ def write_snapshot(
     at ``path`` is left as it was.
     """
     path = Path(path)
-    dimension = operator.index(dimension)
-    if dimension not in (1, 2, 3):
-        raise ValueError(f"dimension must be 1, 2 or 3, got {dimension}")
-    step = operator.index(step)
-    time, box_size = float(time), float(box_size)
-    if not math.isfinite(time):
-        raise ValueError(f"time must be finite, got {time}")
-    if not (math.isfinite(box_size) and box_size >= 0.0):
-        raise ValueError(f"box_size must be finite and >= 0, got {box_size}")
-    texts = {"case_id": case_id, "code_version": code_version, "config_yaml": config_yaml}
-    for label, text in texts.items():
-        if not isinstance(text, str):
-            raise TypeError(f"{label} must be str, got {type(text).__name__}")
+    time, step, dimension, box_size = _check_header_values(
+        time=time, step=step, dimension=dimension, box_size=box_size,
+        texts={"case_id": case_id, "code_version": code_version, "config_yaml": config_yaml},
+    )
     units = _check_units(units)
     arrays, specs, n = _prepare_fields(fields, dimension, field_specs or {})
     header = _header_attrs(
@@ -498,12 +347,10 @@ def write_snapshot(
     )
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    # pid for humans inspecting leftovers, random token so that two threads
-    # of one process writing the same snapshot cannot share a temp file.
     # The file is built in memory and written with plain I/O: a full disk
     # raises one OSError naming the snapshot (lmcb.engine.atomic).
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    write_hdf5_atomic(path, lambda f: _fill_file(f, header, units, config_yaml, arrays, specs), tmp=tmp)
+    write_hdf5_atomic(path, lambda f: _fill_file(f, header, units, config_yaml, arrays, specs),
+                      tmp=_temporary_path(path))
 
 
 # --------------------------------------------------------------------------
