@@ -199,6 +199,36 @@ def usable_snapshots(run_dir: Path) -> tuple[list[dict], list[str]]:
 def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) -> xr.Dataset:
     """The profile dataset of one run directory (see the module docstring)."""
     run_dir = Path(run_dir)
+    record = _binary_record(run_dir)
+    snaps, skipped = usable_snapshots(run_dir)
+    if not snaps:
+        raise ReductionError(f"{run_dir}: no complete snapshot to reduce"
+                             + (f" (skipped: {', '.join(skipped)})" if skipped else ""))
+    config = record["config"]
+    binary = binary_of_config(config)
+    units = _units(record)
+
+    times, diags, radial, vertical, hh, nh = _snapshot_profiles(snaps, binary)
+    ds = _time_series(times, diags, radial, vertical, hh, nh, units)
+    last = snaps[-1]["fields"]
+    ds = _last_snapshot(ds, last, binary, units, config["physics"]["gamma"], config["physics"]["mu"])
+    ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
+    ds = _rate_series(ds, read_rates(run_dir), last, record, units)
+
+    ds.attrs.update(case_id=record["case_id"], status=record["status"], error=record["error"] or "",
+                    code_version=record["code_version"], t_end=float(record["t_end"]),
+                    t_reached=float(record.get("t_reached") or times[-1]), profile=profile or "",
+                    skipped_snapshots=",".join(skipped), wall_s=float(record["wall_s"]),
+                    particle_steps=int(record["particle_steps"]), steps=int(record["steps"]),
+                    Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
+                    source="lmcb.analysis.reduce from the run's snapshots, rates.csv and record.json")
+    if axes is not None:
+        ds = ds.assign_coords({k: ((), v, AXIS_ATTRS.get(k, {})) for k, v in axes.items()})
+    return ds
+
+
+def _binary_record(run_dir: Path) -> dict:
+    """The run's ``record.json``, refused when it is missing, not JSON, or not of a binary scene."""
     record_path = run_dir / "record.json"
     if not record_path.is_file():
         raise ReductionError(f"{run_dir}: no record.json — the run has not finished (run it first)")
@@ -206,17 +236,14 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
         record = json.loads(record_path.read_text())
     except json.JSONDecodeError as exc:
         raise ReductionError(f"{record_path}: not valid JSON ({exc})") from None
-    config = record["config"]
-    if "binary" not in config:
+    if "binary" not in record["config"]:
         raise ReductionError(f"{run_dir}: the profile reduction is for binary scenes (no `binary` in the config)")
-    snaps, skipped = usable_snapshots(run_dir)
-    if not snaps:
-        raise ReductionError(f"{run_dir}: no complete snapshot to reduce"
-                             + (f" (skipped: {', '.join(skipped)})" if skipped else ""))
-    binary = binary_of_config(config)
-    gamma, mu = config["physics"]["gamma"], config["physics"]["mu"]
-    units = _units(record)
+    return record
 
+
+def _snapshot_profiles(snaps: list, binary: Binary) -> tuple[list, list, list, list, list, list]:
+    """Per snapshot: its time, disc diagnostics, radial and vertical binned stats of the disc
+    particles' ρ, ε and inertial speed, and the histograms of h and of the neighbour count."""
     times, diags, radial, vertical, hh, nh = [], [], [], [], [], []
     for snap in snaps:
         f = snap["fields"]
@@ -231,14 +258,26 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
         vertical.append(_binned_stats(pos[mask, 2], values, Z_EDGES))
         hh.append(np.histogram(h, H_EDGES)[0])
         nh.append(np.histogram(np.maximum(nnb, 1), NN_EDGES)[0])
+    return times, diags, radial, vertical, hh, nh
 
-    centre = lambda e: 0.5 * (e[1:] + e[:-1])  # noqa: E731
+
+def _bin_centres(edges):
+    return 0.5 * (edges[1:] + edges[:-1])
+
+
+def _time_attrs(t0_s: float) -> dict:
+    """CF attributes of a time axis in units of t0 (its value in seconds alongside)."""
+    return {"units": "1", "long_name": "simulation time in units of t0", "t0_s": t0_s}
+
+
+def _time_series(times, diags, radial, vertical, hh, nh, units: dict) -> xr.Dataset:
+    """The dataset's ``time``, ``(time, r_bin)``, ``(time, z_bin)``, ``(time, h_bin)`` and ``(time, nn_bin)``
+    variables from :func:`_snapshot_profiles`, with their coordinates."""
     t0_s = units["t0_s"]
-    time_attrs = {"units": "1", "long_name": "simulation time in units of t0", "t0_s": t0_s}
-    ds = xr.Dataset(coords={"time": ("time", np.array(times), time_attrs),
+    ds = xr.Dataset(coords={"time": ("time", np.array(times), _time_attrs(t0_s)),
                             "time_s": ("time", np.array(times) * t0_s, {"units": "s", "long_name": "simulation time"}),
-                            "r_bin": ("r_bin", centre(R_EDGES), {"units": units["r0"], "long_name": "r_xy bin centre"}),
-                            "z_bin": ("z_bin", centre(Z_EDGES), {"units": units["r0"], "long_name": "z bin centre"}),
+                            "r_bin": ("r_bin", _bin_centres(R_EDGES), {"units": units["r0"], "long_name": "r_xy bin centre"}),
+                            "z_bin": ("z_bin", _bin_centres(Z_EDGES), {"units": units["r0"], "long_name": "z bin centre"}),
                             "h_bin": ("h_bin", np.sqrt(H_EDGES[1:] * H_EDGES[:-1]),
                                       {"units": units["r0"], "long_name": "h bin centre (geometric)"}),
                             "nn_bin": ("nn_bin", np.sqrt(NN_EDGES[1:] * NN_EDGES[:-1]),
@@ -258,8 +297,11 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
                                      {"units": unit, "long_name": _binned_long_name(prefix, key)})
     ds["h_hist"] = (("time", "h_bin"), np.array(hh), {"units": "1", "long_name": "particles per h bin"})
     ds["nn_hist"] = (("time", "nn_bin"), np.array(nh), {"units": "1", "long_name": "particles per N_n bin"})
+    return ds
 
-    last = snaps[-1]["fields"]
+
+def _last_snapshot(ds: xr.Dataset, last: dict, binary: Binary, units: dict, gamma: float, mu: float) -> xr.Dataset:
+    """``ds`` with the ``particle`` scatter and the ``(view, v_los)`` emission lines of the last snapshot."""
     pos, vel = last["Coordinates"], last["Velocities"]
     vin = inertial_velocity(pos, vel, binary.omega)
     scatter = {"x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2], "vx": vin[:, 0], "vy": vin[:, 1], "vz": vin[:, 2],
@@ -274,41 +316,36 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
     ds["particle_in_disc"] = ("particle", disc_mask(pos, binary).astype(np.int8) if len(pos) else np.zeros(0, np.int8),
                               {"long_name": "inside the primary's Roche lobe (SPEC §8)",
                                "flag_values": np.array([0, 1], np.int8), "flag_meanings": "outside_disc in_disc"})
-    ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
 
     ds = ds.assign_coords(view=("view", np.arange(len(VIEWS), dtype=np.int8),
                                 {"long_name": "direction of the line of sight", "units": "1", "flag_values": np.arange(len(VIEWS), dtype=np.int8),
                                  "flag_meanings": " ".join(VIEW_MEANINGS[v] for v in VIEWS)}),
                           view_name=("view", list(VIEWS), {"long_name": "line of sight (label of view)"}),
-                          v_los=("v_los", centre(V_LOS_EDGES), {"units": units["v0"],
-                                                                "long_name": "line-of-sight velocity (bin centre)"}))
+                          v_los=("v_los", _bin_centres(V_LOS_EDGES), {"units": units["v0"],
+                                                                      "long_name": "line-of-sight velocity (bin centre)"}))
     ds["emission_line"] = (("view", "v_los"), emission_lines(pos, vel, last["Density"], last["InternalEnergy"],
                                                              last["Masses"], gamma, mu, binary.omega),
                            {"units": "1", "long_name": "line profile normalised to the peak of the -z view"})
+    return ds
 
-    rates = read_rates(run_dir)
-    if rates is not None and len(rates):
-        rate_t = rates["time"].to_numpy()
-        ds = ds.assign_coords(rate_time=("rate_time", rate_t, {**time_attrs, "long_name": "time of the rate sample in units of t0"}),
-                              rate_time_s=("rate_time", rate_t * t0_s, {"units": "s", "long_name": "time of the rate sample"}))
-        for col in ("n_domain", "injected", "accreted", "lost"):
-            ds[col] = ("rate_time", rates[col].to_numpy(dtype=float), {"units": "1", "long_name": f"cumulative {col}"})
-        for col in ("injected_rate", "accreted_rate", "lost_rate"):
-            ds[col] = ("rate_time", rates[col].to_numpy(dtype=float),
-                       {"units": units["rate0"], "long_name": f"{col.split('_')[0]} particles per unit time"})
-        particle_mass = float(last["Masses"][0]) if len(last["Masses"]) else float("nan")
-        ds.attrs["particle_mass"] = particle_mass
-        ds.attrs["g_per_s_per_rate"] = particle_mass * record["units"]["mass_g"] / record["units"]["time_s"]
 
-    ds.attrs.update(case_id=record["case_id"], status=record["status"], error=record["error"] or "",
-                    code_version=record["code_version"], t_end=float(record["t_end"]),
-                    t_reached=float(record.get("t_reached") or times[-1]), profile=profile or "",
-                    skipped_snapshots=",".join(skipped), wall_s=float(record["wall_s"]),
-                    particle_steps=int(record["particle_steps"]), steps=int(record["steps"]),
-                    Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
-                    source="lmcb.analysis.reduce from the run's snapshots, rates.csv and record.json")
-    if axes is not None:
-        ds = ds.assign_coords({k: ((), v, AXIS_ATTRS.get(k, {})) for k, v in axes.items()})
+def _rate_series(ds: xr.Dataset, rates, last: dict, record: dict, units: dict) -> xr.Dataset:
+    """``ds`` with the ``rate_time`` counts and rates of ``rates.csv`` and the particle mass that converts
+    a rate to g/s; unchanged when the run wrote no rates."""
+    if rates is None or not len(rates):
+        return ds
+    rate_t = rates["time"].to_numpy()
+    t0_s = units["t0_s"]
+    ds = ds.assign_coords(rate_time=("rate_time", rate_t, {**_time_attrs(t0_s), "long_name": "time of the rate sample in units of t0"}),
+                          rate_time_s=("rate_time", rate_t * t0_s, {"units": "s", "long_name": "time of the rate sample"}))
+    for col in ("n_domain", "injected", "accreted", "lost"):
+        ds[col] = ("rate_time", rates[col].to_numpy(dtype=float), {"units": "1", "long_name": f"cumulative {col}"})
+    for col in ("injected_rate", "accreted_rate", "lost_rate"):
+        ds[col] = ("rate_time", rates[col].to_numpy(dtype=float),
+                   {"units": units["rate0"], "long_name": f"{col.split('_')[0]} particles per unit time"})
+    particle_mass = float(last["Masses"][0]) if len(last["Masses"]) else float("nan")
+    ds.attrs["particle_mass"] = particle_mass
+    ds.attrs["g_per_s_per_rate"] = particle_mass * record["units"]["mass_g"] / record["units"]["time_s"]
     return ds
 
 
