@@ -135,11 +135,10 @@ def phantom_frame(snapshot_path: str | os.PathLike):
     ExportError
         No particles, non-finite values, or a scene the export cannot interpret.
     """
-    import pandas as pd
     import sarracen
 
     snap = read_snapshot(snapshot_path)
-    header, units, f = snap["header"], snap["units"], snap["fields"]
+    header, f = snap["header"], snap["fields"]
     n = int(f["ParticleIDs"].shape[0])
     if n == 0:
         raise ExportError(f"{snapshot_path}: the snapshot holds no particles; a Phantom dump needs at least one")
@@ -156,6 +155,22 @@ def phantom_frame(snapshot_path: str | os.PathLike):
         "vx": vel[:, 0], "vy": vel[:, 1], "vz": vel[:, 2],
         "u": f["InternalEnergy"], "rho": rho,
     }
+    real4, massoftype = _real4_arrays(f, snapshot_path)
+    _check_representable(snapshot_path, columns, real4, h, rho, mass)
+    data = _particle_table(columns, real4, f["ParticleIDs"])
+
+    hfact = float(np.median(h * (rho / mass) ** (1.0 / dimension)))
+    params = _dump_params(header, snap["units"], scene, dimension, massoftype=massoftype, hfact=hfact,
+                          h_scale=h_scale)
+    too_long = [k for k in [*params, *data.columns] if k != "file_identifier" and len(k) > _TAG_LEN]
+    if too_long:  # a longer tag would shift every record after it
+        raise ExportError(f"Phantom tags are at most {_TAG_LEN} characters: {too_long}")
+    return sarracen.SarracenDataFrame(data, params=params)
+
+
+def _real4_arrays(f: dict[str, np.ndarray], snapshot_path) -> tuple[dict[str, np.ndarray], float]:
+    """The dump's real*4 arrays (alpha, divv, and m when the masses differ) and its massoftype."""
+    mass = f["Masses"]
     # real*4 arrays, as Phantom writes alpha and divv.  (splash also wants at least one real*4
     # array in the particle block; h stays real*8 so that splash keeps the engine's rho
     # instead of recomputing it from h and hfact.)
@@ -171,10 +186,16 @@ def phantom_frame(snapshot_path: str | os.PathLike):
         # real*4: splash reads a per-particle 'm' only after it has filled the masses from
         # massoftype, i.e. from the real*4 or real*8 records.
         real4["m"] = mass
-        warnings.warn(
+        warnings.warn(  # stacklevel 3: the caller of phantom_frame
             f"{snapshot_path}: particle masses differ ({mass.min():.6g} to {mass.max():.6g}); "
             "the dump's massoftype is their mean and the masses are in the extra real*4 array 'm', "
-            "which splash and sarracen use but Phantom ignores", UserWarning, stacklevel=2)
+            "which splash and sarracen use but Phantom ignores", UserWarning, stacklevel=3)
+    return real4, massoftype
+
+
+def _check_representable(snapshot_path, columns: dict, real4: dict, h, rho, mass) -> None:
+    """Refuse (ExportError) values a Phantom dump cannot hold: non-finite, non-positive h, density or
+    mass, or real*4 arrays beyond float32's range."""
     for name, arr in {**columns, **real4}.items():
         if not np.all(np.isfinite(arr)):
             raise ExportError(f"{snapshot_path}: {name} has non-finite values; Phantom cannot hold them")
@@ -184,13 +205,22 @@ def phantom_frame(snapshot_path: str | os.PathLike):
     if big:
         raise ExportError(f"{snapshot_path}: {big} exceed the range of Phantom's real*4 arrays")
 
+
+def _particle_table(columns: dict, real4: dict, ids):
+    """The particle block as a DataFrame: iorig (int*8), the real*8 columns, then the real*4 arrays."""
+    import pandas as pd
+
     data = pd.DataFrame({name: np.ascontiguousarray(arr, dtype=np.float64) for name, arr in columns.items()})
     for name, arr in real4.items():
         data[name] = np.ascontiguousarray(arr, dtype=np.float32)
     # Phantom's particle id array, an int*8 like ParticleIDs.
-    data.insert(0, "iorig", np.ascontiguousarray(f["ParticleIDs"], dtype=np.int64))
+    data.insert(0, "iorig", np.ascontiguousarray(ids, dtype=np.int64))
+    return data
 
-    hfact = float(np.median(h * (rho / mass) ** (1.0 / dimension)))
+
+def _dump_params(header: dict, units: dict, scene: dict, dimension: int, *, massoftype: float, hfact: float,
+                 h_scale: float) -> dict[str, Any]:
+    """The dump's header parameters: identification, time, masses, EoS, kernel scale, units, periodic box."""
     length, m_unit, t_unit = units["length_cm"], units["mass_g"], units["time_s"]
     case_id = str(header.get("CaseId", ""))
     code_version = str(header.get("CodeVersion", ""))
@@ -211,10 +241,7 @@ def phantom_frame(snapshot_path: str | os.PathLike):
         "umagfd": np.float64(math.sqrt(4.0 * math.pi * m_unit / length) / t_unit),
     }
     params.update({k: np.float64(v) for k, v in _periodic_box(scene, dimension).items()})
-    too_long = [k for k in [*params, *data.columns] if k != "file_identifier" and len(k) > _TAG_LEN]
-    if too_long:  # a longer tag would shift every record after it
-        raise ExportError(f"Phantom tags are at most {_TAG_LEN} characters: {too_long}")
-    return sarracen.SarracenDataFrame(data, params=params)
+    return params
 
 
 def export_phantom(snapshot_path: str | os.PathLike, out_path: str | os.PathLike) -> Path:
