@@ -263,11 +263,25 @@ def verdict_paragraph(bench: dict, claim: dict, sedov_pairs: dict | None = None,
     lo, hi = claim["ratio"]
     ratios = werf_ratios(bench, claim)
     word = verdict_word([r["per_particle_step"] for r in ratios.values()], band)
-    threads = bench.get("numba_threads")
     parts = [f"**Verdict: {word}.** The paper finds Werf runs \"at least ~{lo:g}-{hi:g} times longer\" than "
              f"compact-kernel runs at comparable particle numbers (§3.2, §5.1); judged here on wall time per "
              f"particle-step, Werf / compact, against {band[0]:.3g}-{band[1]:.3g} ({lo:g}-{hi:g} widened by the "
              f"{100 * claim.get('scatter', 0):.0f} % timing scatter of this machine)."]
+    parts += _benchmark_sentences(bench, claim, ratios, band, word)
+    sedov = _sedov_runs_sentence(sedov_pairs)
+    if sedov:
+        parts.append(sedov)
+    if lmcb_problem:
+        parts.append(f"LMCB runs: not read ({lmcb_problem}).")
+    elif lmcb is not None:
+        parts.append(_lmcb_runs_sentence(lmcb, claim))
+    return word, " ".join(parts)
+
+
+def _benchmark_sentences(bench: dict, claim: dict, ratios: dict, band: tuple, word: str) -> list[str]:
+    """The interleaved benchmark's ratio against each compact kernel, split into neighbours x cost per
+    pair; and, when the verdict is "not confirmed", which kernels fall outside the band and why."""
+    threads = bench.get("numba_threads")
     bits, sides = [], []
     for cid, r in ratios.items():
         name = _kernel_name(cid)
@@ -283,15 +297,21 @@ def verdict_paragraph(bench: dict, claim: dict, sedov_pairs: dict | None = None,
         bits.append(f"Werf costs {x:.2f}x {name} ({r['werf_ns']:.0f} vs {r['compact_ns']:.0f} ns per particle-step, "
                     f"{side} the band) = {r['neighbours']:.2f}x the neighbours ({r['werf_neighbours']:.0f} vs "
                     f"{r['compact_neighbours']:.0f}) x {r['per_pair']:.2f}x the cost per pair")
-    parts.append(f"In the interleaved benchmark (3D periodic lattice with random velocities, {bench.get('n')} "
-                 f"particles for every kernel, "
-                 f"Werf with W3's h, W3 and W1 with equal supports; median of {bench.get('rounds')} rounds, "
-                 f"{threads} numba thread{'s' if threads != 1 else ''}): " + "; ".join(bits) + ".")
+    parts = [f"In the interleaved benchmark (3D periodic lattice with random velocities, {bench.get('n')} "
+             f"particles for every kernel, "
+             f"Werf with W3's h, W3 and W1 with equal supports; median of {bench.get('rounds')} rounds, "
+             f"{threads} numba thread{'s' if threads != 1 else ''}): " + "; ".join(bits) + "."]
     if word == "not confirmed":
         off = [f"{n} ({side})" for n, side in sides if side != "inside"]
         parts.append("Outside the band: " + ", ".join(off) + "; with W3's h, Werf's 4h support holds (4/2)^3 = 8x "
                      "W3's neighbours in 3D, so the ratio is set by the neighbour count unless a Werf pair is "
                      "much cheaper than a compact one.")
+    return parts
+
+
+def _sedov_runs_sentence(sedov_pairs: dict | None) -> str | None:
+    """The full Sedov runs' ratios (per particle-step, to t_end, in steps), reported beside the verdict;
+    None without runs."""
     runs = []
     for cid, pair in (sedov_pairs or {}).items():
         w, c = pair.get("werf") or {}, pair.get("compact") or {}
@@ -304,31 +324,32 @@ def verdict_paragraph(bench: dict, claim: dict, sedov_pairs: dict | None = None,
         st = _ratio(w.get("steps"), c.get("steps"))
         runs.append(f"vs {name} at {format_resolution(w['resolution'])}^3 particles {_fmt(per, '.2f')}x per "
                     f"particle-step and {_fmt(tot, '.2f')}x in time to t_end ({_fmt(st, '.2f')}x the steps)")
-    if runs:
-        parts.append("The full Sedov runs (separate jobs, so their timings carry the machine's load): Werf "
-                     + "; ".join(runs) + ".")
-    if lmcb_problem:
-        parts.append(f"LMCB runs: not read ({lmcb_problem}).")
-    elif lmcb is not None:
-        w = lmcb.get("werf")
-        if w is None:
-            parts.append(f"LMCB runs: {claim['lmcb_werf']} not run (no run in the results database).")
-        else:
-            texts = []
-            for case in claim["lmcb_compact"]:
-                c = lmcb.get(case)
-                if c is None:
-                    texts.append(f"{case} not run")
-                    continue
-                per = _ratio(w["s_per_particle_step"], c["s_per_particle_step"])
-                tot = _ratio(w["wall_s"], c["wall_s"])
-                few = min(w["particle_steps"], c["particle_steps"]) < 1_000_000
-                texts.append(f"vs {case} ({c['profile']}, {c['status']}, N = {c['n_final']}): "
-                             f"{_fmt(per, '.2f')}x per particle-step, {_fmt(tot, '.2f')}x in time to t_end"
-                             + (" (under 1e6 particle-steps: timed mostly by the interpreter, not judged)" if few else ""))
-            parts.append(f"LMCB runs from the results database: {claim['lmcb_werf']} ({w['profile']}, {w['status']}, "
-                         f"N = {w['n_final']}) " + "; ".join(texts) + ".")
-    return word, " ".join(parts)
+    if not runs:
+        return None
+    return ("The full Sedov runs (separate jobs, so their timings carry the machine's load): Werf "
+            + "; ".join(runs) + ".")
+
+
+def _lmcb_runs_sentence(lmcb: dict, claim: dict) -> str:
+    """The binary's Werf run against each compact case from the results database, reported beside the
+    verdict (runs under 1e6 particle-steps are flagged: the interpreter, not the kernel, times them)."""
+    w = lmcb.get("werf")
+    if w is None:
+        return f"LMCB runs: {claim['lmcb_werf']} not run (no run in the results database)."
+    texts = []
+    for case in claim["lmcb_compact"]:
+        c = lmcb.get(case)
+        if c is None:
+            texts.append(f"{case} not run")
+            continue
+        per = _ratio(w["s_per_particle_step"], c["s_per_particle_step"])
+        tot = _ratio(w["wall_s"], c["wall_s"])
+        few = min(w["particle_steps"], c["particle_steps"]) < 1_000_000
+        texts.append(f"vs {case} ({c['profile']}, {c['status']}, N = {c['n_final']}): "
+                     f"{_fmt(per, '.2f')}x per particle-step, {_fmt(tot, '.2f')}x in time to t_end"
+                     + (" (under 1e6 particle-steps: timed mostly by the interpreter, not judged)" if few else ""))
+    return (f"LMCB runs from the results database: {claim['lmcb_werf']} ({w['profile']}, {w['status']}, "
+            f"N = {w['n_final']}) " + "; ".join(texts) + ".")
 
 
 # --- collecting the study ----------------------------------------------------------------------------------
