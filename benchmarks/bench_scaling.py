@@ -105,7 +105,7 @@ def _copy(sim):
     return copy.deepcopy(sim, {id(loops): loops})
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1_000, 10_000, 100_000, 1_000_000])
     ap.add_argument("--field", choices=("random", "vortex"), default="random")
@@ -116,19 +116,18 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--warmup", type=int, default=40, help="steps before timing (the random start relaxes)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "out"))
-    args = ap.parse_args(argv)
-    import numba
+    return ap
 
-    from lmcb.engine.neighbours import DEFAULT_SKIN
 
-    if args.threads:
-        numba.set_num_threads(args.threads)
+def prepare_runs(args, default_skin: float) -> tuple[dict, dict]:
+    """The runs of ``RUNS`` for every N after the warm-up, keyed ``(n, label)``, and the repetitions per
+    round of each N (enough for ``--block`` seconds, from a probe of two steps off the record)."""
     sims, reps = {}, {}
     for n in args.sizes:
         print(f"N = {n}: {args.warmup} steps of {args.field} flow ...", flush=True)
-        relaxed = relaxed_field_simulations(n, (DEFAULT_SKIN, 0.0), args.warmup, args.field, args.mach)
+        relaxed = relaxed_field_simulations(n, (default_skin, 0.0), args.warmup, args.field, args.mach)
         for label, skinned, partial in RUNS:
-            sim = relaxed[DEFAULT_SKIN if skinned else 0.0]
+            sim = relaxed[default_skin if skinned else 0.0]
             if label == "global":
                 sim = _copy(sim)  # same state, its own list
             sim.scheme.neighbours.partial = partial
@@ -140,9 +139,13 @@ def main(argv=None) -> int:
         del probe
         per_step = (time.perf_counter() - t) / 2
         reps[n] = max(1, min(50, int(args.block / max(per_step * args.steps, 1e-9))))
-    from profile_scaling import PARTS, TIMING, instrument
+    return sims, reps
 
-    instrument()
+
+def timed_rounds(args, sims: dict, reps: dict, timing: dict) -> tuple[dict, dict, dict]:
+    """``--rounds`` interleaved rounds over every run: per run the time of each step's parts (summed over
+    rounds), the median seconds per step of each round, and the neighbour list's counters
+    ``[evaluations, rebuilds, refreshes, refreshed rows]`` over the timed steps."""
     parts = {key: defaultdict(float) for key in sims}
     times = {key: [] for key in sims}
     counts = {key: [0, 0, 0, 0] for key in sims}  # evaluations, rebuilds, refreshes, refreshed rows
@@ -154,12 +157,12 @@ def main(argv=None) -> int:
                 nl = run.scheme.neighbours
                 e0, b0, r0, w0 = nl.evaluations, nl.rebuilds, nl.refreshes, nl.refreshed_rows
                 acc = defaultdict(float)
-                TIMING["acc"] = acc
+                timing["acc"] = acc
                 t = time.perf_counter()
                 for _ in range(args.steps):
                     run.step()
                 trials.append((time.perf_counter() - t) / args.steps)
-                TIMING["acc"] = None
+                timing["acc"] = None
             for part, seconds in acc.items():  # the last repetition's
                 parts[n, label][part] += seconds / args.steps / sim.p.n
             parts[n, label]["total"] += trials[-1] / sim.p.n
@@ -169,18 +172,23 @@ def main(argv=None) -> int:
             c[1] += nl.rebuilds - b0
             c[2] += nl.refreshes - r0
             c[3] += nl.refreshed_rows - w0
+    return parts, times, counts
+
+
+def rate_table(args, sims: dict, times: dict, counts: dict, default_skin: float, threads: int) -> list[str]:
+    """The heading line and the table of particle-steps/s per N and run, steps per rebuild and the ratios."""
     ref = {n: sims[n, "skin0"] for n in args.sizes}
     same = all(np.array_equal(ref[n].p.pos[: ref[n].p.n], sims[n, label].p.pos[: sims[n, label].p.n])
                and np.array_equal(ref[n].p.acc[: ref[n].p.n], sims[n, label].p.acc[: sims[n, label].p.n])
                for n in args.sizes for label, _, _ in RUNS)
     rate = {key: sims[key].p.n / float(np.median(v)) for key, v in times.items()}
     last = args.sizes[-1]
-    lines = [f"{numba.get_num_threads()} thread(s); field {args.field}"
+    lines = [f"{threads} thread(s); field {args.field}"
              + (f" (Mach {args.mach:g})" if args.field == "vortex" else "")
              + f"; {args.warmup} steps, then {args.rounds} interleaved rounds of {args.steps} Courant steps per run "
              f"(repeated from a copy up to {args.block:g} s; medians); runs bit-identical: {same}", "",
-             f"| N | mean nb | particle-steps/s, skin {DEFAULT_SKIN:g} + partial refresh | steps per rebuild "
-             f"| stale rows refreshed per step | particle-steps/s, skin {DEFAULT_SKIN:g}, global rebuild | "
+             f"| N | mean nb | particle-steps/s, skin {default_skin:g} + partial refresh | steps per rebuild "
+             f"| stale rows refreshed per step | particle-steps/s, skin {default_skin:g}, global rebuild | "
              "steps per rebuild | particle-steps/s, skin 0 | partial / global | partial / skin 0 | "
              f"partial vs N = {last:.0e} | global vs N = {last:.0e} |".replace("e+0", "e"),
              "|---" * 12 + "|"]
@@ -195,17 +203,39 @@ def main(argv=None) -> int:
             f"{rate[n, 'partial'] / rate[n, 'global']:.2f} | {rate[n, 'partial'] / rate[n, 'skin0']:.2f} | "
             f"{rate[n, 'partial'] / rate[last, 'partial']:.2f} | {rate[n, 'global'] / rate[last, 'global']:.2f} |"
             .replace("e+0", "e"))
-    lines += ["", "Where the time goes (us per particle-step, the timed steps of the last repetition of each round, "
-              "summed over rounds / rounds; 'other' is the step's rest):", "",
-              "| N | run | " + " | ".join(PARTS) + " | other | total |", "|---" * (len(PARTS) + 4) + "|"]
+    return lines
+
+
+def parts_table(args, sims: dict, parts: dict, part_names) -> list[str]:
+    """The table of where the time goes: microseconds per particle-step of each part, per N and run."""
+    lines = ["Where the time goes (us per particle-step, the timed steps of the last repetition of each round, "
+             "summed over rounds / rounds; 'other' is the step's rest):", "",
+             "| N | run | " + " | ".join(part_names) + " | other | total |", "|---" * (len(part_names) + 4) + "|"]
     for n in args.sizes:
         for label, _, _ in RUNS:
             acc = parts[n, label]
-            other = acc["total"] - sum(acc[p] for p in PARTS)
+            other = acc["total"] - sum(acc[p] for p in part_names)
             lines.append(f"| {sims[n, label].p.n:.2e} | {label} | ".replace("e+0", "e")
-                         + " | ".join(f"{1e6 * acc[p] / args.rounds:.3f}" for p in PARTS)
+                         + " | ".join(f"{1e6 * acc[p] / args.rounds:.3f}" for p in part_names)
                          + f" | {1e6 * other / args.rounds:.3f} | {1e6 * acc['total'] / args.rounds:.3f} |")
-    table = "\n".join(lines)
+    return lines
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    import numba
+
+    from lmcb.engine.neighbours import DEFAULT_SKIN
+
+    if args.threads:
+        numba.set_num_threads(args.threads)
+    sims, reps = prepare_runs(args, DEFAULT_SKIN)
+    from profile_scaling import PARTS, TIMING, instrument
+
+    instrument()
+    parts, times, counts = timed_rounds(args, sims, reps, TIMING)
+    table = "\n".join(rate_table(args, sims, times, counts, DEFAULT_SKIN, numba.get_num_threads()) + [""]
+                      + parts_table(args, sims, parts, PARTS))
     print(table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
