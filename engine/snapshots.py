@@ -40,6 +40,9 @@ names pynbody parses: ``VarDescription`` (e.g. ``U_L^-3 U_M^1 [g/cm^3]``),
 Files are written atomically (temporary file in the same directory, then
 ``os.replace``), so a reader never sees a half-written snapshot under its
 final name, and a crash mid-write leaves any previous file untouched.
+
+The datasets' metadata (:data:`FIELD_SPECS`, :class:`FieldSpec`) and the checks of a writer's
+arrays live in :mod:`lmcb.engine.snapshot_fields`; their names are importable from here too.
 """
 
 from __future__ import annotations
