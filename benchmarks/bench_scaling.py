@@ -100,9 +100,9 @@ def relaxed_field_simulations(n, skins, warmup, field="random", mach=0.1):
 
 
 def _copy(sim):
-    """A deep copy of a simulation (its compiled step module shared)."""
-    loops = sim.scheme.loops
-    return copy.deepcopy(sim, {id(loops): loops})
+    """A deep copy of a simulation (its compiled modules shared: a module cannot be copied)."""
+    shared = (sim.scheme.loops, sim.scheme.neighbour_module)
+    return copy.deepcopy(sim, {id(m): m for m in shared})
 
 
 def _parser() -> argparse.ArgumentParser:
