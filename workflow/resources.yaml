@@ -9,13 +9,16 @@
 #   benchmark.tsv ratios, which the paper run follows): days on 2 cores, a cluster's job. A family whose
 #   time exceeds max_runtime runs in legs: a SLURM time limit sends SIGTERM, `lmcb run` writes a
 #   checkpoint, and Snakemake's next attempt (profiles/slurm: retries) resumes it (--resume-if-same).
-# - quick: 17-126 s per compact-kernel case, 313-794 s for Werf av, 484-2522 s for viscous Werf.
+# - quick (2x h and delta, t = 20, one thread, two cases at once): 6-15 min per compact-kernel case
+#   (W1 constant h and ASPH at gamma = 1.1, W3 constant h at 1.01), up to an hour for W3 ASPH and
+#   W3 constant h when they shared the cores with the test suite (results-of-record/quick: wall_s);
+#   a job past its limit is resumed from its checkpoint by the next attempt.
 # - smoke: seconds per case, plus numba's compilation on a cold cache (~15 s).
 # Memory: a paper-profile run holds ~4e4 particles (resident ~1 GB with numba's compiler loaded).
 # threads: numba threads of one run; the workflow's threads_per_case, when set, overrides it.
 profiles:
   smoke: {threads: 1, mem_mb: 1500, runtime: 5}
-  quick: {threads: 1, mem_mb: 2000, runtime: 10}
+  quick: {threads: 1, mem_mb: 2000, runtime: 15}
   paper: {threads: 4, mem_mb: 4000, runtime: 180}
 max_runtime: 2880            # minutes (48 h), the longest job most clusters give; a longer run takes legs
 profile_max_runtime:
