@@ -69,6 +69,12 @@ def _panel_title(case_id, ds):
     return title
 
 
+def _empty(ax, text="no data"):
+    """A panel with nothing to draw: its message alone, no axes pretending to a 0-1 range."""
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=8, color="0.4")
+
+
 def _grid(n, ncols=None, panel=(4.2, 3.6)):
     ncols = ncols or (2 if n > 1 else 1)
     nrows = math.ceil(n / ncols)
@@ -102,7 +108,7 @@ def _map(fig_id, spec, datasets, out, plane):
         ds = datasets.get(case)
         ax.set_title(_panel_title(case, ds), fontsize=7)
         if ds is None or not ds.sizes.get("particle", 0):
-            ax.text(0.5, 0.5, "no particles", ha="center", va="center", transform=ax.transAxes)
+            _empty(ax, "not run" if ds is None else "no particles")
             continue
         x, y, z = ds["particle_x"].values, ds["particle_y"].values, ds["particle_z"].values
         c = _quantity(ds, q)
@@ -138,6 +144,7 @@ def _profiles(fig_id, spec, datasets, out):
             ax.set_xlabel("$r_{xy}$" if kind == "radial" else "z")
             ax.set_ylabel(LABEL[q])
             if ds is None or not ds.sizes.get("particle", 0):
+                _empty(ax, "not run" if ds is None else "no particles")
                 continue
             in_disc = ds["particle_in_disc"].values.astype(bool)
             xs = (np.hypot(ds["particle_x"].values, ds["particle_y"].values) if kind == "radial"
@@ -161,7 +168,7 @@ def _profiles(fig_id, spec, datasets, out):
             else:
                 ax.set_xlim(-0.15, 0.15)
             ax.text(0.98, 0.92, f"N = {int(in_disc.sum())}", ha="right", transform=ax.transAxes, fontsize=7)
-    axes[0][0].legend(fontsize=6, loc="upper right")
+    axes[0][0].legend(fontsize=6, loc="lower left")  # the upper right holds the panel's N
     _save(fig, fig_id, spec, out)
 
 
@@ -189,6 +196,7 @@ def _rates(fig_id, spec, datasets, out):
         ds = datasets.get(case)
         ax.set_title(_panel_title(case, ds), fontsize=7)
         if ds is None or "rate_time" not in ds.coords:
+            _empty(ax, "not run" if ds is None else "no rates")
             continue
         t = ds["rate_time"].values
         for col, colour in (("injected_rate", "C0"), ("accreted_rate", "C1"), ("lost_rate", "C2")):
@@ -209,6 +217,7 @@ def _emission(fig_id, spec, datasets, out):
         ds = datasets.get(case)
         ax.set_title(_panel_title(case, ds), fontsize=7)
         if ds is None:
+            _empty(ax, "not run")
             continue
         for view in ds["view_name"].values:
             ax.plot(ds["v_los"].values, emission_line(ds, str(view)).values, lw=0.8, label=str(view))
