@@ -87,3 +87,16 @@ def test_a_record_restores_only_the_scene_it_ran(tmp_path):
     # the paper profile's scene of that case (other h and delta), or an unrecorded case, is not
     assert not record.ran_scene(root, f"quick/{case}", grid.scene_yaml(case, "paper"))
     assert not record.ran_scene(root, "quick/cubic-asph-av-g1.1-inviscid", scene)
+    # a record written before a key with a default existed (so without it), or with another
+    # description, ran the same scene; a changed value is another scene
+    ran = yaml.safe_load(scene)
+    ran["description"] = "recorded elsewhere"
+    default = ran["injection"].pop("velocity")
+    assert default == "radial"  # the schema's default, which today's resolution fills back in
+    (root / "quick" / case / "scene.yaml").write_text(yaml.safe_dump(ran))
+    assert record.ran_scene(root, f"quick/{case}", scene)
+    ran["injection"]["velocity"] = "axial"
+    (root / "quick" / case / "scene.yaml").write_text(yaml.safe_dump(ran))
+    assert not record.ran_scene(root, f"quick/{case}", scene)
+    (root / "quick" / case / "scene.yaml").write_text("not: [a scene\n")
+    assert not record.ran_scene(root, f"quick/{case}", scene)

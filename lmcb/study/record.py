@@ -119,14 +119,26 @@ def recorded(root, prefix: str) -> list[str]:
 
 
 def ran_scene(root, name: str, scene_yaml: str) -> bool:
-    """Whether the recorded run ``name`` ran the scene ``scene_yaml`` (compared as parsed YAML).
+    """Whether the recorded run ``name`` ran the scene ``scene_yaml``.
 
-    A record of a scene since edited (its case in the grid, the profile, a default the grid fills
-    in) is not that case's result any more: the workflow reruns the case rather than restore it."""
+    Both are resolved by today's schema (defaults filled in, so a record written before a key with a
+    default existed still matches) and compared without their ``description``. A record of a scene
+    since edited (its case in the grid, the profile, a changed default) is not that case's result any
+    more: the workflow reruns the case rather than restore it."""
     import yaml
 
+    from lmcb.engine import scene as scene_mod
+
     path = Path(root) / name / "scene.yaml"
-    return path.is_file() and yaml.safe_load(path.read_text()) == yaml.safe_load(scene_yaml)
+    if not path.is_file():
+        return False
+    try:
+        ran, wanted = (scene_mod.validate(scene_mod.load_yaml(text)) for text in (path.read_text(), scene_yaml))
+    except (scene_mod.SceneError, yaml.YAMLError):
+        return False  # the recorded scene is not a valid scene today
+    ran.pop("description", None)
+    wanted.pop("description", None)
+    return ran == wanted
 
 
 def restore(root, name: str, dest) -> None:

@@ -76,24 +76,31 @@ def from_record(kind):
 
 
 # A recorded run (results-of-record/<profile>/<case>, lmcb.study.record) is restored, not run.
-# A record of another scene than the grid's today (the case was edited) is rerun, and said so.
-def _current_records(profile):
+# A record of another scene than the one its case resolves to today (the case was edited) is rerun,
+# and said so.
+def _current_records(prefix, scene_of):
     current = []
-    for case in record_mod.recorded(RECORD, profile):
+    for name in record_mod.recorded(RECORD, prefix):
         try:
-            same = record_mod.ran_scene(RECORD, f"{profile}/{case}", GRID.scene_yaml(case, profile))
-        except GridError:
+            same = record_mod.ran_scene(RECORD, f"{prefix}/{name}", scene_of(name))
+        except (GridError, ValueError, KeyError):
             same = False
         if same:
-            current.append(case)
+            current.append(name)
         else:
-            print(f"lmcb: {RECORD}/{profile}/{case} ran another scene than the grid's; it is rerun, "
+            print(f"lmcb: {RECORD}/{prefix}/{name} ran another scene than its case's today; it is rerun, "
                   f"not restored", file=sys.stderr)
     return current
 
 
-RECORDED_CASES = _current_records(PROFILE) if from_record(PROFILE) else []
-CALIB_RECORDED = [n for n in record_mod.recorded(RECORD, "calibration") if n in CALIB_RUNS] \
+def _calibration_scene_of(name):
+    reading, case = name.split("/", 1)
+    return scene_mod.dump(calibration_mod.reading_scene(GRID, CALIBRATION, reading, case))
+
+
+RECORDED_CASES = _current_records(PROFILE, lambda case: GRID.scene_yaml(case, PROFILE)) \
+    if from_record(PROFILE) else []
+CALIB_RECORDED = [n for n in _current_records("calibration", _calibration_scene_of) if n in CALIB_RUNS] \
     if from_record("calibration") else []
 
 
