@@ -108,6 +108,8 @@ def _map(fig_id, spec, datasets, out, plane):
         ds = datasets.get(case)
         ax.set_title(_panel_title(case, ds), fontsize=7)
         if ds is None or not ds.sizes.get("particle", 0):
+            if plane == "xy":
+                ax.set_aspect("equal")  # the box its neighbours have, so its title sits level with theirs
             _empty(ax, "not run" if ds is None else "no particles")
             continue
         x, y, z = ds["particle_x"].values, ds["particle_y"].values, ds["particle_z"].values
