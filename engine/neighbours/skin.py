@@ -17,6 +17,22 @@ from .grid import _axis_cells
 from .pairs import PAIR_H_MAX, inverse_box, minimum_image
 
 
+@njit(cache=True, inline="always")
+def _drift(pos, h, pos0, h0, i, half_support, periodic, box, ibx, iby, ibz):
+    """e_i of ``skin_used``: how far particle i moved since the build plus how far its support grew."""
+    dx = pos[i, 0] - pos0[i, 0]
+    dy = pos[i, 1] - pos0[i, 1]
+    dz = pos[i, 2] - pos0[i, 2]
+    if periodic:
+        dx = minimum_image(dx, box[0], ibx)
+        dy = minimum_image(dy, box[1], iby)
+        dz = minimum_image(dz, box[2], ibz)
+    grow = max(h[i] - h0[i], 0.0)
+    if PAIR_H_MAX:
+        grow *= 2.0  # support * max(h_i, h_j) grows by up to support * max(dh_i, dh_j)
+    return math.sqrt(dx * dx + dy * dy + dz * dz) + half_support * grow
+
+
 @njit(cache=True, **PRANGE)
 def skin_used(pos, h, pos0, h0, n, support, periodic, box):
     """max_i 2 e_i / h0_i, e_i = |r_i - r0_i| + (support/2) max(h_i - h0_i, 0), since the build.
@@ -35,17 +51,7 @@ def skin_used(pos, h, pos0, h0, n, support, periodic, box):
     ibx, iby, ibz = inverse_box(box)
     used = 0.0
     for i in prange(n):
-        dx = pos[i, 0] - pos0[i, 0]
-        dy = pos[i, 1] - pos0[i, 1]
-        dz = pos[i, 2] - pos0[i, 2]
-        if periodic:
-            dx = minimum_image(dx, box[0], ibx)
-            dy = minimum_image(dy, box[1], iby)
-            dz = minimum_image(dz, box[2], ibz)
-        grow = max(h[i] - h0[i], 0.0)
-        if PAIR_H_MAX:
-            grow *= 2.0  # support * max(h_i, h_j) grows by up to support * max(dh_i, dh_j)
-        used = max(used, 2.0 * (math.sqrt(dx * dx + dy * dy + dz * dz) + half_support * grow) / h0[i])
+        used = max(used, 2.0 * _drift(pos, h, pos0, h0, i, half_support, periodic, box, ibx, iby, ibz) / h0[i])
     return used
 
 
@@ -62,17 +68,7 @@ def particle_excess(pos, h, pos0, h0, n, support, limit, periodic, box, u):
     half_limit = 0.5 * limit
     top = -np.inf
     for i in prange(n):
-        dx = pos[i, 0] - pos0[i, 0]
-        dy = pos[i, 1] - pos0[i, 1]
-        dz = pos[i, 2] - pos0[i, 2]
-        if periodic:
-            dx = minimum_image(dx, box[0], ibx)
-            dy = minimum_image(dy, box[1], iby)
-            dz = minimum_image(dz, box[2], ibz)
-        grow = max(h[i] - h0[i], 0.0)
-        if PAIR_H_MAX:
-            grow *= 2.0  # support * max(h_i, h_j) grows by up to support * max(dh_i, dh_j)
-        v = math.sqrt(dx * dx + dy * dy + dz * dz) + half_support * grow - half_limit * h0[i]
+        v = _drift(pos, h, pos0, h0, i, half_support, periodic, box, ibx, iby, ibz) - half_limit * h0[i]
         u[i] = v
         top = max(top, v)
     return top
