@@ -3,7 +3,8 @@ single-case rerun.
 
 `snakemake reproduce_all --config profile=smoke results=<tmp>` runs every case of the paper
 selection, reduces, ingests, draws every figure, writes the tables and the standard reports.
-About 3-4 minutes on 2 cores (most of it numba compiling the variants on a cold cache)."""
+About 10 min on 2 cores from a cold numba cache: a third the 25 case runs (compiling their variants), the
+rest 39 figure processes, reductions, reports and the stability suite."""
 import json
 import re
 import shutil

@@ -5,10 +5,10 @@ renders it (the report is a JavaScript application: the DOM is checked after it 
 
 Runs in the pipeline's worker, after tests/test_pipeline.py (SESSION_OUTPUTS); skips without it,
 and the Chromium part skips without Debian's chromium (apt-get install chromium)."""
-import re
 import shutil
 import subprocess
 import tempfile
+from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
@@ -42,6 +42,30 @@ def test_the_report_embeds_every_result(report):
         assert category in text, category
 
 
+class _NavText(HTMLParser):
+    """The text inside the page's outermost <nav> (the menu nests a <nav> of its own, the breadcrumb)."""
+
+    def __init__(self):
+        super().__init__()
+        self.depth, self.parts = 0, []
+
+    def handle_starttag(self, tag, attrs):
+        self.depth += tag == "nav"
+
+    def handle_endtag(self, tag):
+        self.depth -= tag == "nav" and self.depth > 0
+
+    def handle_data(self, data):
+        if self.depth:
+            self.parts.append(data)
+
+
+def _menu(dom):
+    parser = _NavText()
+    parser.feed(dom)
+    return " ".join(parser.parts)
+
+
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed (Debian: apt-get install chromium)")
 def test_headless_chromium_renders_the_report(report):
     with tempfile.TemporaryDirectory() as profile_dir:
@@ -56,7 +80,7 @@ def test_headless_chromium_renders_the_report(report):
     assert res.returncode == 0 and "<body" in dom, res.stderr[-2000:]
     # the application ran: the page's markup has no menu, the rendered DOM has one with the results
     assert "<nav" not in report.read_text() and "<nav" in dom
-    menu = re.sub(r"<[^>]+>", " ", dom[dom.index("<nav"):dom.index("</nav>")])
+    menu = _menu(dom)
     for entry in ("Workflow", "Statistics", "Results"):
         assert entry in menu, (entry, menu[:500])
     for category in CATEGORIES:  # the results' data, read by the application

@@ -5,6 +5,8 @@
 
 rule stability:
     localrule: True
+    # the longest single job of a smoke reproduction (~1.5 min): started first, it overlaps the case runs
+    priority: 50
     input:
         suite="experiments/stability.yaml",
     output:
