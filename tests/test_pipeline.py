@@ -3,7 +3,7 @@ single-case rerun.
 
 `snakemake reproduce_all --config profile=smoke results=<tmp>` runs every case of the paper
 selection, reduces, ingests, draws every figure, writes the tables and the standard reports.
-About 10 min on 2 cores from a cold numba cache: a third the 25 case runs (compiling their variants), the
+About 10 min on 2 cores from a cold numba cache: a third of it the 25 case runs (compiling their variants), the
 rest 39 figure processes, reductions, reports and the stability suite."""
 import json
 import re
