@@ -51,6 +51,7 @@ def physics_from_scene(scene: dict) -> Physics:
                    dt_min=t["dt_min"], block_levels=t["block_levels"],
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
+                   xsph_weights=ph["xsph_weights"], xsph_continuity=ph["xsph_continuity"],
                    mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
                    eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
                    eos_count_mass=_eos_count_mass(scene),

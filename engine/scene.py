@@ -45,6 +45,14 @@ PHYSICS_SCHEMA = {
         "xsph": {"type": "boolean", "default": False, "description": "XSPH position correction (A.18-A.19)."},
         "xsph_eps": {"type": "number", "minimum": 0.0, "maximum": 1.0, "default": 1.0,
                      "description": "epsilon_x of XSPH (paper: 1)."},
+        "xsph_weights": {"enum": ["shepard", "a19"], "default": "shepard",
+                         "description": "XSPH weights: A.19's m_j W_ij / rho_ij (a19), or those divided by their "
+                                        "sum with the particle's own weight (shepard: v + eps_x dv is a convex "
+                                        "combination of velocities, bounded with Werf's unbounded W at r -> 0)."},
+        "xsph_continuity": {"enum": ["drift", "velocity"], "default": "drift",
+                            "description": "With XSPH and continuity (A.9), the velocity in A.9: the one that "
+                                           "moves the particles, v + eps_x dv (drift), or v (velocity, A.9 "
+                                           "as written)."},
         "av_mm": {
             "type": "object", "additionalProperties": False, "default": {},
             "description": "Morris-Monaghan switch (B.7-B.9).",

@@ -29,6 +29,8 @@ DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step
                 "eos_damping": step_loops.EOS_DAMPING}
 CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
+XSPH_WEIGHTS = ("shepard", "a19")
+XSPH_CONTINUITY = ("drift", "velocity")
 #: ASPH's kernel symmetrisation for variable h: C.7 (mean h, the default) or C.8 (mean kernel).
 SYMMETRISATIONS = {"h_mean": step_loops.H_MEAN, "kernel_mean": step_loops.KERNEL_MEAN}
 #: Iterations of the grad-h h-rho solve before it gives up (Newton converges in 2-4 from the last h).
@@ -88,6 +90,11 @@ class Physics:
         The paper's refinements, A.37 + A.39 (SPEC §5).
     xsph, xsph_eps : bool, float
         XSPH position correction A.18-A.19 with epsilon_x.
+    xsph_weights : str
+        ``shepard``: A.19's weights divided by their sum with the particle's own (bounded); ``a19``: as written.
+    xsph_continuity : str
+        ``drift``: with continuity, A.9 uses the velocity that moves the particles, v + eps_x dv_xsph;
+        ``velocity``: A.9 with v as written.
     mm_alpha0, mm_alpha_max, mm_c : float
         Morris-Monaghan alpha0, alpha_max and decay constant C (B.7-B.9: 0.1, 1, 0.2).
     eos_k, eos_r : float
@@ -146,6 +153,8 @@ class Physics:
     refine: bool = False
     xsph: bool = False
     xsph_eps: float = 1.0
+    xsph_weights: str = "shepard"
+    xsph_continuity: str = "drift"
     mm_alpha0: float = 0.1
     mm_alpha_max: float = 1.0
     mm_c: float = 0.2
@@ -206,6 +215,9 @@ class Physics:
             _require(self.block_levels == 0, "time.block_levels (with asph.grad_h)", self.block_levels,
                      "0 (the h-rho solve needs every particle at each evaluation)")
             _require(0.0 < self.asph_tol < 0.1, "asph.tol", self.asph_tol, "in (0, 0.1)")
+        _require(self.xsph_weights in XSPH_WEIGHTS, "xsph_weights", self.xsph_weights, ", ".join(XSPH_WEIGHTS))
+        _require(self.xsph_continuity in XSPH_CONTINUITY, "xsph_continuity", self.xsph_continuity,
+                 ", ".join(XSPH_CONTINUITY))
         _require(self.viscosity in ("none", "constant", "turbulent"), "viscosity", self.viscosity,
                  "none, constant, turbulent")
         if self.viscosity == "turbulent":
@@ -266,6 +278,7 @@ class Physics:
             "DISSIPATION": DISSIPATIONS[self.dissipation],
             "REFINE": bool(self.refine),
             "XSPH": bool(self.xsph),
+            "XSPH_SHEPARD": bool(self.xsph) and self.xsph_weights == "shepard",
             "VISCOSITY": self.viscosity != "none",
             "CONDUCTION": self.conduction != "none",
             "CURL": bool(self.curl),
@@ -361,6 +374,8 @@ class Scheme:
         self._drhodh = self._empty
         self._hlo = self._empty
         self._hhi = self._empty
+        self._udrift = np.zeros((0, 3))  # xsph_continuity = drift: v + eps_x dv_xsph, and its divergence
+        self._divu = self._empty
         self.gradh_iterations = 0   # h-rho iterations of the last evaluation
         self.gradh_residual = 0.0   # its largest relative residual |h - eta (m/rho)^(1/d)| / h
 
@@ -521,6 +536,24 @@ class Scheme:
                           p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
                           ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
+        if ph.xsph and ph.continuity and ph.xsph_continuity == "drift":
+            self._drift_continuity(p, rho, nbr, nnb, rows)
+
+    def _drift_continuity(self, p, rho, nbr, nnb, rows) -> None:
+        """A.9 with the velocity that moves the particles (A.18): drho_i/dt = -rho_i div u_i,
+        u = v + eps_x dv_xsph of this evaluation, written to ``divv`` (the integrator's
+        rho <- rho exp(-dt/2 div), the Courant divergence limit) and ``drho``. A.9 with v lets the
+        density follow a motion the particles do not make (docs/physics.md)."""
+        n = p.n
+        if self._udrift.shape[0] < n:
+            self._udrift = np.empty((p.pos.shape[0], 3))
+            self._divu = np.empty(p.pos.shape[0])
+        np.multiply(p.xsph_dv[:n], self.physics.xsph_eps, out=self._udrift[:n])
+        self._udrift[:n] += p.vpred[:n]
+        self.loops.velocity_divergence(p.pos, self._udrift, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
+                                       self._divu)
+        p.divv[rows] = self._divu[rows]
+        p.drho[rows] = -rho[rows] * self._divu[rows]
 
     def particles_removed(self, fate, n, exact_rows=None) -> None:
         """A stable compaction removed the particles with ``fate[i] != 0`` of the first n: the

@@ -61,6 +61,7 @@ SHEPARD = False
 DISSIPATION = AV
 REFINE = False
 XSPH = False
+XSPH_SHEPARD = False
 VISCOSITY = False
 CONDUCTION = False
 CURL = True
@@ -292,7 +293,11 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     kernel's Gaussian tail has S_i -> 0, and the normalisation turns the tail's vanishing
     contributions into full-strength gradients (docs/physics.md: the binary's time-step collapse).
 
-    With XSPH (A.18-A.19) ``xsph_dv`` = sum_j m_j (v_j - v_i) / rho_ij W_ij, rho_ij = (rho_i + rho_j)/2.
+    With XSPH (A.18-A.19) ``xsph_dv`` = sum_j m_j (v_j - v_i) / rho_ij W_ij, rho_ij = (rho_i + rho_j)/2;
+    with XSPH_SHEPARD divided by w_i + sum_j m_j W_ij / rho_ij, w_i the particle's own weight (REFINE's
+    self term): v_i + eps_x dv_i is then a convex combination of v_i and its neighbours' v_j. A.19's
+    weights are unbounded with Werf (W -> inf as r -> 0): one close neighbour at q < 0.29 outweighs
+    the particle itself, and the correction overshoots (docs/physics.md).
 
     With VISCOSITY the Navier-Stokes stress of ``velocity_gradient`` adds
     sum_j m_j (tau_i/rho_i^2 + tau_j/rho_j^2) . grad_i W_ij (A.10) and its heating ``vheat``.
@@ -379,6 +384,12 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         sx = 0.0
         sy = 0.0
         sz = 0.0
+        xw = 0.0  # XSPH_SHEPARD: the weights' sum, the particle's own first (as REFINE's S_i)
+        if XSPH_SHEPARD:
+            if SELF_TERM:
+                xw = mass[i] / rhoi * KERNEL_NORM * kernel_f(0.0) / hi**DIM
+            else:
+                xw = erf_self_weight(mass[i] / rhoi, hi, DIM)
         rmin = hi
         scale = ci if ci > 0.0 else 1.0
         inv_scale = 1.0 / scale
@@ -461,6 +472,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
                     counters[i, 1] += 1
             if XSPH:
                 wxs = mj * w / (0.5 * (rhoi + rho[j]))
+                if XSPH_SHEPARD:
+                    xw += wxs
                 sx -= wxs * wx
                 sy -= wxs * wy
                 sz -= wxs * wz
@@ -511,6 +524,11 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             curlv[i, 1] = -cy / rhoi
             curlv[i, 2] = -cz / rhoi
         if XSPH:
+            if XSPH_SHEPARD:
+                inv_xw = 1.0 / xw
+                sx *= inv_xw
+                sy *= inv_xw
+                sz *= inv_xw
             xsph_dv[i, 0] = sx
             xsph_dv[i, 1] = sy
             xsph_dv[i, 2] = sz

@@ -159,6 +159,24 @@ cases:
     energy_bound: 5.0e-5   # measured 5.0e-6
     check: stream_reaches_ring
 
+  werf_xsph_stream_head:
+    what: >-
+      The Werf L1 stream with XSPH at the paper's eps_x = 1 (quick resolution, block steps), through
+      its head's first close approaches: with A.19's weights and A.9's v the head's continuity density
+      fell to 1e-19 and the step below dt_min at t = 0.86 (docs/physics.md, xsph_weights, xsph_continuity).
+    base: scenes/lmcb.yaml
+    set:
+      name: werf_xsph_stream_head
+      physics: {kernel: erf, adaptive: constant, dissipation: av, gamma: 1.1, xsph: true, xsph_eps: 1.0}
+      injection.delta: 0.01
+      injection.h: 0.01
+      time.t_end: 1.5
+      time.block_levels: 3
+      output.dt_snapshot: 0.5
+      output.dt_rates: 0.1
+    energy_bound: 0.05   # measured 4.7e-3; with xsph_weights: a19 and xsph_continuity: velocity it stops at t = 0.86
+    check: none
+
   crossing_r_in_and_r_out:
     what: In the binary field, one particle crosses R_in and one R_out in the same (first) step; two spectators stay.
     base: scenes/lmcb.yaml

@@ -234,12 +234,15 @@ def test_refine_momentum_drift_is_reported(tmp_path):
 
 
 # -- XSPH (A.18-A.19) -----------------------------------------------------------------------------
-def test_xsph_correction_is_the_smoothed_velocity_difference():
-    """A.19 against a direct evaluation; zero for a uniform flow; sum_i m_i dv_i = 0 (antisymmetric pairs)."""
+@pytest.mark.parametrize("weights", ["a19", "shepard"])
+def test_xsph_correction_is_the_smoothed_velocity_difference(weights):
+    """A.19 against a direct evaluation; zero for a uniform flow. a19: sum_i m_i dv_i = 0 (antisymmetric
+    pairs); shepard: the same sum divided by the weights' sum with the particle's own, W(0) m_i / rho_i,
+    so v_i + dv_i lies in the box of its own and its neighbours' velocities (a convex combination)."""
     from lmcb.engine.kernels import get_kernel
 
     pos = _lattice(10, box=1.0)
-    ph = Physics(dissipation="none", xsph=True)
+    ph = Physics(dissipation="none", xsph=True, xsph_weights=weights)
     p = _particles(ph, pos, vel=np.tile([0.3, -0.1, 0.2], (pos.shape[0], 1)), h=0.13, mass=1e-3)
     Scheme(ph, capacity=p.capacity).derivatives(p)
     assert np.abs(p.xsph_dv[: p.n]).max() < 1e-14
@@ -251,6 +254,61 @@ def test_xsph_correction_is_the_smoothed_velocity_difference():
     for i in (0, 137, 555, p.n - 1):
         d = np.linalg.norm(x - x[i], axis=1)
         sel = (d < 0.26) & (d > 0)
-        ref = (1e-3 * w.w(d[sel], 0.13, 3)[:, None] * (v[sel] - v[i]) / (0.5 * (rho[i] + rho[sel]))[:, None]).sum(0)
+        wij = 1e-3 * w.w(d[sel], 0.13, 3) / (0.5 * (rho[i] + rho[sel]))
+        ref = (wij[:, None] * (v[sel] - v[i])).sum(0)
+        if weights == "shepard":
+            ref /= 1e-3 * w.w(np.zeros(1), 0.13, 3)[0] / rho[i] + wij.sum()
+            hull = np.vstack([v[i], v[sel]])
+            assert np.all(v[i] + p.xsph_dv[i] >= hull.min(0)) and np.all(v[i] + p.xsph_dv[i] <= hull.max(0))
         assert np.allclose(p.xsph_dv[i], ref, rtol=1e-12, atol=1e-15)
-    assert np.allclose((p.mass[: p.n, None] * p.xsph_dv[: p.n]).sum(axis=0), 0.0, atol=1e-14)
+    if weights == "a19":
+        assert np.allclose((p.mass[: p.n, None] * p.xsph_dv[: p.n]).sum(axis=0), 0.0, atol=1e-14)
+
+
+def test_shepard_xsph_stays_bounded_where_werf_a19_overshoots():
+    """Werf's W grows without bound as r -> 0 (held by q_min): a neighbour at q = 0.05 carries an
+    A.19 weight above 1, and v + dv at eps_x = 1 lands beyond every velocity of the pair (the
+    overshoot that stopped erf-const-av-xsph-g1.1 at t = 3.04). The Shepard weights keep it between."""
+    rng = np.random.default_rng(5)
+    pos = _lattice(8, box=1.0) + rng.uniform(-0.01, 0.01, (512, 3))
+    pos[1] = pos[0] + [0.0025, 0.0, 0.0]  # q = 0.05 at h = 0.05
+    vel = np.zeros_like(pos)
+    vel[1] = [1.0, 0.0, 0.0]
+    out = {}
+    for weights in ("a19", "shepard"):
+        ph = Physics(kernel="erf", dissipation="none", xsph=True, xsph_weights=weights)
+        p = _particles(ph, pos, vel=vel, h=0.05, mass=1.0 / 512, rho=1.0)
+        Scheme(ph, capacity=p.capacity).derivatives(p)
+        out[weights] = p.vpred[0, 0] + p.xsph_dv[0, 0]
+    assert out["a19"] > 1.0, out  # beyond the fastest velocity of particle 0's neighbourhood
+    assert 0.0 < out["shepard"] < 1.0, out
+
+
+@pytest.mark.parametrize("continuity", ["drift", "velocity"])
+def test_drift_continuity_is_the_rate_of_the_summed_density_along_the_motion(continuity):
+    """For constant h, d/dt sum_j m_j W(r_i - r_j) along the particles' motion dr/dt = u is exactly
+    sum_j m_j (u_i - u_j) . grad_i W_ij: A.9 with u. XSPH moves the particles with u = v + eps_x dv,
+    so ``xsph_continuity: drift`` matches a centred finite difference of the summed density over the
+    XSPH motion (to its O(dt^2) error, 1e-6 here), while A.9 with v misses it by the correction's share."""
+    from lmcb.engine.kernels import get_kernel
+
+    rng = np.random.default_rng(8)
+    pos = _lattice(8, box=1.0) + rng.uniform(-0.02, 0.02, (512, 3))
+    vel = rng.normal(size=pos.shape)
+    ph = Physics(dissipation="none", density="continuity", xsph=True, xsph_continuity=continuity)
+    p = _particles(ph, pos, vel=vel, h=0.16, mass=1.0 / 512, rho=1.0)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    u = vel + p.xsph_dv[: p.n]
+    w = get_kernel("cubic")
+
+    def summed(x):
+        d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+        return (w.w(d, 0.16, 3) / 512).sum(axis=1)
+
+    dt = 1e-4
+    rate = (summed(pos + dt * u) - summed(pos - dt * u)) / (2 * dt)
+    err = np.abs(p.drho[: p.n] - rate).max() / np.abs(rate).max()
+    if continuity == "drift":
+        assert err < 1e-6, err
+    else:
+        assert err > 1e-2, err  # the XSPH share of the motion is missing
