@@ -201,6 +201,10 @@ SCHEMA = {
                           "description": "Courant factor."},
                 "c_force": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
                             "description": "Force time-step factor."},
+                "step_length": {"enum": ["own", "pair"], "default": "own",
+                                "description": "Length of the Courant and force steps: the particle's own h "
+                                                "(own), or the smallest h_ij it interacts on (pair; variable h: "
+                                                "a large-h particle's pairs with small-h ones act on h_ij < h_i)."},
                 "max_steps": {"type": "integer", "minimum": 1, "default": 10_000_000,
                               "description": "Refuse to run past this many steps (a clear error, not a hang)."},
                 "dt_min": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e-10,

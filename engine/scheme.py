@@ -30,6 +30,7 @@ DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step
 CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
 XSPH_WEIGHTS = ("shepard", "a19")
+STEP_LENGTHS = ("own", "pair")
 XSPH_CONTINUITY = ("drift", "velocity")
 #: ASPH's kernel symmetrisation for variable h: C.7 (mean h, the default) or C.8 (mean kernel).
 SYMMETRISATIONS = {"h_mean": step_loops.H_MEAN, "kernel_mean": step_loops.KERNEL_MEAN}
@@ -125,6 +126,9 @@ class Physics:
         Verlet skin of the neighbour list in units of h (``lmcb.engine.neighbours.DEFAULT_SKIN``;
         0 searches afresh every evaluation). A speed setting only: results are bit-identical
         for every value (``lmcb.engine.neighbours``).
+    step_length : str
+        ``own``: the time-step limits' length is h_i (Werf: a closer neighbour's distance); ``pair``: also
+        no longer than the smallest h_ij of i's pairs (variable h).
     block_levels : int
         Individual time steps in a hierarchy of this many halvings below the cycle's step
         (``lmcb.engine.blocksteps``); 0 is the global step.
@@ -184,6 +188,7 @@ class Physics:
     point_mass: float | None = None
     skin: float = DEFAULT_SKIN
     block_levels: int = 0
+    step_length: str = "own"
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -215,6 +220,7 @@ class Physics:
             _require(self.block_levels == 0, "time.block_levels (with asph.grad_h)", self.block_levels,
                      "0 (the h-rho solve needs every particle at each evaluation)")
             _require(0.0 < self.asph_tol < 0.1, "asph.tol", self.asph_tol, "in (0, 0.1)")
+        _require(self.step_length in STEP_LENGTHS, "time.step_length", self.step_length, ", ".join(STEP_LENGTHS))
         _require(self.xsph_weights in XSPH_WEIGHTS, "xsph_weights", self.xsph_weights, ", ".join(XSPH_WEIGHTS))
         _require(self.xsph_continuity in XSPH_CONTINUITY, "xsph_continuity", self.xsph_continuity,
                  ", ".join(XSPH_CONTINUITY))
@@ -285,6 +291,7 @@ class Physics:
             "COUNT_EFFECTS": bool(self.count_effects),
             "PAIR_KERNEL": SYMMETRISATIONS[self.asph_symmetrisation],
             "GRAD_H": bool(self.asph_grad_h),
+            "PAIR_STEP_LENGTH": self.step_length == "pair" and self.adaptive != "constant",
         }
 
     @property

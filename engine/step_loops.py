@@ -68,6 +68,7 @@ CURL = True
 COUNT_EFFECTS = False
 PAIR_KERNEL = H_MEAN
 GRAD_H = False
+PAIR_STEP_LENGTH = False
 # </variant-header>
 
 NEEDS_W = REFINE or XSPH
@@ -338,7 +339,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
     ``hdt`` is the length the time-step limits use: h_i, or, for a kernel that diverges at
     r = 0 (Werf), the nearest neighbour's distance when it is closer (floored at q_min h_i):
     such a kernel has no scale below h, and a close pair's forces change on the scale of
-    its separation.
+    its separation. With PAIR_STEP_LENGTH (variable h) also no longer than the smallest h_ij of
+    i's pairs: a large-h particle's pairs with small-h neighbours act on h_ij < h_i.
     """
     bx, by, bz = box[0], box[1], box[2]
     ibx, iby, ibz = _inverse_box(box)
@@ -499,6 +501,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
                 cz += mj * (wx * dy - wy * dx) * dwdr_r
             if not SELF_TERM:
                 rmin = min(rmin, r)
+            if PAIR_STEP_LENGTH:
+                rmin = min(rmin, hij)
             vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv, b97), inv_scale))
         if REFINE:
             # grad p_i = G_i / S_i (A.39); div v_i = -D_i / S_i (A.37 applied to div v).

@@ -38,3 +38,27 @@ def test_a_large_h_particle_beside_the_primary_is_held_to_its_orbit():
     sim.advance_to(period)
     assert abs(sim.totals()["energy"] / e0 - 1) < 2e-4
     assert np.hypot(*sim.p.pos[0, :2]) == pytest.approx(r, rel=4e-3)
+
+
+@pytest.mark.parametrize("length", ["own", "pair"])
+def test_pair_step_length_is_the_smallest_pair_h(length):
+    """time.step_length: own keeps h_i as the limits' length; pair takes min(h_i, min_j h_ij),
+    h_ij = (h_i + h_j)/2 over i's neighbours: a large-h particle among small-h ones is held to
+    the scale its pairs act on."""
+    from conftest import make_particles
+    from lmcb.engine.scheme import Scheme
+
+    rng = np.random.default_rng(4)
+    pos = np.vstack([rng.uniform(-0.5, 0.5, (300, 3)), rng.uniform(-0.1, 0.1, (300, 3))])  # a dense core
+    ph = Physics(kernel="cubic", adaptive="asph", dissipation="av", step_length=length, asph_h_max=0.6)
+    p = make_particles(ph, pos, h=0.2, mass=1.0 / 600)
+    scheme = Scheme(ph, capacity=p.capacity)
+    for _ in range(3):  # h from the last density (C.5), as in a run
+        scheme.derivatives(p)
+    n, h = p.n, p.h[: p.n]
+    nbr, nnb = scheme.neighbours.nbr, scheme.neighbours.nnb
+    pair_h = np.array([min([h[i]] + [0.5 * (h[i] + h[j]) for j in nbr[i, : nnb[i]]]) for i in range(n)])
+    assert np.ptp(h) > 0.2 * h.mean()  # the sizes vary, so the two lengths differ
+    expected = pair_h if length == "pair" else h
+    assert np.allclose(p.hdt[:n], expected, rtol=1e-14)
+    assert (pair_h < h).sum() > n // 4
