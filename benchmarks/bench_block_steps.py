@@ -9,7 +9,12 @@ neighbours: lmcb.analysis.reduce.disc_diagnostics), with ratios to the first con
 sequential, so wall-time ratios carry the machine's noise; particle-step ratios do not.
 
     python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid] [--profile quick]
-        [--configs 0:1 3:1 3:0.5 2:0.5] [--t-end T]
+        [--configs 0:1 3:1 3:0.5 2:0.5 3:1:step_length=pair,c_force=0.125] [--t-end T]
+        [--publish docs/physics.md:asph-step-budget]
+
+A configuration's optional third part sets ``time`` keys after the scaling (``key=value`` pairs,
+comma-separated). ``--publish FILE:BLOCK`` writes the table, with the date, code version, host
+and command, to ``benchmarks/results/BLOCK.md`` and into FILE's ``<!-- generated: BLOCK -->`` block.
 
 With ``--from RUN_DIR --span T`` each configuration instead continues a run of the case from its
 latest checkpoint for T time units (the paper profile's N ~ 2e4 without hours of start-up); the
@@ -56,7 +61,14 @@ def _continue_from(run_dir, scene, span, out):
         return int(f["clock"].attrs["particle_steps"])
 
 
-def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None):
+def _time_keys(text):
+    """``step_length=pair,c_force=0.125`` -> {"step_length": "pair", "c_force": 0.125}."""
+    import yaml
+
+    return {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in text.split(",") if item)}
+
+
+def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None, time_keys=None):
     from lmcb.analysis.reduce import binary_of_config, disc_diagnostics
     from lmcb.engine import scene as scene_mod
     from lmcb.study.grid import Grid
@@ -72,6 +84,7 @@ def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None
     scene["time"]["block_levels"] = levels  # 0 too: a run continued with --from may have used block steps
     scene["time"]["c_cfl"] = scene["time"].get("c_cfl", 0.3) * scale
     scene["time"]["c_force"] = scene["time"].get("c_force", 0.25) * scale
+    scene["time"].update(time_keys or {})
     scene = scene_mod.validate(scene)
     done = _continue_from(run_dir, scene, span, out) if run_dir is not None else 0
     start = time.perf_counter()
@@ -96,6 +109,8 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=None, help="stop here instead of the case's t_end")
     ap.add_argument("--from", dest="run_dir", default=None, help="continue this run directory's checkpoint")
     ap.add_argument("--span", type=float, default=0.1, help="with --from: time units to advance")
+    ap.add_argument("--publish", default=None, metavar="FILE:BLOCK",
+                    help="write the table to benchmarks/results/BLOCK.md and FILE's generated block BLOCK")
     ap.add_argument("--reference", action="store_true",
                     help="time the C reference step before and after (machine speed of the day)")
     args = ap.parse_args(argv)
@@ -109,23 +124,26 @@ def main(argv=None) -> int:
         if args.reference:
             reference.append(_reference_rate(Path(tmp)))
         for k, spec in enumerate(args.configs):
-            levels, scale = spec.split(":")
+            levels, scale, *keys = spec.split(":", 2)
             row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k),
-                             args.run_dir, args.span)
+                             args.run_dir, args.span, _time_keys(keys[0]) if keys else None)
             rows.append((spec, row))
             print(f"{spec}: {row}", flush=True)
         if args.reference:
             reference.append(_reference_rate(Path(tmp)))
     base = rows[0][1]
     where = f"{args.run_dir} + {args.span}" if args.run_dir else f"{args.case} at {args.profile}"
-    print(f"\n{where}" + (f", t_end = {args.t_end}" if args.t_end else ""))
-    print("| L:s | wall s (loop) | particle-steps | vs first | energy error | disc N | radius | thickness | "
-          "median neighbours |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    lines = [f"{where}" + (f", t_end = {args.t_end}" if args.t_end else ""), "",
+             "| L:s[:time keys] | wall s (loop) | particle-steps | vs first | energy error | disc N | radius | "
+             "thickness | median neighbours |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for spec, r in rows:
-        print(f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
-              f"{r['particle_steps'] / base['particle_steps']:.2f} | {r['energy_error']:.2g} | {r['disc_n']:.0f} | "
-              f"{r['disc_radius']:.3f} | {r['disc_thickness']:.3f} | {r['nn_median']:.0f} |")
+        lines.append(f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
+                     f"{r['particle_steps'] / base['particle_steps']:.2f} | {r['energy_error']:.2g} | "
+                     f"{r['disc_n']:.0f} | {r['disc_radius']:.3f} | {r['disc_thickness']:.3f} | {r['nn_median']:.0f} |")
+    print("\n" + "\n".join(lines))
+    if args.publish:
+        _publish(args.publish, lines, argv)
     if reference and None not in reference:
         rate = sum(reference) / len(reference)
         print(f"\nC reference (N = 1e5, 2 threads): {reference[0]:.3g} particle-steps/s before, {reference[1]:.3g} after")
@@ -134,6 +152,30 @@ def main(argv=None) -> int:
     elif args.reference:
         print("\nC reference not available (needs gcc and ../shared/bench/sph_ref.c)")
     return 0
+
+
+def _publish(target, lines, argv):
+    """The table with its provenance, to benchmarks/results/BLOCK.md and FILE's generated block."""
+    import datetime
+    import shlex
+    import socket
+    import sys
+
+    from lmcb.analysis.publish import replace_block
+    from lmcb.engine.provenance import code_version
+    from lmcb.engine.atomic import write_text_atomic
+
+    doc, block = target.rsplit(":", 1)
+    command = "python benchmarks/bench_block_steps.py " + shlex.join(sys.argv[1:] if argv is None else argv)
+    head = (f"_Measured by `{command}` on {datetime.date.today().isoformat()} at {code_version()} on "
+            f"{socket.gethostname()}; one run each, in sequence (wall times carry the machine's noise, "
+            "particle-steps do not)._")
+    body = "\n".join([head, ""] + lines)
+    out = ROOT / "benchmarks" / "results" / f"{block}.md"
+    out.parent.mkdir(exist_ok=True)
+    write_text_atomic(out, body + "\n")
+    replace_block(ROOT / doc, block, body)
+    print(f"wrote {out} and the block {block!r} of {doc}")
 
 
 def _reference_rate(build_dir):
