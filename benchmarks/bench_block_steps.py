@@ -47,6 +47,7 @@ def _continue_from(run_dir, scene, span, out):
     import h5py
     import numpy as np
 
+    from lmcb.engine import checkpoint
     from lmcb.engine import scene as scene_mod
 
     out.mkdir(parents=True)
@@ -58,7 +59,9 @@ def _continue_from(run_dir, scene, span, out):
         for name in ("tick_start", "tick_end", "level"):  # block steps' arrays: each cycle sets them afresh
             if scene["time"].get("block_levels") and name not in f["particles"]:
                 f["particles"].create_dataset(name, data=np.zeros(n, dtype=np.int64))
-        return int(f["clock"].attrs["particle_steps"])
+        done = int(f["clock"].attrs["particle_steps"])
+    checkpoint.restamp(out / "checkpoint.h5")
+    return done
 
 
 def _time_keys(text):

@@ -119,6 +119,18 @@ def save(directory: Path, particles, clock: dict, loop_state: dict, scene_yaml: 
     return current
 
 
+def restamp(path: Path) -> None:
+    """Recompute the checksum of a checkpoint edited on purpose (benchmarks/bench_block_steps.py
+    continues a run under another scene): without it the edit reads as damage."""
+    with h5py.File(path, "r+") as f:
+        arrays = {name: f["particles"][name][...] for name in f["particles"]}
+        clock = {key: f["clock"].attrs[key] for key in f["clock"].attrs}
+        loop = {key: f["loop"][key][...] for key in f["loop"]}
+        f.attrs["sha256"] = _digest(int(f.attrs["n"]), int(f.attrs["next_id"]), f.attrs["scene_yaml"], arrays,
+                                    clock, loop)
+        f.attrs["format_version"] = FORMAT_VERSION
+
+
 def _stat_key(path: Path):
     st = os.stat(path)
     return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)

@@ -317,3 +317,33 @@ def test_sort_decision_depends_on_the_state_not_on_the_history():
         assert len(fresh.orders) == len(again.orders)
         assert all(np.array_equal(a, b) for a, b in zip(fresh.orders, again.orders))
         walked.pos[:] = rng.random((n, 3))  # second trial: a state that must be re-sorted
+
+
+@pytest.mark.parametrize("pair_h_max", [False, True])
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("skin", [0.0, 0.4])
+def test_a_set_of_widely_varying_h_is_gathered_from_the_larger_h_side(pair_h_max, dim, skin):
+    """An ASPH-like set, a dense core of small h in a sparse halo at the cap (h from 0.006 to
+    0.1): the build gathers each pair from its larger-h particle on cells sized by the median h
+    (``gather_half_by_h``), and the list is the brute-force one, for C.7's pair radius and C.8's."""
+    from lmcb.engine.variants import load_variant
+
+    mod = load_variant("lmcb.engine.neighbours", {"PAIR_H_MAX": True}) if pair_h_max else None
+    NL = mod.NeighbourList if mod else NeighbourList
+    brute = mod.brute_force_pairs if mod else brute_force_pairs
+    rng = np.random.default_rng(7 + dim)
+    n_core, n_halo = 1200, 300
+    pos = np.zeros((n_core + n_halo, 3))
+    pos[:n_core, :dim] = rng.normal(0.5, 0.05, (n_core, dim))
+    pos[n_core:, :dim] = rng.random((n_halo, dim))
+    centre = np.linalg.norm(pos[:, :dim] - 0.5, axis=1)
+    h = np.clip({2: 0.006, 3: 0.015}[dim] + 0.4 * centre**2, None, 0.1)  # ~20-60 neighbours in the core
+    n = pos.shape[0]
+    nl = NL(dim, 2.0, n, False, np.zeros(3), np.ones(3), stride=4, skin=skin)
+    pairs, cand = _update(nl, Arrays(pos, h))
+    assert nl.builds_by_h == 1 and h.max() > 2 * np.median(h)
+    ref = set(brute(pos, h, n, 2.0, False, np.zeros(3)))
+    assert len(ref) > 5 * n and pairs == ref
+    if nl.margin:
+        assert cand == set(brute(pos, h, n, 2.0 + nl.margin, False, np.zeros(3)))
+    assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(n))

@@ -370,3 +370,21 @@ def test_fast_flow_falls_back_to_a_fresh_exact_list():
     for _ in range(5):
         sim.step(1e-4)
     assert nl.margin == Physics().skin
+
+
+def test_asph_binary_gathered_by_h_equals_the_uniform_cells_bit_for_bit(monkeypatch):
+    """The ASPH binary's builds gather from the larger-h side (``gather_half_by_h``: h spans the
+    stream's 0.01 to the cap); with that path switched off (ratio infinite) the run is the same to
+    the last bit: the list is the same list, in the same order."""
+    path, overrides, _ = SCENE_RUNS["binary_asph"]
+    runs = {}
+    for label, ratio in (("by_h", nbmod.VARIABLE_H_RATIO), ("uniform", np.inf)):
+        with monkeypatch.context() as m:
+            m.setattr(nbmod, "VARIABLE_H_RATIO", ratio)
+            runs[label] = sim = _scene_simulation(SCENES / path, overrides, Physics().skin)
+            sim.advance_to(1.5)
+    a, b = runs["by_h"], runs["uniform"]
+    assert a.scheme.neighbours.builds_by_h > 0 and b.scheme.neighbours.builds_by_h == 0
+    assert a.step_count == b.step_count and a.t == b.t and a.p.n == b.p.n and a.p.n > 100
+    for name in a.p.fields:
+        assert np.array_equal(getattr(a.p, name)[: a.p.n], getattr(b.p, name)[: b.p.n]), name

@@ -10,6 +10,8 @@ little; ``benchmarks/bench_step.py`` measures it against the C reference.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -131,6 +133,51 @@ def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_star
         else:
             count = _half_row(s, sx, sy, sz, sh, half_support, lo, inv, ncell, periodic, box, cell_start, order,
                               nbr[i])
+        nnb[i] = min(count, cap)
+        total += count
+        largest = max(largest, count)
+    return total, largest
+
+
+@njit(cache=True, **PRANGE)
+def gather_half_by_h(ssoa, n, support, lo, cell_size, ncell, cell_start, order, nbr, nnb):
+    """``gather_half`` for a set whose h varies: each pair in the row of its larger-h particle.
+
+    With cells sized for the largest h, a small-h particle beside a few large-h ones tests every
+    particle of cells sized for those (an ASPH disc capped at h_max: ~1 s per build at N ~ 1e4,
+    where the pair loops took ~10 ms). Here the cells may be smaller than the search radius: slot
+    s tests the cells within support * h_s of it and keeps the partners t with h_t < h_s (ties:
+    t after s), whose pair radius (support h_st, h_st <= h_s; or support max(h_s, h_t) = support h_s
+    with PAIR_H_MAX) is within that reach. Every pair is in exactly one row, found with the
+    gather's pair test, so ``complete_rows`` gives the same list. Open grids (dense) only.
+    """
+    half_support = 0.5 * support
+    inv = 1.0 / cell_size
+    sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    cap = nbr.shape[1]
+    last = cap - 1
+    total = 0
+    largest = 0
+    for s in prange(n):
+        i = order[s]
+        xi, yi, zi, hi = sx[s], sy[s], sz[s], sh[s]
+        reach = int(math.ceil(support * hi * inv))
+        cx = _axis_cell(xi, lo[0], inv, nx)
+        cy = _axis_cell(yi, lo[1], inv, ny)
+        cz = _axis_cell(zi, lo[2], inv, nz)
+        z0 = max(cz - reach, 0)
+        z1 = min(cz + reach, nz - 1)
+        row = nbr[i]
+        count = 0
+        for gx in range(max(cx - reach, 0), min(cx + reach, nx - 1) + 1):
+            for gy in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+                col = (gx * ny + gy) * nz
+                for t in range(cell_start[col + z0], cell_start[col + z1 + 1]):
+                    ht = sh[t]
+                    mine = ht < hi or (ht == hi and t > s)
+                    row[min(count, last)] = order[t]  # branch-free: always store, advance for a partner
+                    count += mine and _pairs(xi, yi, zi, hi, sx, sy, sz, sh, t, half_support)
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)

@@ -35,7 +35,7 @@ import numpy as np
 from .blocks import block_disorder, block_starts, plan_blocks, sort_by_blocks
 from .compact import compact_build_state, compact_rows, compact_rows_of
 from .filtering import exact_rows, filter_neighbours, filter_rows
-from .gather import FORWARD_COLUMNS, column_runs, gather_half, sorted_copies
+from .gather import FORWARD_COLUMNS, column_runs, gather_half, gather_half_by_h, sorted_copies
 from .grid import MAX_CELLS_PER_PARTICLE, bin_occupied, bin_particles, near_particles, plan_grid
 from .rows import append_reverse, complete_rows
 from .skin import particle_excess, skin_used, stale_rows
@@ -64,6 +64,10 @@ ACTIVE_ROWS_MAX = 0.25
 #: Whether lists are refreshed row by row before being rebuilt (False: rebuilt as soon as the
 #: fastest particle has used the skin; the benchmarks compare both).
 PARTIAL_REFRESH = True
+#: A build gathers each pair from its larger-h particle, on cells sized by the median h
+#: (``gather_half_by_h``), when the largest h exceeds the median by this factor (open boxes):
+#: cells sized by the largest h made ASPH builds test ~N candidates per particle.
+VARIABLE_H_RATIO = 2.0
 
 
 class NeighbourList:
@@ -130,6 +134,7 @@ class NeighbourList:
         self.pairs = 0
         self.candidates = 0
         self.rebuilds = 0
+        self.builds_by_h = 0  # of them, gathered from the larger-h side (``gather_half_by_h``)
         self.sorts = 0
         self.evaluations = 0
         self.partial = PARTIAL_REFRESH
@@ -375,7 +380,13 @@ class NeighbourList:
             self._served = self.uses  # the evaluations the expiring skin list served
         margin = self._choose_margin(hmax)
         support = self.support + margin
-        g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
+        h_typical = float(np.median(h[:n])) if n and not self.periodic else hmax
+        by_h = hmax > VARIABLE_H_RATIO * h_typical
+        self.builds_by_h += by_h
+        if by_h:
+            g = plan_grid(pos, n, self.dim, support * h_typical, False, self.box_lo, self.box_hi)
+        else:
+            g = plan_grid(pos, n, self.dim, support * hmax, self.periodic, self.box_lo, self.box_hi, sparse_ok=True)
         if g.sparse:
             self._bin_occupied(pos, n, g)
         else:
@@ -387,9 +398,13 @@ class NeighbourList:
             # The exact list is the scratch of a skin list's search, and the reverse.
             scratch, count = (self.nbr, self.nnb) if margin > 0.0 else (self.cand, self.ncand)
             out, out_count = (self.cand, self.ncand) if margin > 0.0 else (self.nbr, self.nnb)
-            total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
-                                         self._list_start, self.order, self._slot_cell,
-                                         self._runs if g.sparse else self._runs[:0], scratch, count)
+            if by_h:
+                total, largest = gather_half_by_h(self._ssoa, n, support, g.lo, g.cell_size, g.ncell,
+                                                  self._list_start, self.order, scratch, count)
+            else:
+                total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
+                                             self._list_start, self.order, self._slot_cell,
+                                             self._runs if g.sparse else self._runs[:0], scratch, count)
             # The last slot of a row is the compaction's scratch; rows must also hold both halves.
             if largest < scratch.shape[1] and complete_rows(scratch, count, n, out, out_count):
                 break
