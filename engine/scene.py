@@ -532,8 +532,16 @@ RESUMABLE_KEYS = ("time.block_levels",)
 
 def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:
     """The changes of ``RESUMABLE_KEYS`` from one resolved scene to another, as
-    ``[{"key", "from", "to"}]``; None when the scenes differ in anything else."""
-    old, new = load_yaml(old_yaml), load_yaml(new_yaml)
+    ``[{"key", "from", "to"}]``; None when the scenes differ in anything else.
+
+    Both are resolved by today's schema first: a checkpoint written before a key with a default
+    existed resumes under the code that added it, when the default is what it ran. A stored scene
+    that is not valid today is not resumable (None)."""
+    try:
+        old = validate(load_yaml(old_yaml))
+    except SceneError:
+        return None
+    new = validate(load_yaml(new_yaml))
     changes = []
     for dotted in RESUMABLE_KEYS:
         section, key = dotted.split(".")

@@ -204,3 +204,15 @@ def test_resumable_changes_admit_the_time_integration_only():
     assert resumable_changes(dump(base), dump(block)) == [{"key": "time.block_levels", "from": 0, "to": 3}]
     assert resumable_changes(dump(block), dump(base)) == [{"key": "time.block_levels", "from": 3, "to": 0}]
     assert resumable_changes(dump(base), dump(both)) is None
+
+
+def test_a_checkpoint_from_before_a_defaulted_key_resumes():
+    """A scene stored without a key that has since gained a default resolves to today's scene
+    (resumable, no changes); one that is no longer valid is not resumable."""
+    from lmcb.engine.scene import dump, load_scene, resumable_changes
+
+    base = load_scene(SCENES / "blob.yaml", [("time.t_end", 0.1)])
+    older = dump({**base, "time": {k: v for k, v in base["time"].items() if k != "step_length"},
+                  "physics": {k: v for k, v in base["physics"].items() if k not in ("xsph_weights", "xsph_continuity")}})
+    assert "step_length" not in older and resumable_changes(older, dump(base)) == []
+    assert resumable_changes(older.replace("dimension: 3", "dimension: 7"), dump(base)) is None
