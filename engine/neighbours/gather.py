@@ -6,7 +6,9 @@ cell order (``gather_half``: every pair once), into fixed-stride rows that the s
 to fit; two transposes and a merge complete every row, in ascending index order
 (``complete_rows``). Unused dimensions (1D, 2D) hold a single cell. The cell list was chosen
 over a tree because the scenes of the engine core have nearly uniform h, where cells waste
-little; ``benchmarks/bench_step.py`` measures it against the C reference.
+little; ``benchmarks/bench_step.py`` measures it against the C reference. Where h varies widely
+(ASPH: a disc beside a halo at the cap) ``gather_half_by_h`` takes smaller cells and finds each
+pair from its larger-h particle (docs/design.md, "Variable h").
 """
 from __future__ import annotations
 
