@@ -255,13 +255,14 @@ def _judge(data, claim, value, threshold, ok, cases=(), details=None, problem=No
                     claim["figures"], cases, details, problem)
 
 
-def _bound(claim) -> tuple[str, object]:
-    """The threshold text and test of a claim's ``below: x`` or ``range: [lo, hi]``."""
+def _bound(claim) -> tuple[str, object, object]:
+    """The threshold text, test and margin of a claim's ``below: x`` or ``range: [lo, hi]``; the
+    margin is how far a value lies beyond the threshold (> 0: it fails; the largest decides)."""
     if "below" in claim:
         x = claim["below"]
-        return f"< {x:g}", lambda r: r < x
+        return f"< {x:g}", lambda r: r < x, lambda r: r - x
     lo, hi = claim["range"]
-    return f"{lo:g} - {hi:g}", lambda r: lo <= r <= hi
+    return f"{lo:g} - {hi:g}", lambda r: lo <= r <= hi, lambda r: max(lo - r, r - hi)
 
 
 def _completed(data, cases) -> str | None:
@@ -276,9 +277,10 @@ def _completed(data, cases) -> str | None:
 
 @metric("ratio")
 def ratio(data, claim) -> Verdict:
-    """Ratios numerator / denominator of one diagnostic over case pairs; the one farthest from 1 shown."""
+    """Ratios numerator / denominator of one diagnostic over case pairs; the one that decides shown
+    (the farthest beyond the threshold, or, when all pass, the nearest to it)."""
     pairs, value_name = claim["pairs"], claim["quantity"]
-    threshold_text, test = _bound(claim)
+    threshold_text, test, margin = _bound(claim)
     cases = [c for pair in pairs for c in pair]
     problem = data.problem(cases)
     ratios = {}
@@ -288,7 +290,7 @@ def ratio(data, claim) -> Verdict:
             ratios[f"{num} / {den}"] = data.value(num, value_name) / d if d else math.nan
         if not all(np.isfinite(list(ratios.values()))):
             problem = problem or f"{value_name} is not defined for every case: {ratios}"
-    worst = max(ratios.values(), key=lambda r: abs(math.log(r)) if r > 0 else math.inf) if ratios else math.nan
+    worst = max(ratios.values(), key=lambda r: margin(r) if np.isfinite(r) else math.inf) if ratios else math.nan
     ok = all(test(r) for r in ratios.values()) if ratios else False
     return _judge(data, claim, worst, threshold_text, ok, cases, {"ratios": ratios}, problem)
 

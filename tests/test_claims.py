@@ -227,3 +227,16 @@ def test_a_claims_file_error_names_the_claim(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(claims.ClaimsError, match=message):
         claims.load_claims(path)
+
+
+def test_a_ratio_claim_shows_the_pair_that_decides(tmp_path):
+    """C11 (ASPH / const radius < 0.9, every pair): W3's 0.5 passes far from 1, W1's 1.0 fails near
+    it; the value shown is W1's, the one that fails (the farthest from 1 would be W3's)."""
+    for k, asph_radius in (("cubic", 0.15), ("wendland_c2", 0.3)):
+        make_case(tmp_path, f"{k}-const-av-g1.01-inviscid", 600, radius=0.3)
+        make_case(tmp_path, f"{k}-asph-av-g1.01-inviscid", 600, radius=asph_radius)
+    v = verdict(tmp_path, "C11")
+    assert v.verdict == "fails" and v.value == pytest.approx(1.0, rel=0.02)
+    make_case(tmp_path, "wendland_c2-asph-av-g1.01-inviscid", 600, radius=0.24)  # 0.8: both pass
+    v = verdict(tmp_path, "C11")
+    assert v.verdict == "holds" and v.value == pytest.approx(0.8, rel=0.02)  # the nearest to 0.9
