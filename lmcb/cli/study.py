@@ -15,10 +15,12 @@ import sys
 
 from lmcb import experiments
 from lmcb.study import accuracy_cost as ac
-from lmcb.study import calibration
 from lmcb.study import jobs
 from lmcb.study import record
 from lmcb.study import stability
+
+# lmcb.study.calibration is imported by its commands: every `lmcb` process builds this parser, and
+# that import (xarray, pandas, the analysis) took ~1 s of each.
 
 
 # --- lmcb accuracy-cost -------------------------------------------------------------------------------------
@@ -145,15 +147,16 @@ def add_calibration_parser(sub) -> None:
 
 
 def _cmd_calibration_runs(args) -> int:
+    from lmcb.study import calibration
+
     for reading, case in calibration.runs(calibration.load(args.calibration)):
         print(reading, case)
     return 0
 
 
 def _cmd_calibration_scene(args) -> int:
-    import sys
-
     from lmcb.engine import scene as scene_mod
+    from lmcb.study import calibration
     from lmcb.study.grid import Grid
 
     spec = calibration.load(args.calibration)
@@ -164,6 +167,7 @@ def _cmd_calibration_scene(args) -> int:
 
 def _cmd_calibration_table(args) -> int:
     from lmcb.analysis import calibration as table
+    from lmcb.study import calibration
 
     spec = calibration.load(args.calibration)
     paths = {}
