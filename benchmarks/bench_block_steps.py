@@ -98,7 +98,9 @@ def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None
     f = snap["fields"]
     disc = disc_diagnostics(f["Coordinates"], f["Velocities"], f["Density"], f["InternalEnergy"],
                             f["NeighbourCount"], f["Masses"], binary_of_config(record["config"]))
-    return {"status": record["status"], "wall_s": wall - record.get("compile_s", 0.0),
+    # this leg's compile only: a run continued with --from carries the compile time of its earlier legs
+    compile_s = record.get("leg_compile_s", 0.0) if run_dir is not None else record.get("compile_s", 0.0)
+    return {"status": record["status"], "wall_s": wall - compile_s,
             "particle_steps": record["particle_steps"] - done, "steps": record["steps"],
             "energy_error": record["health"]["energy_error"], **disc}
 
