@@ -158,3 +158,17 @@ def test_engine_physics_refuses_what_the_scene_schema_refuses():
         Physics(conduction="viscous")
     with pytest.raises(ValueError, match=r"m97_k: invalid value -1.0; allowed: > 0"):
         Physics(dissipation="monaghan97", m97_k=-1.0)
+
+
+def test_the_scene_schema_and_physics_declare_the_same_defaults():
+    """The blob scene names nothing but defaults (cubic, av, gamma 5/3): its Physics is Physics(),
+    field for field. A default changed in the schema or in ``Physics`` alone shows here."""
+    import dataclasses
+
+    from lmcb.engine.assemble import physics_from_scene
+    from lmcb.engine.scheme import Physics
+
+    ph, default = physics_from_scene(load_scene(SCENES / "blob.yaml")), Physics()
+    differ = {f.name: (getattr(ph, f.name), getattr(default, f.name)) for f in dataclasses.fields(Physics)
+              if getattr(ph, f.name) != getattr(default, f.name)}
+    assert not differ, differ
