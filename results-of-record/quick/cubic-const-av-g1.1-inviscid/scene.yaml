@@ -14,6 +14,8 @@ physics:
   refine: false
   xsph: false
   xsph_eps: 1.0
+  xsph_weights: shepard
+  xsph_continuity: drift
   av_mm:
     alpha0: 0.1
     alpha_max: 1.0
@@ -76,6 +78,7 @@ time:
   c_force: 0.25
   block_levels: 3
   t_start: 0.0
+  step_length: own
   max_steps: 10000000
   dt_min: 1.0e-10
 output:
