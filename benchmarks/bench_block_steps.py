@@ -160,27 +160,13 @@ def main(argv=None) -> int:
 
 
 def _publish(target, lines, argv):
-    """The table with its provenance, to benchmarks/results/BLOCK.md and FILE's generated block."""
-    import datetime
-    import shlex
-    import socket
+    """The table with its provenance (``publishing.publish``)."""
     import sys
 
-    from lmcb.analysis.publish import replace_block
-    from lmcb.engine.provenance import code_version
-    from lmcb.engine.atomic import write_text_atomic
+    from publishing import publish
 
-    doc, block = target.rsplit(":", 1)
-    command = "python benchmarks/bench_block_steps.py " + shlex.join(sys.argv[1:] if argv is None else argv)
-    head = (f"_Measured by `{command}` on {datetime.date.today().isoformat()} at {code_version()} on "
-            f"{socket.gethostname()}; one run each, in sequence (wall times carry the machine's noise, "
-            "particle-steps do not)._")
-    body = "\n".join([head, ""] + lines)
-    out = ROOT / "benchmarks" / "results" / f"{block}.md"
-    out.parent.mkdir(exist_ok=True)
-    write_text_atomic(out, body + "\n")
-    replace_block(ROOT / doc, block, body)
-    print(f"wrote {out} and the block {block!r} of {doc}")
+    publish(target, lines, "bench_block_steps.py", sys.argv[1:] if argv is None else argv,
+            "one run each, in sequence (wall times carry the machine's noise, particle-steps do not)")
 
 
 def _reference_rate(build_dir):

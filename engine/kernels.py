@@ -238,6 +238,9 @@ class Kernel:
     normalise_to_infinity : bool
         Normalise the untruncated Gaussian radial weight over [0, inf) rather than over the
         support (Werf: its truncation loss erfc(4) is part of the paper's kernel, Table A.1).
+    transcendental : bool
+        Its profile calls exp. numba (without SVML) does not vectorise a pair loop that does, so the
+        force loop evaluates each pair once for it (``lmcb.engine.scheme.Physics.pair_once``).
     """
 
     name: str
@@ -247,6 +250,7 @@ class Kernel:
     finite_self_term: bool = True
     adaptive_allowed: bool = True
     normalise_to_infinity: bool = False
+    transcendental: bool = False
     description: str = ""
     _norm_cache: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -330,11 +334,11 @@ register(Kernel("fulk_quinn", 2.0,
                 {1: ("fulk_quinn_1d_f", "fulk_quinn_1d_df"),
                  2: ("fulk_quinn_f", "fulk_quinn_df"), 3: ("fulk_quinn_f", "fulk_quinn_df")},
                 "A.24", description="Fulk & Quinn (1996) W2"))
-register(Kernel("gauss", 3.0, {d: ("gauss_f", "gauss_df") for d in DIMENSIONS}, "A.25",
+register(Kernel("gauss", 3.0, {d: ("gauss_f", "gauss_df") for d in DIMENSIONS}, "A.25", transcendental=True,
                 description="Gaussian WG truncated at 3h, normalised over its support"))
 register(Kernel("erf", 4.0,
                 {1: ("erf_1d_f", "erf_1d_df"), 2: ("erf_2d_f", "erf_2d_df"), 3: ("erf_3d_f", "erf_3d_df")},
-                "A.26", finite_self_term=False, adaptive_allowed=False, normalise_to_infinity=True,
+                "A.26", finite_self_term=False, adaptive_allowed=False, normalise_to_infinity=True, transcendental=True,
                 description="Werf (Lanzafame 2010): Gaussian radial weight, truncated at 4h, constant h"))
 
 

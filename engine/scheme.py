@@ -32,6 +32,11 @@ ADAPTIVE_MODES = ("constant", "asph")
 XSPH_WEIGHTS = ("shepard", "a19")
 STEP_LENGTHS = ("own", "pair")
 XSPH_CONTINUITY = ("drift", "velocity")
+#: How the force loop visits a pair: once, both particles getting their share (``step_loops.forces_once``,
+#: where the physics allows it: ``Physics.pair_once``), from each side (``step_loops.forces``), or
+#: ``auto``: once where that is faster, for a kernel whose profile calls exp (``Kernel.transcendental``;
+#: measured by benchmarks/bench_pair_once.py: the gather loop of a polynomial kernel vectorises).
+PAIR_LOOPS = ("auto", "once", "gather")
 #: ASPH's kernel symmetrisation for variable h: C.7 (mean h, the default) or C.8 (mean kernel).
 SYMMETRISATIONS = {"h_mean": step_loops.H_MEAN, "kernel_mean": step_loops.KERNEL_MEAN}
 #: Iterations of the grad-h h-rho solve before it gives up (Newton converges in 2-4 from the last h).
@@ -132,6 +137,10 @@ class Physics:
     block_levels : int
         Individual time steps in a hierarchy of this many halvings below the cycle's step
         (``lmcb.engine.blocksteps``); 0 is the global step.
+    pair_loop : str
+        ``once`` (each pair of the force loop evaluated once, where ``pair_once`` allows it), ``gather``
+        (from both sides) or ``auto`` (``PAIR_LOOPS``). A speed setting: the results agree to round-off
+        (a different order of summation); not a scene key, as ``skin`` is not.
     """
 
     dim: int = 3
@@ -189,6 +198,7 @@ class Physics:
     skin: float = DEFAULT_SKIN
     block_levels: int = 0
     step_length: str = "own"
+    pair_loop: str = "auto"
 
     def __post_init__(self):
         kernel = get_kernel(self.kernel)
@@ -252,6 +262,7 @@ class Physics:
         _require(0.0 < self.c_force <= 1.0, "c_force", self.c_force, "in (0, 1]")
         _require(0.0 <= self.q_min < 0.5, "q_min", self.q_min, "in [0, 0.5)")
         _require(self.skin >= 0.0, "skin", self.skin, ">= 0")
+        _require(self.pair_loop in PAIR_LOOPS, "pair_loop", self.pair_loop, ", ".join(PAIR_LOOPS))
         _require(0 <= self.block_levels <= MAX_BLOCK_LEVELS, "time.block_levels", self.block_levels,
                  f"an integer in [0, {MAX_BLOCK_LEVELS}]")
         if self.block_levels:
@@ -298,6 +309,15 @@ class Physics:
     def pair_h_max(self) -> bool:
         """Whether pairs are |r_ij| < support max(h_i, h_j) (C.8, grad-h) rather than support h_ij (C.7)."""
         return self.asph_symmetrisation == "kernel_mean" or self.asph_grad_h
+
+    @property
+    def pair_once(self) -> bool:
+        """Whether the force loop evaluates each pair once (``step_loops.forces_once``): asked for, and no
+        effect whose pair terms are not the swap of each other's (the refinements' per-particle
+        normalisation, grad-h's and C.8's own-h kernels, viscosity, conduction, the counters)."""
+        wanted = self.pair_loop == "once" or (self.pair_loop == "auto" and self.kernel_obj.transcendental)
+        return wanted and not (self.refine or self.pair_h_max or self.viscosity != "none"
+                                                 or self.conduction != "none" or self.count_effects)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -381,6 +401,8 @@ class Scheme:
         self._drhodh = self._empty
         self._hlo = self._empty
         self._hhi = self._empty
+        self._once_buf = np.zeros((step_loops.ONCE_SLICES, 0, step_loops.ONCE_FIELDS))  # forces_once's sums
+        self._active = np.zeros(0, dtype=np.int8)  # forces_once: 1 on the rows being evaluated
         self._udrift = np.zeros((0, 3))  # xsph_continuity = drift: v + eps_x dv_xsph, and its divergence
         self._divu = self._empty
         self.gradh_iterations = 0   # h-rho iterations of the last evaluation
@@ -538,13 +560,33 @@ class Scheme:
             p.kappa[:n] = ph.kappa
         elif ph.conduction == "viscous":
             viscous_diffusivity(p.nu_s, n, d29_factor(ph.gamma), p.kappa)
-        fgradh = p.fgradh if ph.asph_grad_h else self._empty
-        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                          p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
-                          ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
-                          self.counters)
+        if ph.pair_once and (ph.adaptive != "constant" or p.h[:n].min() == p.h[:n].max()):
+            self._forces_once(p, rho, signal_cs, dcoef, nbr, nnb, rows)
+        else:
+            fgradh = p.fgradh if ph.asph_grad_h else self._empty
+            self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
+                              p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta,
+                              ph.xi_frac, ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig,
+                              p.hdt, self.counters)
         if ph.xsph and ph.continuity and ph.xsph_continuity == "drift":
             self._drift_continuity(p, rho, nbr, nnb, rows)
+
+    def _forces_once(self, p, rho, signal_cs, dcoef, nbr, nnb, rows) -> None:
+        """The force loop with each pair once (``step_loops.forces_once``): constant h only when every h is
+        the same (the pair's h is then symmetric); its slices' sums and the evaluated rows' mask."""
+        ph = self.physics
+        if self._once_buf.shape[1] < p.n:
+            self._once_buf = np.zeros((step_loops.ONCE_SLICES, p.pos.shape[0], step_loops.ONCE_FIELDS))
+        if self._active.shape[0] < p.n:
+            self._active = np.zeros(p.pos.shape[0], dtype=np.int8)
+        self._active[rows] = 1
+        try:
+            self.loops.forces_once(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, nbr, nnb,
+                                   rows, self._active, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, ph.m97_k,
+                                   ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
+                                   self._once_buf)
+        finally:
+            self._active[rows] = 0
 
     def _drift_continuity(self, p, rho, nbr, nnb, rows) -> None:
         """A.9 with the velocity that moves the particles (A.18): drho_i/dt = -rho_i div u_i,

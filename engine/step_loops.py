@@ -543,6 +543,231 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         hdt[i] = max(rmin, qmin * hi)
 
 
+#: Per-particle sums of ``forces_once``, one slice per thread: acceleration (3), deps/dt, sum m v.gradW,
+#: curl (3), XSPH (3) and its weights' sum (the sums), then the time-step length (a minimum) and the
+#: signal speed (a maximum).
+ONCE_SUMS = 12
+ONCE_LENGTH = 12
+ONCE_SIGNAL = 13
+ONCE_FIELDS = 14
+#: ``forces_once`` splits the rows into this many contiguous slices, each summed into its own buffer in
+#: row order and the buffers in slice order: the result does not depend on the number of threads (a
+#: resumed run equals the uninterrupted one whatever NUMBA_NUM_THREADS), and 8 keeps 2-8 threads busy.
+ONCE_SLICES = 8
+#: Pair-once evaluation supports these effects; the others need each particle's own view of the pair.
+ONCE_SUPPORTED = not (REFINE or GRAD_H or OWN_H or VISCOSITY or CONDUCTION or COUNT_EFFECTS)
+
+
+@njit(cache=True, inline="always")
+def _once_clear(buf, i):
+    for t in range(buf.shape[0]):
+        for f in range(ONCE_SUMS):
+            buf[t, i, f] = 0.0
+        buf[t, i, ONCE_LENGTH] = np.inf
+        buf[t, i, ONCE_SIGNAL] = 0.0
+
+
+@njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
+def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows, active, box, qmin,
+                alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf):
+    """``forces`` with each pair evaluated once and its share given to both particles (Newton's third law).
+
+    The same equations, terms and outputs as ``forces`` for the effects of ``ONCE_SUPPORTED``, with
+    a symmetric pair (h_ij = (h_i + h_j)/2, or one h for all: the caller checks), on an exact
+    list that is symmetric between the evaluated rows (``lmcb.engine.neighbours``: one pair test,
+    symmetric in i and j). Row i evaluates its pairs with every j except the evaluated j < i,
+    whose row evaluates them; a j that is not evaluated (block steps: ``active[j] == 0``) gets
+    nothing, as in ``forces``. Each pair's terms are those of ``forces`` with i and j swapped:
+    the force m_i (pr_i + pr_j + diss) grad_j W_ji = -m_i (...) grad_i W_ij on j, the energy
+    (pr_j + diss/2) m_i v_ij . grad_i W_ij (v_ji . grad_j W_ji = v_ij . grad_i W_ij), curl and
+    XSPH likewise; the signal speed, the time-step length and the pair test are symmetric, so
+    ``vsig`` and ``hdt`` equal ``forces``' bit for bit and the sums equal them to round-off (a
+    different order of summation). The rows are split into ``ONCE_SLICES`` contiguous slices, each
+    adding into its own part of ``buf`` (slices x particles x ``ONCE_FIELDS``), summed at the end in
+    slice order: the same bits on any number of threads. The signal speed is
+    a plain maximum, turned into ``forces``' units at the end (they are monotonic: the same result).
+
+    numba does not vectorise a loop with scattered writes: where the gather form's loop vectorises
+    (a polynomial kernel) it stays faster; where it does not (Werf's exp, without SVML) evaluating each
+    pair once wins (``benchmarks/bench_pair_once.py``; ``Physics.pair_once`` chooses).
+    """
+    bx, by, bz = box[0], box[1], box[2]
+    ibx, iby, ibz = _inverse_box(box)
+    for a in prange(rows.shape[0]):
+        _once_clear(buf, rows[a])
+    nrows = rows.shape[0]
+    for c in prange(ONCE_SLICES):
+        for a in range(c * nrows // ONCE_SLICES, (c + 1) * nrows // ONCE_SLICES):
+            i = rows[a]
+            xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+            vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
+            hi = h[i]
+            ci = cs[i]
+            pri = prho2[i]
+            rhoi = rho[i]
+            mi = mass[i]
+            exi = 0.0
+            if DISSIPATION == EOS_DAMPING:
+                exi = exrho2[i]
+            ax = 0.0
+            ay = 0.0
+            az = 0.0
+            de = 0.0
+            dv = 0.0
+            cx = 0.0
+            cy = 0.0
+            cz = 0.0
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            xw = 0.0
+            rmin = np.inf
+            vmax = 0.0
+            ux = uy = uz = wrho = 0.0
+            for k in range(nnb[i]):
+                j = nbr[i, k]
+                aj = active[j] != 0
+                if aj and j < i:
+                    continue
+                dx = _wrap(xi - pos[j, 0], bx, ibx)
+                dy = _wrap(yi - pos[j, 1], by, iby)
+                dz = _wrap(zi - pos[j, 2], bz, ibz)
+                r2 = dx * dx + dy * dy + dz * dz
+                r = math.sqrt(r2)
+                if CONSTANT_H:
+                    hij = hi
+                else:
+                    hij = 0.5 * (hi + h[j])
+                hinv = 1.0 / hij
+                q = max(r * hinv, qmin)
+                rinv = 1.0 / max(r, 1e-300)
+                dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) * rinv
+                wx = vxi - vel[j, 0]
+                wy = vyi - vel[j, 1]
+                wz = vzi - vel[j, 2]
+                vr = wx * dx + wy * dy + wz * dz
+                mj = mass[j]
+                cj = cs[j]
+                cij = 0.5 * (ci + cj)
+                eta = _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j)
+                prj = prho2[j]
+                diss = eta * (pri + prj)
+                if DISSIPATION == MONAGHAN97:
+                    diss = m97_pi(vr, rinv, ci, cj, 0.5 * (rhoi + rho[j]), k97, b97)
+                if DISSIPATION == EOS_DAMPING and vr < 0.0:
+                    diss += exi + exrho2[j]
+                fpair = (pri + prj + diss) * dwdr_r
+                ax -= mj * fpair * dx
+                ay -= mj * fpair * dy
+                az -= mj * fpair * dz
+                spair = vr * dwdr_r
+                de += (pri + 0.5 * diss) * mj * spair
+                dv += mj * spair
+                if CURL:
+                    ux = (wy * dz - wz * dy) * dwdr_r
+                    uy = (wz * dx - wx * dz) * dwdr_r
+                    uz = (wx * dy - wy * dx) * dwdr_r
+                    cx += mj * ux
+                    cy += mj * uy
+                    cz += mj * uz
+                if XSPH:
+                    wrho = KERNEL_NORM * kernel_f(q) * hinv**DIM / (0.5 * (rhoi + rho[j]))
+                    xw += mj * wrho
+                    sx -= mj * wrho * wx
+                    sy -= mj * wrho * wy
+                    sz -= mj * wrho * wz
+                length = np.inf
+                if not SELF_TERM:
+                    length = r
+                if PAIR_STEP_LENGTH:
+                    length = min(length, hij)
+                rmin = min(rmin, length)
+                sig = _pair_signal(cij, eta, vr, rinv, b97)
+                vmax = max(vmax, sig)
+                if aj:
+                    bj = buf[c, j]
+                    bj[0] += mi * fpair * dx
+                    bj[1] += mi * fpair * dy
+                    bj[2] += mi * fpair * dz
+                    bj[3] += (prj + 0.5 * diss) * mi * spair
+                    bj[4] += mi * spair
+                    if CURL:
+                        bj[5] += mi * ux
+                        bj[6] += mi * uy
+                        bj[7] += mi * uz
+                    if XSPH:
+                        bj[8] += mi * wrho * wx
+                        bj[9] += mi * wrho * wy
+                        bj[10] += mi * wrho * wz
+                        bj[11] += mi * wrho
+                    bj[ONCE_LENGTH] = min(bj[ONCE_LENGTH], length)
+                    bj[ONCE_SIGNAL] = max(bj[ONCE_SIGNAL], sig)
+            bi = buf[c, i]
+            bi[0] += ax
+            bi[1] += ay
+            bi[2] += az
+            bi[3] += de
+            bi[4] += dv
+            bi[5] += cx
+            bi[6] += cy
+            bi[7] += cz
+            bi[8] += sx
+            bi[9] += sy
+            bi[10] += sz
+            bi[11] += xw
+            bi[ONCE_LENGTH] = min(bi[ONCE_LENGTH], rmin)
+            bi[ONCE_SIGNAL] = max(bi[ONCE_SIGNAL], vmax)
+    for a in prange(rows.shape[0]):
+        _once_finish(rows[a], pos, vel, mass, h, rho, cs, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
+                     acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _once_finish(i, pos, vel, mass, h, rho, cs, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
+                 acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf):
+    """Row i of ``forces_once``'s outputs from the threads' sums (into thread 0's), as ``forces`` finishes a row."""
+    tot = buf[0, i]
+    for t in range(1, buf.shape[0]):
+        for f in range(ONCE_SUMS):
+            tot[f] += buf[t, i, f]
+        tot[ONCE_LENGTH] = min(tot[ONCE_LENGTH], buf[t, i, ONCE_LENGTH])
+        tot[ONCE_SIGNAL] = max(tot[ONCE_SIGNAL], buf[t, i, ONCE_SIGNAL])
+    rhoi = rho[i]
+    hi = h[i]
+    div = -tot[4] / rhoi
+    acc[i, 0] = tot[0]
+    acc[i, 1] = tot[1]
+    acc[i, 2] = tot[2]
+    deint[i] = tot[3]
+    if CONTINUITY:
+        drho[i] = -rhoi * div
+    divv[i] = div
+    if CURL:
+        curlv[i, 0] = -tot[5] / rhoi
+        curlv[i, 1] = -tot[6] / rhoi
+        curlv[i, 2] = -tot[7] / rhoi
+    if XSPH:
+        inv_xw = 1.0
+        if XSPH_SHEPARD:
+            if SELF_TERM:
+                own = mass[i] / rhoi * KERNEL_NORM * kernel_f(0.0) / hi**DIM
+            else:
+                own = erf_self_weight(mass[i] / rhoi, hi, DIM)
+            inv_xw = 1.0 / (own + tot[11])
+        xsph_dv[i, 0] = tot[8] * inv_xw
+        xsph_dv[i, 1] = tot[9] * inv_xw
+        xsph_dv[i, 2] = tot[10] * inv_xw
+    ci = cs[i]
+    scale = ci if ci > 0.0 else 1.0
+    inv_scale = 1.0 / scale
+    vunits = max(_signal_units(ci, inv_scale), _signal_units(tot[ONCE_SIGNAL], inv_scale))
+    if vunits > np.int64(SIGNAL_CAP * SIGNAL_RESOLUTION):
+        vsig[i] = _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef, b97)
+    else:
+        vsig[i] = vunits * (scale / SIGNAL_RESOLUTION)
+    hdt[i] = max(min(hi, tot[ONCE_LENGTH]), qmin * hi)
+
+
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
 def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv):
     """div v of every particle, as ``forces`` computes it, for the damped EoS of the same evaluation.

@@ -159,7 +159,8 @@ def test_lists_follow_removal_and_injection_without_a_search(periodic, varying_h
     one and ascending, and a skin list keeps serving (no rebuild at the next evaluations, still
     exact). Injection adds the new particles' rows and puts each into its neighbours' rows
     (``NeighbourList.add``): exact again, with no evaluation in between, which block steps'
-    limiter relies on at a cycle's start."""
+    limiter relies on at a cycle's start; and into the candidates, on the positions the skin is
+    measured from, so the skin list serves on, exact at every later step."""
     rng = np.random.default_rng(11)
     moving = MovingSet(900, periodic, varying_h, seed=3)
     moving.vel *= 0.1  # lists last many steps
@@ -169,6 +170,7 @@ def test_lists_follow_removal_and_injection_without_a_search(periodic, varying_h
         moving.advance(0.002)
         nl.update(moving.pos, moving.h, moving.n, moving.permute)
     assert nl.margin > 0.0 and nl.current
+    first_rebuilds = nl.rebuilds
     for round_ in range(3):
         fate = (rng.random(moving.n) < 0.1).astype(np.int8)
         n = moving.n
@@ -184,12 +186,17 @@ def test_lists_follow_removal_and_injection_without_a_search(periodic, varying_h
         assert nl.rebuilds == rebuilds, "removal expired the skin list"
         first = moving.n
         _add(moving, 40, rng)
+        moving.vel[first:] *= 0.1  # as slow as the others: what may expire the list is the injection alone
         nl.add(moving.pos, moving.h, first, moving.n)
         assert nl.current and _exact_pairs(moving, nl) == moving.true_pairs()
         assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(moving.n))
-        moving.advance(0.002)
-        nl.update(moving.pos, moving.h, moving.n, moving.permute)  # a new build: the candidates lacked them
-        assert nl.rebuilds == rebuilds + 1 and _exact_pairs(moving, nl) == moving.true_pairs()
+        assert nl.candidate_additions == round_ + 1  # they joined the candidates: the skin list serves on
+        for _ in range(3):
+            moving.advance(0.002)
+            nl.update(moving.pos, moving.h, moving.n, moving.permute)
+            assert _exact_pairs(moving, nl) == moving.true_pairs()
+    # Each injection expired the list before (3 rebuilds); now only the skin's use does, once in 18 steps.
+    assert nl.rebuilds - first_rebuilds <= 1, nl.rebuilds - first_rebuilds
     # a list that is not exact now (only some rows were updated) is not passed off as one
     moving.advance(0.002)
     nl.update(moving.pos, moving.h, moving.n, moving.permute, active=lambda: np.arange(10))
@@ -309,6 +316,7 @@ def test_run_with_skin_equals_run_without_bit_for_bit(case, monkeypatch):
     if case.startswith("binary"):
         acc = runs["forced"].effects[-1].accounting
         assert acc.injected.count > 0 and acc.accreted.count + acc.lost.count > 0  # particles came and went
+        assert forced.candidate_additions > 0  # injected particles joined a skin list, which then served on
 
 
 def test_lists_thrown_away_at_random_steps_change_nothing():

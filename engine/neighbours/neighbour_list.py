@@ -141,6 +141,7 @@ class NeighbourList:
         self._served = 0              # evaluations served by the last skin list that expired
         self._nstale = 0              # rows whose candidates were replaced by an exact row
         self.refreshes = 0            # evaluations that searched stale rows instead of rebuilding
+        self.candidate_additions = 0  # injections whose particles joined the skin list instead of expiring it
         self.refreshed_rows = 0       # rows searched by them, in all
         self.row_filters = 0          # block-step evaluations that filtered only their active rows
         self.row_searches = 0         # ... that searched only their active rows afresh
@@ -259,11 +260,21 @@ class NeighbourList:
 
     def add(self, pos, h, first, n):
         """Particles ``first..n-1`` were appended: an exact list stays exact (their rows searched
-        at the present positions, each added to its neighbours' rows, ``append_reverse``); the
-        candidates hold none of them, so the skin list expires (an invalidation)."""
+        at the present positions, each added to its neighbours' rows, ``append_reverse``), and a
+        skin list keeps serving (``_add_candidates``); when it cannot, it expires (an invalidation,
+        which ``_choose_margin`` counts). A list without a skin is searched afresh at the next
+        evaluation either way, so its expiry is not counted: injection alone then no longer keeps
+        the lists from taking a skin."""
+        keeps = self._have_list and self.margin > 0.0 and self._built_n == first and first < n
         self.ensure_capacity(n, keep_exact=True)
+        keeps = keeps and self._have_list  # a reallocation loses the candidates
         current = self.current
-        self.invalidate()
+        if not (keeps and self._add_candidates(first, n, pos, h)):
+            if self._have_list and self.margin == 0.0:
+                self._have_list = False  # searched afresh at the next evaluation anyway: no skin expired
+            else:
+                self.invalidate()
+        self._sorted_now = False  # the appended rows lie outside the locality blocks
         if not current or first >= n:
             self.current = current
             return
@@ -272,6 +283,33 @@ class NeighbourList:
         largest = exact_rows(pos, h, rows, rows.shape[0], self.support, g.periodic, g.box, g.lo, g.cell_size,
                              g.ncell, self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
         self.current = largest < self.nbr.shape[1] - 1 and append_reverse(self.nbr, self.nnb, first, n)
+
+    def _add_candidates(self, first, n, pos, h):
+        """The appended particles' candidate rows, and each in its candidates' rows; True if they fit.
+
+        A new particle's reference position and h are its present ones (``pos0``, ``h0``), and its
+        candidates every j with |r0_i - r0_j| < (support + margin) h0_ij, r0_j the reference of j (its
+        position at the build, or at its own insertion): the test of the build's gather, on the
+        references ``skin_used`` measures the displacements from. So the skin argument holds for the
+        new pairs as for the old ones, and a stream that injects every few steps no longer expires
+        the list.
+        """
+        self.pos0[first:n] = pos[first:n]
+        self.h0[first:n] = h[first:n]
+        self.stale[first:n] = False
+        rows = np.arange(first, n)
+        support = self.support + self.margin
+        h0max = float(self.h0[:n].max())
+        # _bin_near's cells are support * hmax wide; the candidates' radius is (support + margin) h.
+        g, nocc = self._bin_near(self.pos0, n, rows, h0max * support / self.support)
+        largest = exact_rows(self.pos0, self.h0, rows, rows.shape[0], support, g.periodic, g.box, g.lo, g.cell_size,
+                             g.ncell, self._list_start, self.order, self._cell_key, nocc, self.cand, self.ncand)
+        if largest >= self.cand.shape[1] - 1 or not append_reverse(self.cand, self.ncand, first, n):
+            return False
+        self.candidates = int(self.ncand[:n].sum())
+        self._built_n = n
+        self.candidate_additions += 1
+        return True
 
     @property
     def grid(self):
