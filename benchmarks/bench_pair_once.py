@@ -12,6 +12,7 @@ Configurations (``--config``, repeatable; default: all):
 - ``cubic``: W3, constant h, AV, N random particles in a periodic unit box, ~58 neighbours (as the
   references);
 - ``erf``: Werf, constant h, AV, the same box, ~460 neighbours (Werf's 4 h support at the paper's h);
+- ``KERNEL+EFFECT``: the same with an effect on, e.g. ``erf+refine`` (A.37-A.39), ``erf+xsph``;
 - ``from:RUN_DIR``: a run's checkpoint (its scene, particles and state), e.g. a binary disc case.
 
     python benchmarks/bench_pair_once.py [--n 20000] [--rounds 5] [--config cubic --config erf
@@ -36,16 +37,19 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 BOX_NEIGHBOURS = {"cubic": 57.9, "erf": 460.0}
 
 
-def box_state(kernel: str, n: int, seed: int = 1):
-    """Physics and particles of a periodic unit box of n random particles with ``BOX_NEIGHBOURS``."""
+def box_state(config: str, n: int, seed: int = 1):
+    """Physics and particles of a periodic unit box of n random particles with ``BOX_NEIGHBOURS``;
+    ``config`` is a kernel name with effects turned on after it (``erf+refine``, ``erf+xsph``)."""
     from lmcb.engine.kernels import get_kernel
     from lmcb.engine.scheme import Physics
 
     from lmcb.engine.particles import Particles
 
+    kernel, *effects = config.split("+")
     support = get_kernel(kernel).support
     h = (BOX_NEIGHBOURS[kernel] * 3.0 / (4.0 * np.pi * n)) ** (1.0 / 3.0) / support
-    ph = Physics(kernel=kernel, dissipation="av", periodic=True, curl=False, gamma=5.0 / 3.0)
+    ph = Physics(kernel=kernel, dissipation="av", periodic=True, curl=False, gamma=5.0 / 3.0,
+                 **{effect: True for effect in effects})
     rng = np.random.default_rng(seed)
     pos = rng.uniform(0.0, 1.0, (n, 3))
     vel = 0.1 * rng.normal(size=(n, 3))
@@ -106,7 +110,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n", type=int, default=20000, help="particles of the box configurations")
     parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--config", action="append", help="cubic, erf or from:RUN_DIR (repeatable)")
+    parser.add_argument("--config", action="append", help="cubic, erf, erf+refine, ... or from:RUN_DIR (repeatable)")
     parser.add_argument("--threads", type=int, default=1, help="numba threads (the runs use 1 each, two at once)")
     parser.add_argument("--publish", metavar="FILE:BLOCK", help="write benchmarks/results/BLOCK.md and the "
                         "generated block BLOCK of FILE")
@@ -117,7 +121,7 @@ def main(argv=None) -> int:
     from bench_step import run_c_reference
 
     rows = []
-    for config in args.config or ["cubic", "erf"]:
+    for config in args.config or ["cubic", "erf", "erf+refine"]:
         if config.startswith("from:"):
             run_dir = Path(config[5:])
             ph, p = checkpoint_state(run_dir)

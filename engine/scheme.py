@@ -313,11 +313,11 @@ class Physics:
     @property
     def pair_once(self) -> bool:
         """Whether the force loop evaluates each pair once (``step_loops.forces_once``): asked for, and no
-        effect whose pair terms are not the swap of each other's (the refinements' per-particle
-        normalisation, grad-h's and C.8's own-h kernels, viscosity, conduction, the counters)."""
+        effect whose pair terms are not the swap of each other's (grad-h's and C.8's own-h kernels;
+        viscosity and conduction, not written in that form; the counters)."""
         wanted = self.pair_loop == "once" or (self.pair_loop == "auto" and self.kernel_obj.transcendental)
-        return wanted and not (self.refine or self.pair_h_max or self.viscosity != "none"
-                                                 or self.conduction != "none" or self.count_effects)
+        return wanted and not (self.pair_h_max or self.viscosity != "none" or self.conduction != "none"
+                               or self.count_effects)
 
     def as_dict(self) -> dict:
         return asdict(self)

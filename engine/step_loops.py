@@ -543,19 +543,19 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         hdt[i] = max(rmin, qmin * hi)
 
 
-#: Per-particle sums of ``forces_once``, one slice per thread: acceleration (3), deps/dt, sum m v.gradW,
-#: curl (3), XSPH (3) and its weights' sum (the sums), then the time-step length (a minimum) and the
-#: signal speed (a maximum).
-ONCE_SUMS = 12
-ONCE_LENGTH = 12
-ONCE_SIGNAL = 13
-ONCE_FIELDS = 14
+#: Per-particle sums of ``forces_once``: acceleration (3), deps/dt, sum m v.gradW, curl (3), XSPH (3) and
+#: its weights' sum, the refinements' pressure gradient (3), Shepard sum and volume divergence; then the
+#: time-step length (a minimum) and the signal speed (a maximum).
+ONCE_SUMS = 17
+ONCE_LENGTH = 17
+ONCE_SIGNAL = 18
+ONCE_FIELDS = 19
 #: ``forces_once`` splits the rows into this many contiguous slices, each summed into its own buffer in
 #: row order and the buffers in slice order: the result does not depend on the number of threads (a
 #: resumed run equals the uninterrupted one whatever NUMBA_NUM_THREADS), and 8 keeps 2-8 threads busy.
 ONCE_SLICES = 8
 #: Pair-once evaluation supports these effects; the others need each particle's own view of the pair.
-ONCE_SUPPORTED = not (REFINE or GRAD_H or OWN_H or VISCOSITY or CONDUCTION or COUNT_EFFECTS)
+ONCE_SUPPORTED = not (GRAD_H or OWN_H or VISCOSITY or CONDUCTION or COUNT_EFFECTS)
 
 
 @njit(cache=True, inline="always")
@@ -580,7 +580,10 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
     nothing, as in ``forces``. Each pair's terms are those of ``forces`` with i and j swapped:
     the force m_i (pr_i + pr_j + diss) grad_j W_ji = -m_i (...) grad_i W_ij on j, the energy
     (pr_j + diss/2) m_i v_ij . grad_i W_ij (v_ji . grad_j W_ji = v_ij . grad_i W_ij), curl and
-    XSPH likewise; the signal speed, the time-step length and the pair test are symmetric, so
+    XSPH likewise. With REFINE both particles' sums of the difference gradient carry the same
+    (p_j - p_i) grad_i W_ij, each weighted by the other's volume, and the Shepard sum and the volume
+    divergence likewise; the normalisation by S_i (A.37, A.39) is per particle, at the end. The
+    signal speed, the time-step length and the pair test are symmetric, so
     ``vsig`` and ``hdt`` equal ``forces``' bit for bit and the sums equal them to round-off (a
     different order of summation). The rows are split into ``ONCE_SLICES`` contiguous slices, each
     adding into its own part of ``buf`` (slices x particles x ``ONCE_FIELDS``), summed at the end in
@@ -623,7 +626,10 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
             xw = 0.0
             rmin = np.inf
             vmax = 0.0
-            ux = uy = uz = wrho = 0.0
+            ux = uy = uz = wrho = w = 0.0
+            gx = gy = gz = shep = dvol = 0.0
+            vi = mi / rhoi
+            p_i = pri * rhoi * rhoi
             for k in range(nnb[i]):
                 j = nbr[i, k]
                 aj = active[j] != 0
@@ -656,12 +662,18 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                     diss = m97_pi(vr, rinv, ci, cj, 0.5 * (rhoi + rho[j]), k97, b97)
                 if DISSIPATION == EOS_DAMPING and vr < 0.0:
                     diss += exi + exrho2[j]
-                fpair = (pri + prj + diss) * dwdr_r
+                if REFINE:
+                    fpair = diss * dwdr_r  # the reversible part is the difference gradient below
+                else:
+                    fpair = (pri + prj + diss) * dwdr_r
                 ax -= mj * fpair * dx
                 ay -= mj * fpair * dy
                 az -= mj * fpair * dz
                 spair = vr * dwdr_r
-                de += (pri + 0.5 * diss) * mj * spair
+                if REFINE:
+                    de += 0.5 * diss * mj * spair
+                else:
+                    de += (pri + 0.5 * diss) * mj * spair
                 dv += mj * spair
                 if CURL:
                     ux = (wy * dz - wz * dy) * dwdr_r
@@ -670,8 +682,19 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                     cx += mj * ux
                     cy += mj * uy
                     cz += mj * uz
+                if NEEDS_W:
+                    w = KERNEL_NORM * kernel_f(q) * hinv**DIM
+                if REFINE:
+                    # A.37, A.39: both particles' sums carry (p_j - p_i) grad_i W_ij, weighted by the other's volume.
+                    vj = mj / rho[j]
+                    pdiff = (prj * rho[j] * rho[j] - p_i) * dwdr_r
+                    gx += vj * pdiff * dx
+                    gy += vj * pdiff * dy
+                    gz += vj * pdiff * dz
+                    shep += vj * w
+                    dvol += vj * spair
                 if XSPH:
-                    wrho = KERNEL_NORM * kernel_f(q) * hinv**DIM / (0.5 * (rhoi + rho[j]))
+                    wrho = w / (0.5 * (rhoi + rho[j]))
                     xw += mj * wrho
                     sx -= mj * wrho * wx
                     sy -= mj * wrho * wy
@@ -689,7 +712,10 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                     bj[0] += mi * fpair * dx
                     bj[1] += mi * fpair * dy
                     bj[2] += mi * fpair * dz
-                    bj[3] += (prj + 0.5 * diss) * mi * spair
+                    if REFINE:
+                        bj[3] += 0.5 * diss * mi * spair
+                    else:
+                        bj[3] += (prj + 0.5 * diss) * mi * spair
                     bj[4] += mi * spair
                     if CURL:
                         bj[5] += mi * ux
@@ -700,6 +726,12 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                         bj[9] += mi * wrho * wy
                         bj[10] += mi * wrho * wz
                         bj[11] += mi * wrho
+                    if REFINE:
+                        bj[12] += vi * pdiff * dx
+                        bj[13] += vi * pdiff * dy
+                        bj[14] += vi * pdiff * dz
+                        bj[15] += vi * w
+                        bj[16] += vi * spair
                     bj[ONCE_LENGTH] = min(bj[ONCE_LENGTH], length)
                     bj[ONCE_SIGNAL] = max(bj[ONCE_SIGNAL], sig)
             bi = buf[c, i]
@@ -715,15 +747,20 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
             bi[9] += sy
             bi[10] += sz
             bi[11] += xw
+            bi[12] += gx
+            bi[13] += gy
+            bi[14] += gz
+            bi[15] += shep
+            bi[16] += dvol
             bi[ONCE_LENGTH] = min(bi[ONCE_LENGTH], rmin)
             bi[ONCE_SIGNAL] = max(bi[ONCE_SIGNAL], vmax)
     for a in prange(rows.shape[0]):
-        _once_finish(rows[a], pos, vel, mass, h, rho, cs, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
-                     acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf)
+        _once_finish(rows[a], pos, vel, mass, h, rho, cs, prho2, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac,
+                     b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _once_finish(i, pos, vel, mass, h, rho, cs, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
+def _once_finish(i, pos, vel, mass, h, rho, cs, prho2, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
                  acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf):
     """Row i of ``forces_once``'s outputs from the threads' sums (into thread 0's), as ``forces`` finishes a row."""
     tot = buf[0, i]
@@ -734,11 +771,24 @@ def _once_finish(i, pos, vel, mass, h, rho, cs, dcoef, nbr, nnb, box, qmin, alph
         tot[ONCE_SIGNAL] = max(tot[ONCE_SIGNAL], buf[t, i, ONCE_SIGNAL])
     rhoi = rho[i]
     hi = h[i]
-    div = -tot[4] / rhoi
-    acc[i, 0] = tot[0]
-    acc[i, 1] = tot[1]
-    acc[i, 2] = tot[2]
-    deint[i] = tot[3]
+    if REFINE:
+        # grad p_i = G_i / S_i (A.39), div v_i = -D_i / S_i, S_i with its own term (A.37), as in ``forces``.
+        if SELF_TERM:
+            shep = tot[15] + mass[i] / rhoi * KERNEL_NORM * kernel_f(0.0) / hi**DIM
+        else:
+            shep = tot[15] + erf_self_weight(mass[i] / rhoi, hi, DIM)
+        inv_s = 1.0 / max(shep, 1e-300)
+        div = -tot[16] * inv_s
+        acc[i, 0] = tot[0] - tot[12] * inv_s / rhoi
+        acc[i, 1] = tot[1] - tot[13] * inv_s / rhoi
+        acc[i, 2] = tot[2] - tot[14] * inv_s / rhoi
+        deint[i] = tot[3] - prho2[i] * rhoi * div
+    else:
+        div = -tot[4] / rhoi
+        acc[i, 0] = tot[0]
+        acc[i, 1] = tot[1]
+        acc[i, 2] = tot[2]
+        deint[i] = tot[3]
     if CONTINUITY:
         drho[i] = -rhoi * div
     divv[i] = div

@@ -38,14 +38,18 @@ CASES = {
     "erf-const-av-xsph": dict(kernel="erf", dissipation="av", xsph=True, curl=True),
     "erf-const-av-xsph-velocity": dict(kernel="erf", dissipation="av", xsph=True, xsph_continuity="velocity"),
     "erf-const-eos-damping": dict(kernel="erf", dissipation="eos_damping", gamma=1.1),
+    "erf-const-av-refine": dict(kernel="erf", dissipation="av", refine=True, curl=True),
+    "erf-const-eos-damping-refine-xsph": dict(kernel="erf", dissipation="eos_damping", refine=True, xsph=True,
+                                              gamma=1.01),
+    "cubic-asph-av-refine": dict(kernel="cubic", adaptive="asph", dissipation="av", refine=True),
     "cubic-const-m97-periodic-a19": dict(kernel="cubic", dissipation="monaghan97", periodic=True, xsph=True,
                                          xsph_weights="a19"),
 }
 
 
 def _evaluated(case, pair_loop):
-    kw = dict(CASES[case])
-    ph = Physics(pair_loop=pair_loop, **kw)
+    kw = {**CASES[case], "pair_loop": pair_loop}
+    ph = Physics(**kw)
     pos, vel, eint = _cloud()
     h = 0.06 if ph.kernel == "erf" else 0.16
     p = make_particles(ph, pos, vel=vel, h=h, eint=eint, mass=1.0 / pos.shape[0])
@@ -70,12 +74,13 @@ def test_pair_once_equals_the_gather_form(case):
         assert np.abs(a - b).max() <= 1e-12 * scale, (name, np.abs(a - b).max() / scale)
     assert np.array_equal(once.vsig[:n], gather.vsig[:n])
     assert np.array_equal(once.hdt[:n], gather.hdt[:n])
-    # Newton's third law, pair by pair: the total momentum change vanishes (AV, no refinements).
-    total = (once.mass[:n, None] * once.acc[:n]).sum(0)
-    assert np.abs(total).max() < 1e-12 * (once.mass[:n, None] * np.abs(once.acc[:n])).sum()
+    if not ph.refine:  # Newton's third law, pair by pair: the momentum change vanishes (SPEC §5: not A.39's)
+        total = (once.mass[:n, None] * once.acc[:n]).sum(0)
+        assert np.abs(total).max() < 1e-12 * (once.mass[:n, None] * np.abs(once.acc[:n])).sum()
 
 
-@pytest.mark.parametrize("case", ["cubic-const-m97-periodic-a19", "erf-const-av-xsph-velocity"])
+@pytest.mark.parametrize("case", ["cubic-const-m97-periodic-a19", "erf-const-av-xsph-velocity",
+                                  "erf-const-av-refine"])
 def test_pair_once_on_some_rows_writes_those_rows_as_the_full_evaluation(case):
     """Block steps evaluate some rows: each of them gets all its pairs (also those with rows not
     evaluated, which get nothing), the others keep what they held. (div v and curl v are inputs of
@@ -104,7 +109,7 @@ def test_pair_once_on_some_rows_writes_those_rows_as_the_full_evaluation(case):
 
 
 def test_pair_once_is_not_used_where_the_pair_terms_are_not_symmetric():
-    assert not Physics(refine=True, pair_loop="once").pair_once
+    assert Physics(kernel="erf", refine=True).pair_once  # its normalisation is per particle, at the end
     assert not Physics(adaptive="asph", asph_grad_h=True, pair_loop="once").pair_once
     assert not Physics(adaptive="asph", asph_symmetrisation="kernel_mean", pair_loop="once").pair_once
     assert not Physics(viscosity="constant", nu_shear=1e-3, pair_loop="once").pair_once
