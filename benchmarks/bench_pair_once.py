@@ -12,7 +12,8 @@ Configurations (``--config``, repeatable; default: all):
 - ``cubic``: W3, constant h, AV, N random particles in a periodic unit box, ~58 neighbours (as the
   references);
 - ``erf``: Werf, constant h, AV, the same box, ~460 neighbours (Werf's 4 h support at the paper's h);
-- ``KERNEL+EFFECT``: the same with an effect on, e.g. ``erf+refine`` (A.37-A.39), ``erf+xsph``;
+- ``KERNEL+EFFECT``: the same with an effect on, e.g. ``erf+refine`` (A.37-A.39), ``erf+xsph``, or another
+  dissipation, ``erf+refine+eos_damping`` (its extra div v pass is once too);
 - ``from:RUN_DIR``: a run's checkpoint (its scene, particles and state), e.g. a binary disc case.
 
     python benchmarks/bench_pair_once.py [--n 20000] [--rounds 5] [--config cubic --config erf
@@ -39,17 +40,19 @@ BOX_NEIGHBOURS = {"cubic": 57.9, "erf": 460.0}
 
 def box_state(config: str, n: int, seed: int = 1):
     """Physics and particles of a periodic unit box of n random particles with ``BOX_NEIGHBOURS``;
-    ``config`` is a kernel name with effects turned on after it (``erf+refine``, ``erf+xsph``)."""
+    ``config`` is a kernel name with effects turned on after it (``erf+refine``, ``erf+xsph``) or a
+    dissipation of ``DISSIPATIONS`` (``erf+refine+eos_damping``)."""
     from lmcb.engine.kernels import get_kernel
-    from lmcb.engine.scheme import Physics
+    from lmcb.engine.scheme import DISSIPATIONS, Physics
 
     from lmcb.engine.particles import Particles
 
     kernel, *effects = config.split("+")
     support = get_kernel(kernel).support
     h = (BOX_NEIGHBOURS[kernel] * 3.0 / (4.0 * np.pi * n)) ** (1.0 / 3.0) / support
-    ph = Physics(kernel=kernel, dissipation="av", periodic=True, curl=False, gamma=5.0 / 3.0,
-                 **{effect: True for effect in effects})
+    dissipation = next((e for e in effects if e in DISSIPATIONS), "av")
+    ph = Physics(kernel=kernel, dissipation=dissipation, periodic=True, curl=False, gamma=5.0 / 3.0,
+                 **{effect: True for effect in effects if effect not in DISSIPATIONS})
     rng = np.random.default_rng(seed)
     pos = rng.uniform(0.0, 1.0, (n, 3))
     vel = 0.1 * rng.normal(size=(n, 3))

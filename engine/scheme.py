@@ -522,27 +522,66 @@ class Scheme:
             self.loops.density_summation(p.pos, p.mass, p.h, nbr, nnb, rows, self.box, self.qmin, p.rho, p.rho)
 
     def forces(self, p) -> None:
-        """EoS, the dissipation's per-particle terms, then the pair force loop."""
+        """EoS, the dissipation's per-particle terms, then the pair force loop.
+
+        The force loop takes each pair once (``Physics.pair_once``; constant h only when every h is the
+        same, so that the pair's h is symmetric), the rows being evaluated marked in ``_active``
+        (``step_loops.forces_once``)."""
         ph = self.physics
-        nbr, nnb, n, rows = self.neighbours.nbr, self.neighbours.nnb, p.n, self.rows
+        n, rows = p.n, self.rows
         rho = p.rhopred if ph.continuity else p.rho
-        ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
-        pressure_factor(p.pres, rho, n, p.prho2)
-        signal_cs = p.cs
-        dcoef = self._empty
+        once = ph.pair_once and (ph.adaptive != "constant" or p.h[:n].min() == p.h[:n].max())
+        if once:
+            self._mark(p, rows)
+        try:
+            ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
+            pressure_factor(p.pres, rho, n, p.prho2)
+            signal_cs, dcoef = self._dissipation_terms(p, rho)
+            self._transport_terms(p, rho)
+            self._pair_forces(p, rho, signal_cs, dcoef, once)
+            if ph.xsph and ph.continuity and ph.xsph_continuity == "drift":
+                self._drift_continuity(p, rho)
+        finally:
+            if once:
+                self._active[rows] = 0
+
+    def _mark(self, p, rows) -> None:
+        """The evaluated rows' mask and the once loops' buffers, for the current capacity."""
+        if self._once_buf.shape[1] < p.n:
+            self._once_buf = np.zeros((step_loops.ONCE_SLICES, p.pos.shape[0], step_loops.ONCE_FIELDS))
+        if self._active.shape[0] < p.n:
+            self._active = np.zeros(p.pos.shape[0], dtype=np.int8)
+        self._active[rows] = 1
+
+    def _divergence(self, p, vel, rho, out) -> None:
+        """div of ``vel`` on the evaluated rows into ``out`` (``step_loops.velocity_divergence``), gathered:
+        a loop this light gained nothing from each pair once (its scattered writes cost what it saved)."""
+        self.loops.velocity_divergence(p.pos, vel, p.mass, p.h, rho, self.neighbours.nbr, self.neighbours.nnb,
+                                       self.rows, self.box, self.qmin, out)
+
+    def _dissipation_terms(self, p, rho):
+        """The dissipation's per-particle inputs of the force loop: (the signal's sound speed, the
+        switch coefficients)."""
+        ph = self.physics
+        n = p.n
         if ph.dissipation == "av_balsara":
             balsara_switch(p.divv, p.curlv, p.cs, p.h, n, p.balsara)  # from the previous evaluation
-            dcoef = p.balsara
-        elif ph.dissipation == "av_mm":
-            dcoef = p.alphapred
-        elif ph.dissipation == "eos_damping":
+            return p.cs, p.balsara
+        if ph.dissipation == "av_mm":
+            return p.cs, p.alphapred
+        if ph.dissipation == "eos_damping":
             # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
             # overshoots: lmcb.engine.step_loops.velocity_divergence).
-            self.loops.velocity_divergence(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
-                                           p.divv)
+            self._divergence(p, p.vpred, rho, p.divv)
             damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, ph.eos_count_mass,
                             p.exrho2, p.cstar)
-            signal_cs = p.cstar
+            return p.cstar, self._empty
+        return p.cs, self._empty
+
+    def _transport_terms(self, p, rho) -> None:
+        """Viscosities, the viscous stress and the conductivities of the evaluated rows."""
+        ph = self.physics
+        nbr, nnb, n, rows = self.neighbours.nbr, self.neighbours.nnb, p.n, self.rows
         if ph.viscosity == "constant":
             p.nu_s[:n] = ph.nu_shear
             p.nu_b[:n] = ph.nu_bulk
@@ -560,47 +599,35 @@ class Scheme:
             p.kappa[:n] = ph.kappa
         elif ph.conduction == "viscous":
             viscous_diffusivity(p.nu_s, n, d29_factor(ph.gamma), p.kappa)
-        if ph.pair_once and (ph.adaptive != "constant" or p.h[:n].min() == p.h[:n].max()):
-            self._forces_once(p, rho, signal_cs, dcoef, nbr, nnb, rows)
-        else:
-            fgradh = p.fgradh if ph.asph_grad_h else self._empty
-            self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                              p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta,
-                              ph.xi_frac, ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig,
-                              p.hdt, self.counters)
-        if ph.xsph and ph.continuity and ph.xsph_continuity == "drift":
-            self._drift_continuity(p, rho, nbr, nnb, rows)
 
-    def _forces_once(self, p, rho, signal_cs, dcoef, nbr, nnb, rows) -> None:
-        """The force loop with each pair once (``step_loops.forces_once``): constant h only when every h is
-        the same (the pair's h is then symmetric); its slices' sums and the evaluated rows' mask."""
+    def _pair_forces(self, p, rho, signal_cs, dcoef, once) -> None:
+        """The force loop: each pair once (``step_loops.forces_once``) or gathered (``forces``)."""
         ph = self.physics
-        if self._once_buf.shape[1] < p.n:
-            self._once_buf = np.zeros((step_loops.ONCE_SLICES, p.pos.shape[0], step_loops.ONCE_FIELDS))
-        if self._active.shape[0] < p.n:
-            self._active = np.zeros(p.pos.shape[0], dtype=np.int8)
-        self._active[rows] = 1
-        try:
+        nbr, nnb, rows = self.neighbours.nbr, self.neighbours.nnb, self.rows
+        if once:
             self.loops.forces_once(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, nbr, nnb,
                                    rows, self._active, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, ph.m97_k,
                                    ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                                    self._once_buf)
-        finally:
-            self._active[rows] = 0
+            return
+        fgradh = p.fgradh if ph.asph_grad_h else self._empty
+        self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
+                          p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
+                          ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
+                          self.counters)
 
-    def _drift_continuity(self, p, rho, nbr, nnb, rows) -> None:
+    def _drift_continuity(self, p, rho) -> None:
         """A.9 with the velocity that moves the particles (A.18): drho_i/dt = -rho_i div u_i,
         u = v + eps_x dv_xsph of this evaluation, written to ``divv`` (the integrator's
         rho <- rho exp(-dt/2 div), the Courant divergence limit) and ``drho``. A.9 with v lets the
         density follow a motion the particles do not make (docs/physics.md)."""
-        n = p.n
+        n, rows = p.n, self.rows
         if self._udrift.shape[0] < n:
             self._udrift = np.empty((p.pos.shape[0], 3))
             self._divu = np.empty(p.pos.shape[0])
         np.multiply(p.xsph_dv[:n], self.physics.xsph_eps, out=self._udrift[:n])
         self._udrift[:n] += p.vpred[:n]
-        self.loops.velocity_divergence(p.pos, self._udrift, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
-                                       self._divu)
+        self._divergence(p, self._udrift, rho, self._divu)
         p.divv[rows] = self._divu[rows]
         p.drho[rows] = -rho[rows] * self._divu[rows]
 
