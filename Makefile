@@ -85,6 +85,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_effects.py
 	$(BIN)/python benchmarks/bench_skin.py
 	$(BIN)/python benchmarks/bench_scaling.py
+	$(BIN)/python benchmarks/bench_pair_once.py
 
 clean:
 	rm -rf $(VENV) .numba_cache .numba_cache_serial results
