@@ -104,6 +104,20 @@ def _kernel_mean(r, hi, hj, qmin):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _pair_geometry(xi, yi, zi, hi, j, pos, h, bx, by, bz, ibx, iby, ibz, qmin):
+    """r_ij (minimum image), r^2, r, h_ij (C.7; h_i for constant h), 1/h_ij, q floored at q_min, and 1/r
+    (coincident particles, r = 0, get no force, not 0/0): what every force-loop pair starts from."""
+    dx = _wrap(xi - pos[j, 0], bx, ibx)
+    dy = _wrap(yi - pos[j, 1], by, iby)
+    dz = _wrap(zi - pos[j, 2], bz, ibz)
+    r2 = dx * dx + dy * dy + dz * dz
+    r = math.sqrt(r2)
+    hij = hi if CONSTANT_H else 0.5 * (hi + h[j])
+    hinv = 1.0 / hij
+    return dx, dy, dz, r2, r, hij, hinv, max(r * hinv, qmin), 1.0 / max(r, 1e-300)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j):
     """Dissipative factor eta_ij of the scene's AV form (0 for `none`, `eos_damping`, `monaghan97`).
 
@@ -398,19 +412,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         vunits = _signal_units(ci, inv_scale)
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
-            r2 = dx * dx + dy * dy + dz * dz
-            r = math.sqrt(r2)
-            if CONSTANT_H:
-                hij = hi
-            else:
-                hij = 0.5 * (hi + h[j])
-            hinv = 1.0 / hij
-            q = max(r * hinv, qmin)
-            # Coincident particles (r = 0) get no force, not 0/0.
-            rinv = 1.0 / max(r, 1e-300)
+            dx, dy, dz, r2, r, hij, hinv, q, rinv = _pair_geometry(xi, yi, zi, hi, j, pos, h, bx, by, bz, ibx, iby,
+                                                                    ibz, qmin)
             if OWN_H:
                 hinv_j = 1.0 / h[j]
                 dwi = KERNEL_NORM * kernel_df(max(r * hinv_i, qmin)) * hinv_i ** (DIM + 1) * rinv
@@ -635,18 +638,8 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                 aj = active[j] != 0
                 if aj and j < i:
                     continue
-                dx = _wrap(xi - pos[j, 0], bx, ibx)
-                dy = _wrap(yi - pos[j, 1], by, iby)
-                dz = _wrap(zi - pos[j, 2], bz, ibz)
-                r2 = dx * dx + dy * dy + dz * dz
-                r = math.sqrt(r2)
-                if CONSTANT_H:
-                    hij = hi
-                else:
-                    hij = 0.5 * (hi + h[j])
-                hinv = 1.0 / hij
-                q = max(r * hinv, qmin)
-                rinv = 1.0 / max(r, 1e-300)
+                dx, dy, dz, r2, r, hij, hinv, q, rinv = _pair_geometry(xi, yi, zi, hi, j, pos, h, bx, by, bz, ibx,
+                                                                        iby, ibz, qmin)
                 dwdr_r = KERNEL_NORM * kernel_df(q) * hinv ** (DIM + 1) * rinv
                 wx = vxi - vel[j, 0]
                 wy = vyi - vel[j, 1]
