@@ -44,7 +44,7 @@ def variant_dir() -> Path:
 
 
 #: What a generated variant compiles: the templates (step loops, neighbour search) and what their headers import.
-COMPILED_SOURCES = ("jitopts.py", "kernels.py", "step_loops.py", "neighbours", "physics")
+COMPILED_SOURCES = ("jitopts.py", "kernels.py", "step_loops", "neighbours", "physics")
 
 
 def engine_source_hash() -> str:
