@@ -57,6 +57,11 @@ WERF_MIN_NEIGHBOURS = _werf_min_neighbours()
 #: the compact count. Kept at 6 on purpose: lowering it would judge the paper's claims about its
 #: discs on discs three times sparser than the paper's.
 COMPACT_MIN_NEIGHBOURS = 6.0
+#: Energy-budget error (|E_now + E_left - E_in| / |E_in|, record.json's ``health.energy_error``) above
+#: which a case is not a solution of the equations it integrates: the run made or lost more energy than
+#: it was given [decision]. Time-step errors stay well below it (the quick records: 0.005-0.5); the
+#: refinements' non-conservative pair forces do not (docs/physics.md: 2.7 on the quick refined disc).
+ENERGY_BUDGET_MAX = 1.0
 
 
 @dataclass
@@ -94,11 +99,13 @@ class CaseData:
                 self._cache[case] = (ds, json.loads(record_path.read_text()))
         return self._cache[case]
 
-    def problem(self, cases, resolved: bool = True) -> str | None:
+    def problem(self, cases, resolved: bool = True, judged: bool = True) -> str | None:
         """Why these cases cannot judge a claim (None when they can).
 
-        ``resolved``: also refuse Werf cases below ``WERF_MIN_NEIGHBOURS`` (off for the claim
-        about the neighbour counts themselves, C14).
+        ``resolved``: also refuse discs below the neighbour guards (``under_resolved``; off for the
+        claim about the neighbour counts themselves, C14). ``judged``: also refuse a case whose energy
+        budget is off by more than ``ENERGY_BUDGET_MAX`` and, with ``resolved``, an under-resolved one
+        (off to ask only whether a case has a value to show).
         """
         for case in cases:
             got = self.get(case)
@@ -109,20 +116,30 @@ class CaseData:
                 return f"{case}: {record['status']} at t = {record.get('t_reached') or 0:.3g} ({record.get('error')})"
             if final(ds, "disc_n") < MIN_DISC_N:
                 return f"{case}: {final(ds, 'disc_n'):.0f} disc particles (< {MIN_DISC_N})"
-            if resolved and self.under_resolved(case):
+            if judged and self.unbalanced(case):
+                return self.unbalanced(case)
+            if judged and resolved and self.under_resolved(case):
                 return self.under_resolved(case)
         return None
 
     def measurable(self, cases) -> bool:
         """Whether every case completed with a disc (``problem`` resolution aside): a claim's metric is
         then computed and shown even while the resolution guard keeps its verdict inconclusive."""
-        return self.problem(cases, resolved=False) is None
+        return self.problem(cases, judged=False) is None
 
     def usable(self, cases) -> list:
         """The cases with a value to show (completed, reduced, a disc: ``problem`` of each alone,
         resolution aside): a claim judged case by case shows their values even while another case,
         or their own resolution, keeps it inconclusive — the number measured, and why it is not judged."""
-        return [c for c in cases if self.problem([c], resolved=False) is None]
+        return [c for c in cases if self.problem([c], judged=False) is None]
+
+    def unbalanced(self, case) -> str | None:
+        """Why a case's energy budget disqualifies it (above ``ENERGY_BUDGET_MAX``), or None."""
+        error = (self.get(case)[1].get("health") or {}).get("energy_error")
+        if error is not None and error > ENERGY_BUDGET_MAX:
+            return (f"{case}: energy budget off by {error:.2g} x the injected energy (> {ENERGY_BUDGET_MAX:g}: "
+                    "the run made the energy it holds)")
+        return None
 
     def under_resolved(self, case) -> str | None:
         """Why a case's disc is too coarse to stand for its kernel, or None: a Werf disc below

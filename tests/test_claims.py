@@ -15,7 +15,7 @@ CLAIMS = claims.load_claims(EXPERIMENTS / "claims.yaml")
 
 
 def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
-              radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None, neighbours=None):
+              radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None, neighbours=None, energy_error=0.01):
     rng = rng or np.random.default_rng(abs(hash(case)) % 2**32)
     snaps = [(t, *keplerian_ring(n, radius + radius_growth * t, thickness, s, rng)) for t in times]
     run = root / "smoke" / case
@@ -24,6 +24,7 @@ def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="complet
     write_run(run, snaps, case=case, status=status, neighbours=neighbours)
     rec = json.loads((run / "record.json").read_text())
     rec.update(wall_s=wall_s, particle_steps=particle_steps, compile_s=0.0)
+    rec["health"]["energy_error"] = energy_error
     (run / "record.json").write_text(json.dumps(rec))
     ds = reduce_run(run, "smoke", case_axes_coords(Grid.load(GRID_FILE).parse(case)))
     write_dataset(ds, run / "profiles.nc")
@@ -114,6 +115,27 @@ def test_werf_claims_are_inconclusive_when_werf_particles_barely_interact(tmp_pa
         make_case(tmp_path, f"erf-const-av-refine-{g}-inviscid", 400, neighbours=7)
     v = verdict(tmp_path, "C14")
     assert v.verdict == "fails" and v.value == 7
+
+
+def test_a_case_that_made_its_energy_judges_nothing_but_shows_its_value(tmp_path):
+    """A case whose energy budget is off by more than the energy injected (the refinements' A.39 on the
+    quick disc: 2.7) is no solution of its equations: its claims are inconclusive, with its number
+    still shown; the same case within budget is judged. C14 (its own metric the neighbour count) too."""
+    cases = ("cubic-const-av-g1.1-inviscid", "wendland_c2-const-av-g1.1-inviscid", "erf-const-av-refine-g1.1-inviscid",
+             "cubic-const-av-g1.01-inviscid", "wendland_c2-const-av-g1.01-inviscid")
+    for case in cases:
+        make_case(tmp_path, case, 400, radius=0.1, s=0.15)
+    assert verdict(tmp_path, "C8").verdict == "holds"
+    make_case(tmp_path, cases[2], 400, radius=0.1, s=0.15, energy_error=2.7)
+    v = verdict(tmp_path, "C8")
+    assert v.verdict == "inconclusive" and v.value == pytest.approx(0.15, rel=0.1)
+    assert v.reason == (f"{cases[2]}: energy budget off by 2.7 x the injected energy (> 1: the run made the "
+                        "energy it holds)")
+    make_case(tmp_path, cases[2], 400, radius=0.1, s=0.15, energy_error=0.99)  # within the bound: judged
+    assert verdict(tmp_path, "C8").verdict == "holds"
+    for g in ("g1.1", "g1.01"):
+        make_case(tmp_path, f"erf-const-av-refine-{g}-inviscid", 400, energy_error=2.7)
+    assert verdict(tmp_path, "C14").verdict == "inconclusive" and "energy budget" in verdict(tmp_path, "C14").reason
 
 
 def test_claims_on_compact_discs_of_a_few_neighbours_are_inconclusive(tmp_path):
