@@ -7,7 +7,7 @@ from numba import njit, prange
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
 from .config import CONSTANT_H, DIM, KERNEL_MEAN, KERNEL_NORM, PAIR_KERNEL, SELF_TERM, SHEPARD, kernel_df, kernel_f
-from .pair import _inverse_box, _wrap
+from .pair import _inverse_box, _separation
 
 
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -38,9 +38,7 @@ def density_summation(pos, mass, h, nbr, nnb, rows, box, qmin, rho_old, rho):
                 norm = mass[i] / rho_old[i] * w0
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            dx, dy, dz = _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
             if PAIR_KERNEL == KERNEL_MEAN:
                 hinv_i = 1.0 / hi
@@ -87,9 +85,7 @@ def gradh_density(pos, mass, h, nbr, nnb, rows, box, rho, drhodh):
         dacc = -DIM * mass[i] * f0
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            dx, dy, dz = _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz)
             q = math.sqrt(dx * dx + dy * dy + dz * dz) * hinv
             fq = kernel_f(q)
             acc += mass[j] * fq

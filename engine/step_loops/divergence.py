@@ -7,7 +7,7 @@ from numba import njit, prange
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
 from .config import CONSTANT_H, DIM, KERNEL_MEAN, KERNEL_NORM, PAIR_KERNEL, REFINE, kernel_df, kernel_f
-from .pair import _inverse_box, _kernel_mean, _self_weight, _wrap
+from .pair import _inverse_box, _kernel_mean, _self_weight, _separation
 
 
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -34,9 +34,7 @@ def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv)
         shep = _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its j = i term (A.37)
         for k in range(nnb[i]):
             j = nbr[i, k]
-            dx = _wrap(xi - pos[j, 0], bx, ibx)
-            dy = _wrap(yi - pos[j, 1], by, iby)
-            dz = _wrap(zi - pos[j, 2], bz, ibz)
+            dx, dy, dz = _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz)
             r = math.sqrt(dx * dx + dy * dy + dz * dz)
             if PAIR_KERNEL == KERNEL_MEAN:
                 dwdr_r, wij = _kernel_mean(r, hi, h[j], qmin)

@@ -41,12 +41,16 @@ def _kernel_mean(r, hi, hj, qmin):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz):
+    """r_i - r_j by the minimum image (``_wrap``): where every pair loop starts."""
+    return _wrap(xi - pos[j, 0], bx, ibx), _wrap(yi - pos[j, 1], by, iby), _wrap(zi - pos[j, 2], bz, ibz)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _pair_geometry(xi, yi, zi, hi, j, pos, h, bx, by, bz, ibx, iby, ibz, qmin):
     """r_ij (minimum image), r^2, r, h_ij (C.7; h_i for constant h), 1/h_ij, q floored at q_min, and 1/r
     (coincident particles, r = 0, get no force, not 0/0): what every force-loop pair starts from."""
-    dx = _wrap(xi - pos[j, 0], bx, ibx)
-    dy = _wrap(yi - pos[j, 1], by, iby)
-    dz = _wrap(zi - pos[j, 2], bz, ibz)
+    dx, dy, dz = _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz)
     r2 = dx * dx + dy * dy + dz * dz
     r = math.sqrt(r2)
     hij = hi if CONSTANT_H else 0.5 * (hi + h[j])
@@ -104,9 +108,7 @@ def _exact_signal(i, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef
     vmax = ci
     for k in range(nnb[i]):
         j = nbr[i, k]
-        dx = _wrap(pos[i, 0] - pos[j, 0], bx, ibx)
-        dy = _wrap(pos[i, 1] - pos[j, 1], by, iby)
-        dz = _wrap(pos[i, 2] - pos[j, 2], bz, ibz)
+        dx, dy, dz = _separation(pos[i, 0], pos[i, 1], pos[i, 2], j, pos, bx, by, bz, ibx, iby, ibz)
         r2 = dx * dx + dy * dy + dz * dz
         rinv = 1.0 / max(math.sqrt(r2), 1e-300)
         vr = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy + (vel[i, 2] - vel[j, 2]) * dz)

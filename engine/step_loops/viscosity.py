@@ -7,7 +7,7 @@ from numba import njit, prange
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
 from .config import CONSTANT_H, DIM, KERNEL_MEAN, KERNEL_NORM, PAIR_KERNEL, kernel_df
-from .pair import _inverse_box, _kernel_mean, _wrap
+from .pair import _inverse_box, _kernel_mean, _separation
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -17,9 +17,7 @@ def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
     Shared by the loops off the hot path (viscosity, mixing length); the density and force loops
     spell it out so that their vectorisation stays under direct control.
     """
-    dx = _wrap(xi - pos[j, 0], box[0], inv_box[0])
-    dy = _wrap(yi - pos[j, 1], box[1], inv_box[1])
-    dz = _wrap(zi - pos[j, 2], box[2], inv_box[2])
+    dx, dy, dz = _separation(xi, yi, zi, j, pos, box[0], box[1], box[2], inv_box[0], inv_box[1], inv_box[2])
     r = math.sqrt(dx * dx + dy * dy + dz * dz)
     if PAIR_KERNEL == KERNEL_MEAN:
         return dx, dy, dz, mass[j] * _kernel_mean(r, hi, h[j], qmin)[0]
