@@ -514,10 +514,10 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
     df = claims_frame(verdicts, judged_at)
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
-            f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, or a case "
-            f"under-resolved (median neighbours < {WERF_MIN_NEIGHBOURS:.1f} for Werf, spacing > 2h; < "
-            f"{COMPACT_MIN_NEIGHBOURS:.0f} for a compact kernel); an under-resolved claim still shows the value "
-            "its cases give."
+            f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, an energy "
+            f"budget off by more than {ENERGY_BUDGET_MAX:g} x the injected energy, or a case under-resolved (median "
+            f"neighbours < {WERF_MIN_NEIGHBOURS:.1f} for Werf, spacing > 2h; < {COMPACT_MIN_NEIGHBOURS:.0f} for a "
+            "compact kernel); such a claim still shows the value its cases give."
             + (f" {provenance}" if provenance else ""))
     write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note,
                 html=False)  # claims.html is the page below, with the figures
