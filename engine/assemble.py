@@ -13,6 +13,7 @@ from lmcb.engine.kernels import KERNELS
 from lmcb.engine.merging import PairMerging
 from lmcb.engine.particles import Particles
 from lmcb.engine.physics.smoothing import asph_h_of_number_density
+from lmcb.engine.physics.terms import physics_values
 from lmcb.engine.scheme import Physics
 from lmcb.engine.units import UnitSystem
 
@@ -23,13 +24,6 @@ def units_of_scene(scene: dict):
         return None
     b = scene["binary"]
     return UnitSystem(b["m1_msun"], b["m2_msun"], b["separation_cm"])
-
-
-def _eos_count_mass(scene: dict) -> float:
-    """The mass of what B.41's n counts (``Physics.eos_count_mass``): 0 for SPH particles."""
-    if scene["physics"]["eos_damping"]["number_density"] == "particles":
-        return 0.0
-    return units_of_scene(scene).molecule_mass(scene["physics"]["mu"])
 
 
 def physics_from_scene(scene: dict) -> Physics:
@@ -46,16 +40,12 @@ def physics_from_scene(scene: dict) -> Physics:
     hi = (list(b["box_hi"]) + [1.0, 1.0, 1.0])[:3]
     return Physics(dim=dim, kernel=ph["kernel"], adaptive=ph["adaptive"],
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
-                   gamma=ph["gamma"], mu=ph["mu"], alpha=ph["av"]["alpha"], beta=ph["av"]["beta"],
-                   xi_frac=ph["av"]["xi_frac"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
+                   gamma=ph["gamma"], mu=ph["mu"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
                    step_length=t["step_length"],
                    dt_min=t["dt_min"], block_levels=t["block_levels"],
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
                    refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    xsph_weights=ph["xsph_weights"], xsph_continuity=ph["xsph_continuity"],
-                   mm_alpha0=ph["av_mm"]["alpha0"], mm_alpha_max=ph["av_mm"]["alpha_max"], mm_c=ph["av_mm"]["c"],
-                   eos_k=ph["eos_damping"]["k"], eos_r=ph["eos_damping"]["r"],
-                   eos_count_mass=_eos_count_mass(scene),
                    asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
                    asph_symmetrisation=ph["asph"]["symmetrisation"], asph_grad_h=ph["asph"]["grad_h"],
                    asph_tol=ph["asph"]["tol"],
@@ -63,11 +53,11 @@ def physics_from_scene(scene: dict) -> Physics:
                    nu_bulk=ph["viscosity"]["nu_bulk"], c_visc=ph["viscosity"]["c_visc"],
                    ns_m_shear=ph["viscosity"]["m_shear"], ns_m_bulk=ph["viscosity"]["m_bulk"],
                    ns_bracket_per_m=(units_of_scene(scene).viscosity_bracket(ph["mu"]) if "binary" in scene else 0.0),
-                   mixing_length_max=ph["viscosity"]["l_max"], m97_k=ph["monaghan97"]["k"],
-                   m97_beta=ph["monaghan97"]["beta"],
+                   mixing_length_max=ph["viscosity"]["l_max"],
                    conduction=ph["conduction"]["model"], kappa=ph["conduction"]["kappa"],
                    c_cond=ph["conduction"]["c_cond"],
-                   point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None)
+                   point_mass=scene["point_mass"]["mass"] if "point_mass" in scene else None,
+                   **physics_values(scene))  # the dissipations' coefficients (lmcb.engine.physics.terms)
 
 
 def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) -> list:

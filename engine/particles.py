@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
+from lmcb.engine.physics import terms
 
 #: name -> (dtype, components, meaning [units]); every per-particle array the engine keeps.
 FIELDS = {
@@ -34,12 +35,6 @@ FIELDS = {
     "vsig": (np.float64, 1, "largest signal speed over the neighbours [v0]"),
     "hdt": (np.float64, 1, "length of the time-step limits: h, or a closer neighbour's distance for Werf [r0]"),
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
-    "alpha": (np.float64, 1, "Morris-Monaghan AV coefficient alpha_i (av_mm only)"),
-    "alphapred": (np.float64, 1, "predicted alpha_i used by the force evaluation (av_mm only)"),
-    "dalpha": (np.float64, 1, "d alpha_i / dt (av_mm only) [1/t0]"),
-    "balsara": (np.float64, 1, "Balsara switch f_i (av_balsara only)"),
-    "exrho2": (np.float64, 1, "(p* - p)/rho^2 of the damped EoS (eos_damping only) [p0/rho0^2]"),
-    "cstar": (np.float64, 1, "damped signal speed c (1 - C x) (eos_damping only) [v0]"),
     "xsph_dv": (np.float64, 3, "XSPH velocity correction (xsph only) [v0]"),
     "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
     "tau": (np.float64, 6, "viscous stress tau / rho^2 as xx, yy, zz, xy, xz, yz (viscosity only) [p0/rho0^2]"),
@@ -57,12 +52,16 @@ FIELDS = {
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
-OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "alpha": "av_mm",
-                   "alphapred": "av_mm", "dalpha": "av_mm", "balsara": "av_balsara", "exrho2": "eos_damping", "cstar": "eos_damping",
-                   "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
+OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
                    "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
                    "aux": "turbulent", "kappa": "conduction", "fgradh": "grad_h", "tick_start": "block_steps",
                    "tick_end": "block_steps", "level": "block_steps"}
+# The dissipations' own arrays (lmcb.engine.physics.terms), each present when it is the scene's.
+for _name, (*_spec, _term) in terms.particle_fields().items():
+    FIELDS[_name] = tuple(_spec)
+    OPTIONAL_FIELDS[_name] = _term
+#: Initial value of a new particle's row, for the fields that do not start at 0.
+INITIAL_VALUES = {name: value for t in terms.DISSIPATIONS.values() for name, value in t.initial.items()}
 #: Fields every force evaluation recomputes after the sort, before any use: never permuted.
 DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
 
@@ -103,7 +102,7 @@ class Particles:
         self._scratch_i = np.empty(capacity, dtype=np.int64)
         self.capacity = capacity
 
-    def add(self, pos, vel, mass, h, rho, eint, alpha=None) -> np.ndarray:
+    def add(self, pos, vel, mass, h, rho, eint) -> np.ndarray:
         """Append particles (arrays of equal length); returns their new ids."""
         pos = np.atleast_2d(np.asarray(pos, dtype=float))
         k = pos.shape[0]
@@ -121,9 +120,9 @@ class Particles:
         self.rho[s] = rho
         if "rhopred" in self.fields:
             self.rhopred[s] = self.rho[s]
-        if "alpha" in self.fields:
-            self.alpha[s] = 1.0 if alpha is None else alpha
-            self.alphapred[s] = self.alpha[s]
+        for name, value in INITIAL_VALUES.items():
+            if name in self.fields:
+                getattr(self, name)[s] = value
         self.eint[s] = eint
         self.epred[s] = self.eint[s]
         ids = np.arange(self.next_id, self.next_id + k, dtype=np.int64)

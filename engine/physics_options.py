@@ -5,16 +5,16 @@
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, make_dataclass
 
 from lmcb.engine import step_loops
 from lmcb.engine.kernels import get_kernel
 from lmcb.engine.neighbours import DEFAULT_SKIN
+from lmcb.engine.physics import terms
 
 DENSITY_MODES = ("summation", "continuity", "shepard")
-DISSIPATIONS = {"none": step_loops.NONE, "av": step_loops.AV, "av_balsara": step_loops.AV_BALSARA,
-                "av_mm": step_loops.AV_MM, "monaghan97": step_loops.MONAGHAN97,
-                "eos_damping": step_loops.EOS_DAMPING}
+#: Dissipation name -> the pair loops' form it compiles (``lmcb.engine.physics.terms``).
+DISSIPATIONS = {name: getattr(step_loops, t.pair_form) for name, t in terms.DISSIPATIONS.items()}
 CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
 XSPH_WEIGHTS = ("shepard", "a19")
@@ -34,7 +34,8 @@ MAX_BLOCK_LEVELS = 12  # a cycle of 4096 smallest steps: beyond that the smalles
 
 #: The physics block steps (time.block_levels > 0) can run: every other value keeps per-particle
 #: state that the block scheme does not advance yet.
-BLOCK_STEP_OPTIONS = {"dissipation": ("none", "av", "av_balsara"), "viscosity": ("none",), "conduction": ("none",)}
+BLOCK_STEP_OPTIONS = {"dissipation": tuple(n for n, t in terms.DISSIPATIONS.items() if t.block_steps),
+                      "viscosity": ("none",), "conduction": ("none",)}
 
 
 def block_steps_allowed(dissipation: str, viscosity: str = "none", conduction: str = "none") -> bool:
@@ -44,8 +45,12 @@ def block_steps_allowed(dissipation: str, viscosity: str = "none", conduction: s
 
 
 @dataclass(frozen=True)
-class Physics:
+class CorePhysics:
     """The physics of one scene, as the engine needs it (SPEC §3-4).
+
+    ``Physics`` is this record plus one attribute per coefficient of the registered dissipations
+    (``lmcb.engine.physics.terms.Param``: ``alpha``, ``beta``, ``xi_frac``, ``mm_alpha0``, ...), with
+    the defaults and bounds their modules declare.
 
     Attributes
     ----------
@@ -59,15 +64,9 @@ class Physics:
         ``summation`` (A.8) or ``continuity`` (A.9); None picks the kernel's default
         (continuity for Werf, summation otherwise, SPEC §3).
     dissipation : str
-        A key of ``DISSIPATIONS``: ``av`` (B.2-B.4), ``av_balsara``, ``av_mm``, ``monaghan97``
-        (B.14-B.16), ``eos_damping`` (B.41-B.42) or ``none``.
-    m97_k, m97_beta : float
-        K of Monaghan's signal-velocity viscosity (B.14; paper K ~ 1, docs/physics.md) and the
-        factor b of w_ij in its signal velocity c_i + c_j - b w_ij (B.16: 1).
+        A registered dissipation (``DISSIPATIONS``, ``lmcb.engine.physics.terms``).
     gamma, mu : float
         Adiabatic index and mean molecular weight of the EoS (B.1).
-    alpha, beta, xi_frac : float
-        AV coefficients alpha_*, beta_* and xi^2/h^2 (paper: 1, 2, 0.01).
     q_min : float
         Floor of r/h in W and grad W for kernels without a finite self term (Werf, SPEC §2).
     c_cfl, c_force : float
@@ -89,10 +88,6 @@ class Physics:
     xsph_continuity : str
         ``drift``: with continuity, A.9 uses the velocity that moves the particles, v + eps_x dv_xsph;
         ``velocity``: A.9 with v as written.
-    mm_alpha0, mm_alpha_max, mm_c : float
-        Morris-Monaghan alpha0, alpha_max and decay constant C (B.7-B.9: 0.1, 1, 0.2).
-    eos_k, eos_r : float
-        K and R of the damped EoS (B.41: K = 2e3 paper §3.1; R = 1e3 SPEC [decision]).
     asph_n_p, asph_h_max : float
         ASPH neighbour target N_p and cap h_max (C.5: 40, 0.1).
     asph_symmetrisation : str
@@ -138,9 +133,6 @@ class Physics:
     dissipation: str = "av"
     gamma: float = 5.0 / 3.0
     mu: float = 1.0
-    alpha: float = 1.0
-    beta: float = 2.0
-    xi_frac: float = 0.01
     q_min: float = 1e-3
     c_cfl: float = 0.3
     c_force: float = 0.25
@@ -156,14 +148,6 @@ class Physics:
     xsph_eps: float = 1.0
     xsph_weights: str = "shepard"
     xsph_continuity: str = "drift"
-    mm_alpha0: float = 0.1
-    mm_alpha_max: float = 1.0
-    mm_c: float = 0.2
-    eos_k: float = 2.0e3
-    eos_r: float = 1.0e3
-    #: Mass of what B.41's n counts, in code mass: 0 for the SPH particle (n = rho/m_i), or
-    #: mu / N_A / M0 for the gas's molecules (physics.eos_damping.number_density: molecules).
-    eos_count_mass: float = 0.0
     asph_n_p: float = 40.0
     asph_h_max: float = 0.1
     asph_symmetrisation: str = "h_mean"
@@ -177,8 +161,6 @@ class Physics:
     ns_m_bulk: float = 0.0
     ns_bracket_per_m: float = 0.0
     mixing_length_max: float = 1.0
-    m97_k: float = 1.0
-    m97_beta: float = 1.0
     conduction: str = "none"
     kappa: float = 0.0
     c_cond: float = 0.1
@@ -201,8 +183,12 @@ class Physics:
                 "term, SPEC §2); allowed: continuity, shepard")
         if self.adaptive == "asph" and not kernel.adaptive_allowed:
             raise ValueError(f"adaptive: asph is not allowed with kernel {self.kernel!r} (constant h only)")
-        if self.dissipation == "av_balsara":
+        _require(self.dissipation in DISSIPATIONS, "dissipation", self.dissipation, ", ".join(DISSIPATIONS))
+        if self.term.curl:
             object.__setattr__(self, "curl", True)  # the switch needs curl v
+        for attr, param in terms.parameters().items():
+            problem = param.problem(getattr(self, attr))
+            _require(problem is None, attr, getattr(self, attr), problem)
         _require(self.asph_symmetrisation in SYMMETRISATIONS, "asph.symmetrisation", self.asph_symmetrisation,
                  ", ".join(SYMMETRISATIONS))
         if self.adaptive != "asph":
@@ -237,15 +223,10 @@ class Physics:
             _require(self.viscosity != "none", "conduction", self.conduction,
                      "none or constant when viscosity is none (model viscous takes kappa from nu, D.29)")
         _require(0.0 < self.c_cond <= 1.0, "c_cond", self.c_cond, "in (0, 1]")
-        _require(self.m97_k > 0.0, "m97_k", self.m97_k, "> 0")
-        _require(self.m97_beta >= 0.0, "m97_beta", self.m97_beta, ">= 0")
         if self.binary is not None and self.point_mass is not None:
             raise ValueError("external field: a binary and a point mass cannot both be set")
-        _require(self.dissipation in DISSIPATIONS, "dissipation", self.dissipation, ", ".join(DISSIPATIONS))
         _require(self.gamma > 1.0, "gamma", self.gamma, "> 1")
         _require(self.mu > 0.0, "mu", self.mu, "> 0")
-        for name in ("alpha", "beta", "xi_frac"):
-            _require(getattr(self, name) >= 0.0, name, getattr(self, name), ">= 0")
         _require(0.0 < self.c_cfl <= 1.0, "c_cfl", self.c_cfl, "in (0, 1]")
         _require(0.0 < self.c_force <= 1.0, "c_force", self.c_force, "in (0, 1]")
         _require(0.0 <= self.q_min < 0.5, "q_min", self.q_min, "in [0, 0.5)")
@@ -257,6 +238,11 @@ class Physics:
             for key, allowed in BLOCK_STEP_OPTIONS.items():
                 _require(getattr(self, key) in allowed, f"physics.{key} (with time.block_levels > 0)",
                          getattr(self, key), ", ".join(allowed))
+
+    @property
+    def term(self) -> terms.Dissipation:
+        """The dissipation's registered term (``lmcb.engine.physics.terms``)."""
+        return terms.DISSIPATIONS[self.dissipation]
 
     @property
     def kernel_obj(self):
@@ -319,7 +305,7 @@ class Physics:
             on.add("curl")
         if self.binary is not None:
             on.add("roche")
-        if self.dissipation in ("av_mm", "av_balsara", "eos_damping"):
+        if self.term.fields:
             on.add(self.dissipation)
         if self.xsph:
             on.add("xsph")
@@ -347,6 +333,21 @@ class Physics:
         from lmcb.engine.binary import Binary
 
         return None if self.binary is None else Binary(*self.binary)
+
+
+def _with_term_params(core: type) -> type:
+    """``core`` plus the registered dissipations' coefficients as attributes with their declared defaults."""
+    params = terms.parameters()
+    cls = make_dataclass("Physics", [(attr, type(p.default), field(default=p.default)) for attr, p in params.items()],
+                         bases=(core,), frozen=True)
+    cls.__module__ = __name__
+    cls.__doc__ = core.__doc__.replace("    ``Physics`` is this record", "    This is ``CorePhysics``", 1).rstrip() + "\n" + \
+        "".join(f"    {attr} : {type(p.default).__name__}\n        {p.schema.get('description', '')}\n"
+                for attr, p in params.items())
+    return cls
+
+
+Physics = _with_term_params(CorePhysics)
 
 
 def _require(ok, key, value, allowed):

@@ -146,8 +146,8 @@ class Run:
                   "Masses": p.mass[:n], "Density": p.rho[:n], "InternalEnergy": p.eint[:n],
                   "SmoothingLength": p.h[:n], "Pressure": sim.pressure(), "NeighbourCount": p.nnb[:n],
                   "VelocityDivergence": p.divv[:n]}
-        if "alpha" in p.fields:
-            fields["Alpha"] = p.alpha[:n]
+        for name, array in sim.physics.term.snapshot.items():  # the dissipation's own (Alpha of av_mm)
+            fields[name] = getattr(p, array)[:n]
         b = self.scene["boundaries"]
         box = float(b["box_hi"][0] - b["box_lo"][0]) if b["periodic"] else 0.0
         write_snapshot(snapshot_path(self.out, index), fields, time=sim.t, step=sim.step_count,

@@ -17,6 +17,7 @@ import yaml
 
 from lmcb.engine.ics import IC_DIMENSIONS, IC_SCHEMAS
 from lmcb.engine.kernels import KERNELS
+from lmcb.engine.physics.terms import DISSIPATIONS
 from lmcb.engine.yamlio import SceneLoader, describe_error, load_yaml  # noqa: F401  (re-exported; the loader itself needs no numba)
 
 NUMBER = {"type": "number"}
@@ -34,11 +35,9 @@ PHYSICS_SCHEMA = {
                     "description": "Density by summation (A.8), continuity (A.9) or Shepard-normalised "
                                    "summation (A.37; self excluded for Werf); auto = continuity for Werf, "
                                    "summation otherwise."},
-        "dissipation": {"enum": ["av", "av_balsara", "av_mm", "monaghan97", "eos_damping", "none"], "default": "av",
-                        "description": "Dissipation (SPEC §4): Monaghan AV in pressure form (B.2-B.4), with "
-                                       "Balsara's switch (B.5-B.6), with Morris-Monaghan alpha (B.7-B.9), "
-                                       "Monaghan's (1997) signal-velocity viscosity (B.14-B.16), the damped EoS "
-                                       "(B.41-B.42), or none."},
+        "dissipation": {"enum": list(DISSIPATIONS), "default": "av",
+                        "description": "Dissipation (SPEC §4): " + ", ".join(t.summary for t in DISSIPATIONS.values())
+                                       + " (lmcb.engine.physics.terms)."},
         "refine": {"type": "boolean", "default": False,
                    "description": "The paper's refinements: Shepard normalisation (A.37) and the normalised "
                                   "difference pressure gradient (A.39)."},
@@ -53,43 +52,6 @@ PHYSICS_SCHEMA = {
                             "description": "With XSPH and continuity (A.9), the velocity in A.9: the one that "
                                            "moves the particles, v + eps_x dv (drift), or v (velocity, A.9 "
                                            "as written)."},
-        "av_mm": {
-            "type": "object", "additionalProperties": False, "default": {},
-            "description": "Morris-Monaghan switch (B.7-B.9).",
-            "properties": {
-                "alpha0": {"type": "number", "minimum": 0.0, "default": 0.1, "description": "Floor alpha0."},
-                "alpha_max": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
-                              "description": "Cap alpha_max."},
-                "c": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.2,
-                      "description": "Decay constant C of tau = h / (C c)."},
-            },
-        },
-        "monaghan97": {
-            "type": "object", "additionalProperties": False, "default": {},
-            "description": "Monaghan (1997) signal-velocity viscosity (B.14-B.16).",
-            "properties": {
-                "k": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
-                      "description": "K of B.14 (paper: K ~ 1; with B.16's v_sig, K = 0.5 lets colliding "
-                                     "streams interpenetrate, docs/physics.md)."},
-                "beta": {"type": "number", "minimum": 0.0, "default": 1.0,
-                         "description": "b of the signal velocity c_i + c_j - b v_ij.r_ij/r_ij (B.16 prints 1; "
-                                        "Monaghan 1997 and Price 2012 use 2, stronger for strong shocks)."},
-            },
-        },
-        "eos_damping": {
-            "type": "object", "additionalProperties": False, "default": {},
-            "description": "Damped EoS (B.41-B.42).",
-            "properties": {
-                "k": {"type": "number", "minimum": 0.0, "default": 2.0e3, "description": "K (paper §3.1: 2e3)."},
-                "r": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0e3,
-                      "description": "R >> 1 of arccot(R x) (SPEC [decision]: 1e3)."},
-                "number_density": {"enum": ["particles", "molecules"], "default": "particles",
-                                   "description": "n of x = n^(-1/3) div v / (3c) (B.41): `particles`, the SPH "
-                                                  "particle number density rho/m (SPEC §4), or `molecules`, the "
-                                                  "gas's own rho N_A / mu (needs `binary` for the units; "
-                                                  "docs/physics.md, the calibration)."},
-            },
-        },
         "asph": {
             "type": "object", "additionalProperties": False, "default": {},
             "description": "ASPH smoothing lengths (C.5).",
@@ -116,16 +78,7 @@ PHYSICS_SCHEMA = {
                   "description": "Adiabatic index of the ideal-gas EoS (B.1); must exceed 1."},
         "mu": {"type": "number", "exclusiveMinimum": 0.0, "default": 1.0,
                "description": "Mean molecular weight (B.1)."},
-        "av": {
-            "type": "object", "additionalProperties": False, "default": {},
-            "description": "Artificial-viscosity coefficients (B.3-B.4).",
-            "properties": {
-                "alpha": {"type": "number", "minimum": 0.0, "default": 1.0, "description": "alpha_* (linear term)."},
-                "beta": {"type": "number", "minimum": 0.0, "default": 2.0, "description": "beta_* (quadratic term)."},
-                "xi_frac": {"type": "number", "minimum": 0.0, "default": 0.01,
-                            "description": "xi^2 / h_ij^2, the softening of B.4."},
-            },
-        },
+        **{t.block: t.block_schema() for t in DISSIPATIONS.values() if t.block},
         "q_min": {"type": "number", "minimum": 0.0, "exclusiveMaximum": 0.5, "default": 1e-3,
                   "description": "Floor of r/h in W and grad W for kernels with no finite self term (Werf)."},
         "curl": {"type": "boolean", "default": False, "description": "Compute curl v (diagnostic)."},
@@ -385,9 +338,10 @@ def _check_combinations(scene: dict) -> None:
         raise SceneError(f"physics.density: summation is not available with kernel {ph['kernel']!r} "
                          "(no finite self term, SPEC §2); allowed: continuity, shepard, auto")
     _check_asph(ph, scene["time"])
-    if ph["av_mm"]["alpha0"] > ph["av_mm"]["alpha_max"]:
-        raise SceneError(f"physics.av_mm.alpha0: {ph['av_mm']['alpha0']!r} exceeds physics.av_mm.alpha_max "
-                         f"({ph['av_mm']['alpha_max']!r})")
+    for term in DISSIPATIONS.values():
+        problem = term.check(scene)
+        if problem:
+            raise SceneError(problem)
     b = scene["boundaries"]
     dim = scene["dimension"]
     ic_type = scene["initial_conditions"]["type"]
@@ -416,9 +370,6 @@ def _check_combinations(scene: dict) -> None:
         raise SceneError("physics.conduction: model 'viscous' takes kappa from the viscosity (D.29) and needs "
                          "physics.viscosity.model 'constant' or 'turbulent'; allowed without viscosity: "
                          "'none', 'constant'")
-    if ph["eos_damping"]["number_density"] == "molecules" and "binary" not in scene:
-        raise SceneError("physics.eos_damping.number_density: 'molecules' needs the `binary` section (its units "
-                         "turn rho into a molecular number density)")
     if "binary" in scene and b["periodic"]:
         raise SceneError("boundaries.periodic: a periodic box cannot hold the binary's external field")
     if "domain" in scene and not scene["domain"]["r_in"] < scene["domain"]["r_out"]:

@@ -14,10 +14,8 @@ import numpy as np
 from lmcb.engine import step_loops
 from lmcb.engine.eos import ideal_gas, pressure_factor
 from lmcb.engine.physics.conduction import d29_factor, viscous_diffusivity
-from lmcb.engine.physics.eos_damping import damped_pressure
 from lmcb.engine import neighbours as neighbours_default
 from lmcb.engine.physics.smoothing import asph_eta, asph_smoothing_length, gradh_newton_step
-from lmcb.engine.physics.switches import balsara_switch, mm_alpha_rate
 from lmcb.engine.neighbours import NeighbourList
 from lmcb.engine.physics.external import point_mass_acceleration, roche_acceleration
 from lmcb.engine.variants import load_variant
@@ -113,8 +111,8 @@ class Scheme:
             self.counters = np.zeros((p.capacity, 4), dtype=np.int64)
         self.density(p)
         self.forces(p)
-        if ph.dissipation == "av_mm":
-            mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, n, ph.mm_alpha0, ph.mm_c, p.dalpha)
+        if ph.term.rate is not None:
+            ph.term.rate(self, p)
         if self.binary is not None:
             b = self.binary
             roche_acceleration(p.pos, self.rows, b.m1, b.m2, b.separation, b.omega, p.acc)
@@ -223,22 +221,9 @@ class Scheme:
 
     def _dissipation_terms(self, p, rho):
         """The dissipation's per-particle inputs of the force loop: (the signal's sound speed, the
-        switch coefficients)."""
-        ph = self.physics
-        n = p.n
-        if ph.dissipation == "av_balsara":
-            balsara_switch(p.divv, p.curlv, p.cs, p.h, n, p.balsara)  # from the previous evaluation
-            return p.cs, p.balsara
-        if ph.dissipation == "av_mm":
-            return p.cs, p.alphapred
-        if ph.dissipation == "eos_damping":
-            # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
-            # overshoots: lmcb.engine.step_loops.velocity_divergence).
-            self._divergence(p, p.vpred, rho, p.divv)
-            damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, n, ph.dim, ph.eos_k, ph.eos_r, ph.eos_count_mass,
-                            p.exrho2, p.cstar)
-            return p.cstar, self._empty
-        return p.cs, self._empty
+        switch coefficients), from its term's ``prepare`` (``lmcb.engine.physics.terms``)."""
+        prepare = self.physics.term.prepare
+        return (p.cs, self._empty) if prepare is None else prepare(self, p, rho)
 
     def _transport_terms(self, p, rho) -> None:
         """Viscosities, the viscous stress and the conductivities of the evaluated rows."""

@@ -13,7 +13,6 @@ from lmcb.engine.integrate import final_kick, final_kick_rotating, kick_drift_pr
 from lmcb.engine.blocksteps import BlockCycle
 from lmcb.engine.physics.conduction import conduction_timestep, length_factor
 from lmcb.engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
-from lmcb.engine.physics.switches import advance_alpha, kick_predict_alpha
 from lmcb.engine.particles import Particles
 from lmcb.engine.scheme import Physics, Scheme
 
@@ -156,7 +155,7 @@ class Simulation:
         evaluated = self.p.n
         if self.blocks is not None and self.p.n:
             evaluated = self.blocks.advance(self, dt)
-        elif self.physics.dissipation != "eos_damping":
+        elif not self.physics.term.stiff:
             self._advance(dt)
         else:
             backup = self._backup()
@@ -196,11 +195,12 @@ class Simulation:
             add_coriolis(p.vel, p.n, self.binary.omega, p.acc)
         kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
-        if ph.dissipation == "av_mm":
-            kick_predict_alpha(p.alpha, p.alphapred, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
+        term = ph.term
+        if term.first_kick is not None:
+            term.first_kick(p, 0.5 * dt, ph)
         sc.derivatives(p)
-        if ph.dissipation == "av_mm":
-            advance_alpha(p.alpha, p.dalpha, p.n, 0.5 * dt, ph.mm_alpha_max)
+        if term.second_kick is not None:
+            term.second_kick(p, 0.5 * dt, ph)
         if self.binary is not None:
             final_kick_rotating(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity,
                                 self.binary.omega)

@@ -47,7 +47,7 @@ BAD = [
     ("missing end time", "time", {"c_cfl": 0.3}, "time: 't_end' is a required property"),
     ("negative Courant factor", "time.c_cfl", -0.1, "time.c_cfl: -0.1 is less than or equal to the minimum of 0.0"),
     ("unknown dissipation", "physics.dissipation", "magic", "physics.dissipation: invalid value 'magic'; allowed: "
-     "'av', 'av_balsara', 'av_mm', 'monaghan97', 'eos_damping', 'none'"),
+     "'none', 'av', 'monaghan97', 'av_balsara', 'av_mm', 'eos_damping'"),
     ("Monaghan 1997 K not positive", "physics.monaghan97", {"k": 0.0},
      "physics.monaghan97.k: 0.0 is less than or equal to the minimum of 0.0"),
     ("Monaghan 1997 unknown key", "physics.monaghan97", {"alpha": 1.0},
@@ -146,8 +146,8 @@ def test_engine_physics_refuses_what_the_scene_schema_refuses():
     """lmcb.engine.scheme.Physics (the API below the scene files) names the key and the allowed values too."""
     from lmcb.engine.scheme import Physics
 
-    with pytest.raises(ValueError, match=r"dissipation: invalid value 'm97'; allowed: none, av, av_balsara, av_mm, "
-                                         r"monaghan97, eos_damping"):
+    with pytest.raises(ValueError, match=r"dissipation: invalid value 'm97'; allowed: none, av, monaghan97, "
+                                         r"av_balsara, av_mm, eos_damping"):
         Physics(dissipation="m97")
     with pytest.raises(ValueError, match=r"conduction: invalid value 'heat'; allowed: none, constant, viscous"):
         Physics(conduction="heat")

@@ -6,6 +6,7 @@ compiled into them, so their cost is the arithmetic, not a call.
 from numba import njit
 
 from lmcb.engine.jitopts import FASTMATH
+from lmcb.engine.physics.terms import Dissipation, Param, register
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -77,3 +78,24 @@ def m97_pi(vr, rinv, ci, cj, rhoij, k, b):
         return 0.0
     w = vr * rinv
     return -k * m97_signal(ci, cj, vr, rinv, b) * w / rhoij
+
+
+register(Dissipation("none", "NONE", "none"))
+register(Dissipation(
+    "av", "AV", "Monaghan AV in pressure form (B.2-B.4)",
+    block="av", block_description="Artificial-viscosity coefficients (B.3-B.4), of every AV form.",
+    params=(Param("alpha", "alpha", 1.0, {"type": "number", "minimum": 0.0, "description": "alpha_* (linear term)."}),
+            Param("beta", "beta", 2.0, {"type": "number", "minimum": 0.0, "description": "beta_* (quadratic term)."}),
+            Param("xi_frac", "xi_frac", 0.01, {"type": "number", "minimum": 0.0,
+                                               "description": "xi^2 / h_ij^2, the softening of B.4."})),
+    block_steps=True))
+register(Dissipation(
+    "monaghan97", "MONAGHAN97", "Monaghan's (1997) signal-velocity viscosity (B.14-B.16)",
+    block="monaghan97", block_description="Monaghan (1997) signal-velocity viscosity (B.14-B.16).",
+    params=(Param("m97_k", "k", 1.0, {"type": "number", "exclusiveMinimum": 0.0,
+                                      "description": "K of B.14 (paper: K ~ 1; with B.16's v_sig, K = 0.5 lets "
+                                                     "colliding streams interpenetrate, docs/physics.md)."}),
+            Param("m97_beta", "beta", 1.0, {"type": "number", "minimum": 0.0,
+                                            "description": "b of the signal velocity c_i + c_j - b v_ij.r_ij/r_ij "
+                                                           "(B.16 prints 1; Monaghan 1997 and Price 2012 use 2, "
+                                                           "stronger for strong shocks)."}))))

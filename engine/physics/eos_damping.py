@@ -12,9 +12,12 @@ compressions are effective" (§3.1) excludes. The Courant signal speed is c_i (1
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
+from lmcb.engine.physics.terms import Dissipation, Param, register
+from lmcb.engine.units import UnitSystem
 
 
 @njit(cache=True)
@@ -41,3 +44,49 @@ def damped_pressure(rho, mass, pres, cs, divv, n, dim, k, r, count_mass, exrho2,
         g = damping_factor(x, k, r)
         exrho2[i] = pres[i] * (g * g - 1.0) / (rho[i] * rho[i])
         cstar[i] = cs[i] * g
+
+
+def _count_mass(scene):
+    """``eos_count_mass`` of the scene: 0 for SPH particles, mu / N_A / M0 for molecules."""
+    if scene["physics"]["eos_damping"]["number_density"] == "particles":
+        return {"eos_count_mass": 0.0}
+    b = scene["binary"]
+    return {"eos_count_mass": UnitSystem(b["m1_msun"], b["m2_msun"], b["separation_cm"]).molecule_mass(
+        scene["physics"]["mu"])}
+
+
+def _check(scene):
+    if scene["physics"]["eos_damping"]["number_density"] == "molecules" and "binary" not in scene:
+        return ("physics.eos_damping.number_density: 'molecules' needs the `binary` section (its units turn rho "
+                "into a molecular number density)")
+    return None
+
+
+def _prepare(scheme, p, rho):
+    # B.41 from the div v of this evaluation (an extra pair pass; lagged, the stiff damping
+    # overshoots: lmcb.engine.step_loops.velocity_divergence).
+    ph = scheme.physics
+    scheme._divergence(p, p.vpred, rho, p.divv)
+    damped_pressure(rho, p.mass, p.pres, p.cs, p.divv, p.n, ph.dim, ph.eos_k, ph.eos_r, ph.eos_count_mass,
+                    p.exrho2, p.cstar)
+    return p.cstar, scheme._empty
+
+
+register(Dissipation(
+    "eos_damping", "EOS_DAMPING", "the damped EoS (B.41-B.42)",
+    block="eos_damping", block_description="Damped EoS (B.41-B.42).",
+    params=(Param("eos_k", "k", 2.0e3, {"type": "number", "minimum": 0.0, "description": "K (paper §3.1: 2e3)."}),
+            Param("eos_r", "r", 1.0e3, {"type": "number", "exclusiveMinimum": 0.0,
+                                        "description": "R >> 1 of arccot(R x) (SPEC [decision]: 1e3)."}),
+            Param(None, "number_density", "particles", {
+                "enum": ["particles", "molecules"],
+                "description": "n of x = n^(-1/3) div v / (3c) (B.41): `particles`, the SPH particle number "
+                               "density rho/m (SPEC §4), or `molecules`, the gas's own rho N_A / mu (needs `binary` "
+                               "for the units; docs/physics.md, the calibration)."}),
+            Param("eos_count_mass", None, 0.0, {
+                "type": "number", "minimum": 0.0,
+                "description": "Mass of what B.41's n counts, in code mass (derived from number_density): 0 for "
+                               "the SPH particle (n = rho/m_i), mu / N_A / M0 for the gas's molecules."})),
+    fields={"exrho2": (np.float64, 1, "(p* - p)/rho^2 of the damped EoS (eos_damping only) [p0/rho0^2]"),
+            "cstar": (np.float64, 1, "damped signal speed c (1 - C x) (eos_damping only) [v0]")},
+    stiff=True, check=_check, derive=_count_mass, prepare=_prepare))

@@ -5,9 +5,11 @@ step, as in codes that evaluate the switch before the force loop).
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
+from lmcb.engine.physics.terms import Dissipation, Param, register
 
 
 @njit(cache=True, **PRANGE)
@@ -45,3 +47,44 @@ def advance_alpha(alpha, dalpha, n, half, alpha_max):
     """Second half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
     for i in prange(n):
         alpha[i] = min(max(alpha[i] + half * dalpha[i], 0.0), alpha_max)
+
+
+def _balsara_prepare(scheme, p, rho):
+    balsara_switch(p.divv, p.curlv, p.cs, p.h, p.n, p.balsara)  # from the previous evaluation
+    return p.cs, p.balsara
+
+
+def _mm_check(scene):
+    mm = scene["physics"]["av_mm"]
+    if mm["alpha0"] > mm["alpha_max"]:
+        return f"physics.av_mm.alpha0: {mm['alpha0']!r} exceeds physics.av_mm.alpha_max ({mm['alpha_max']!r})"
+    return None
+
+
+def _mm_rate(scheme, p):
+    ph = scheme.physics
+    mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, p.n, ph.mm_alpha0, ph.mm_c, p.dalpha)
+
+
+register(Dissipation(
+    "av_balsara", "AV_SCALED", "with Balsara's switch (B.5-B.6)",
+    fields={"balsara": (np.float64, 1, "Balsara switch f_i (av_balsara only)")},
+    curl=True, block_steps=True, prepare=_balsara_prepare))
+register(Dissipation(
+    "av_mm", "AV_ALPHA", "with Morris-Monaghan alpha (B.7-B.9)",
+    block="av_mm", block_description="Morris-Monaghan switch (B.7-B.9).",
+    params=(Param("mm_alpha0", "alpha0", 0.1, {"type": "number", "minimum": 0.0, "description": "Floor alpha0."}),
+            Param("mm_alpha_max", "alpha_max", 1.0, {"type": "number", "exclusiveMinimum": 0.0,
+                                                     "description": "Cap alpha_max."}),
+            Param("mm_c", "c", 0.2, {"type": "number", "exclusiveMinimum": 0.0,
+                                     "description": "Decay constant C of tau = h / (C c)."})),
+    fields={"alpha": (np.float64, 1, "Morris-Monaghan AV coefficient alpha_i (av_mm only)"),
+            "alphapred": (np.float64, 1, "predicted alpha_i used by the force evaluation (av_mm only)"),
+            "dalpha": (np.float64, 1, "d alpha_i / dt (av_mm only) [1/t0]")},
+    initial={"alpha": 1.0, "alphapred": 1.0},
+    check=_mm_check,
+    prepare=lambda scheme, p, rho: (p.cs, p.alphapred),
+    rate=_mm_rate,
+    first_kick=lambda p, half, ph: kick_predict_alpha(p.alpha, p.alphapred, p.dalpha, p.n, half, ph.mm_alpha_max),
+    second_kick=lambda p, half, ph: advance_alpha(p.alpha, p.dalpha, p.n, half, ph.mm_alpha_max),
+    snapshot={"Alpha": "alpha"}))

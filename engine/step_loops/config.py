@@ -1,12 +1,13 @@
 """Compile-time constants of one step variant: the header ``lmcb.engine.variants`` replaces."""
 
-# Values of the DISSIPATION constant (SPEC §4).
+# Values of the DISSIPATION constant: the pair loops' dissipative forms (SPEC §4), each named by the
+# dissipations that compile it (``lmcb.engine.physics.terms.Dissipation.pair_form``).
 NONE = 0
-AV = 1
-AV_BALSARA = 2
-AV_MM = 3
-EOS_DAMPING = 4
-MONAGHAN97 = 5
+AV = 1           # B.2-B.4
+AV_SCALED = 2    # B.2-B.4 with mu_ij scaled by (f_i + f_j)/2 of a per-particle switch (Balsara's B.5)
+AV_ALPHA = 3     # B.2-B.4 with alpha_ij = (alpha_i + alpha_j)/2, beta_ij = 2 alpha_ij (Morris-Monaghan B.7-B.9)
+EOS_DAMPING = 4  # B.41-B.42: the damped EoS's excess pressure in compression
+MONAGHAN97 = 5   # B.14-B.16
 
 # Values of the PAIR_KERNEL constant: the symmetrisation of the kernel for variable h.
 H_MEAN = 0       # C.6-C.7: W_ij = W(r_ij, (h_i + h_j)/2)

@@ -9,7 +9,7 @@ from lmcb.engine.jitopts import FASTMATH
 from lmcb.engine.kernels import erf_self_weight
 from lmcb.engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
-from .config import (AV, AV_BALSARA, AV_MM, CONSTANT_H, DIM, DISSIPATION, EOS_DAMPING, KERNEL_MEAN, KERNEL_NORM,
+from .config import (AV, AV_ALPHA, AV_SCALED, CONSTANT_H, DIM, DISSIPATION, EOS_DAMPING, KERNEL_MEAN, KERNEL_NORM,
                      MONAGHAN97, NEEDS_W, OWN_H, PAIR_KERNEL, PERIODIC, SELF_TERM, kernel_df, kernel_f)
 
 
@@ -62,15 +62,15 @@ def _pair_geometry(xi, yi, zi, hi, j, pos, h, bx, by, bz, ibx, iby, ibz, qmin):
 def _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j):
     """Dissipative factor eta_ij of the scene's AV form (0 for `none`, `eos_damping`, `monaghan97`).
 
-    av: B.3-B.4; av_balsara: mu scaled by (f_i + f_j)/2 (B.5, SPEC §4); av_mm: the pair's
-    alpha_ij = (alpha_i + alpha_j)/2 and beta_ij = 2 alpha_ij (B.7-B.9). ``dcoef`` holds f_i
-    (Balsara) or alpha_i (Morris-Monaghan).
+    AV: B.3-B.4; AV_SCALED (av_balsara): mu scaled by (f_i + f_j)/2 (B.5, SPEC §4); AV_ALPHA (av_mm):
+    the pair's alpha_ij = (alpha_i + alpha_j)/2 and beta_ij = 2 alpha_ij (B.7-B.9). ``dcoef`` holds
+    f_i (Balsara) or alpha_i (Morris-Monaghan).
     """
     if DISSIPATION == AV:
         return av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, 1.0)
-    if DISSIPATION == AV_BALSARA:
+    if DISSIPATION == AV_SCALED:
         return av_eta(vr, r2, hij, cij, alpha, beta, xi_frac, 0.5 * (dcoef[i] + dcoef[j]))
-    if DISSIPATION == AV_MM:
+    if DISSIPATION == AV_ALPHA:
         a = 0.5 * (dcoef[i] + dcoef[j])
         return av_eta(vr, r2, hij, cij, a, 2.0 * a, xi_frac, 1.0)
     return 0.0
