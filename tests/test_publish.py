@@ -57,3 +57,34 @@ def test_publish_names_the_code_versions_and_a_changed_time_integration(tmp_path
     text = readme.read_text()
     assert ("`paper` runs at abc1234 (1 cases); cubic-const-av-g1.1-inviscid was run with time.block_levels = 0 to "
             "t = 64.21, then 3; cubic-const-av-g1.1-inviscid legs at 0123abc from t = 0, abc1234 from t = 61.1") in text
+
+
+def test_figure_gallery_shows_what_was_drawn_beside_the_papers_statement(tmp_path):
+    """docs/figures.md's block: each figure with the paper's expectation, its PNG shrunk into the
+    images folder (linked relative to the page) when the profile drew it, and why not otherwise."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from PIL import Image
+
+    (tmp_path / "figures.yaml").write_text(
+        "fig01:\n  family: xy_map\n  cases: [a-case]\n  caption: xy maps. (L1)\n  expect: '\"no disc\" (L2)'\n"
+        "fig02:\n  family: rates\n  cases: [b-case]\n  caption: rates. (L3)\n  expect: null\n")
+    drawn = tmp_path / "results" / "quick" / "figures"
+    drawn.mkdir(parents=True)
+    fig = plt.figure(figsize=(20, 10), dpi=100)  # 2000 x 1000 pixels
+    fig.savefig(drawn / "fig01.png")
+    plt.close(fig)
+    page = tmp_path / "docs" / "figures.md"
+    page.parent.mkdir()
+    page.write_text("# Figures\n<!-- generated: figures begin -->\n<!-- generated: figures end -->\n")
+    body = publish.figures_section(tmp_path / "figures.yaml", tmp_path / "results", "quick", page,
+                                   tmp_path / "docs" / "images" / "figures")
+    publish.replace_block(page, "figures", body)
+    text = page.read_text()
+    assert "1 of 2 figures drawn at the `quick` profile" in text
+    assert '**The paper:** "no disc" (L2)' in text and "![fig01 at the quick profile](images/figures/quick/fig01.png)" in text
+    assert "### Fig. 2: rates. (L3)" in text and "_Not drawn at `quick`" in text and "**The paper:**" not in text.split("Fig. 2")[1]
+    with Image.open(tmp_path / "docs" / "images" / "figures" / "quick" / "fig01.png") as im:
+        assert max(im.size) == publish.GALLERY_SIDE and im.mode == "P"
