@@ -80,7 +80,7 @@ def m97_pi(vr, rinv, ci, cj, rhoij, k, b):
     return -k * m97_signal(ci, cj, vr, rinv, b) * w / rhoij
 
 
-register(Dissipation("none", "NONE", "none"))
+register(Dissipation("none", "NONE", "none", block_steps=True))
 register(Dissipation(
     "av", "AV", "Monaghan AV in pressure form (B.2-B.4)",
     block="av", block_description="Artificial-viscosity coefficients (B.3-B.4), of every AV form.",
