@@ -164,6 +164,9 @@ def figures_section(figures_yaml, results, profile: str, into, images) -> str:
     there is none."""
     import yaml
 
+    if not (Path(results) / profile / "figures").is_dir():
+        raise PublishError(f"{Path(results) / profile / 'figures'} does not exist: run "
+                           f"`snakemake all_figures --config profile={profile}` first")
     spec = yaml.safe_load(Path(figures_yaml).read_text())
     figs = sorted(k for k in spec if k.startswith("fig") and k[3:].isdigit())
     into_dir = Path(into).resolve().parent

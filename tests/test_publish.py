@@ -88,3 +88,12 @@ def test_figure_gallery_shows_what_was_drawn_beside_the_papers_statement(tmp_pat
     assert "### Fig. 2: rates. (L3)" in text and "_Not drawn at `quick`" in text and "**The paper:**" not in text.split("Fig. 2")[1]
     with Image.open(tmp_path / "docs" / "images" / "figures" / "quick" / "fig01.png") as im:
         assert max(im.size) == publish.GALLERY_SIDE and im.mode == "P"
+
+
+def test_figure_gallery_refuses_a_profile_that_drew_nothing(tmp_path):
+    """A profile without a figures folder (a typo, or nothing run) leaves the page as it was."""
+    page = tmp_path / "figures.md"
+    page.write_text("<!-- generated: figures begin -->\nkept\n<!-- generated: figures end -->\n")
+    with pytest.raises(publish.PublishError, match="quik/figures does not exist"):
+        publish.figures_section(tmp_path / "figures.yaml", tmp_path, "quik", page, tmp_path / "images")
+    assert "kept" in page.read_text()
