@@ -95,9 +95,11 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
         first = datasets.get(spec["cases"][0])
         rate = mean_rates(first)["injected_per_t"] if first is not None else math.nan
         t_reached = {c: float(ds.attrs.get("t_reached", math.nan)) for c, ds in datasets.items()}
+        stops = spec["readings"][reading].get("stop", {})
         summary.append({"reading": reading, "description": spec["readings"][reading]["description"],
                         "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
-                        "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items())})
+                        "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items()),
+                        "stopped": "; ".join(f"{c} at t = {s['t_end']:g}: {s['reason']}" for c, s in stops.items())})
     return pd.DataFrame(rows), pd.DataFrame(summary)
 
 

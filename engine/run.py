@@ -16,8 +16,9 @@ half-written file under a final name. Checkpoints are written at every snapshot,
 ``output.checkpoint_every_s`` seconds of wall time and when SIGINT or SIGTERM stops the
 run; ``--resume`` continues from the newest valid one and reaches the same final state,
 bit for bit, as a run that was never interrupted. A resume may change how the run is
-integrated, and nothing else (``lmcb.engine.scene.RESUMABLE_KEYS``: ``--resume --set
-time.block_levels=3`` continues a global-step run with block steps); record.json lists each such
+integrated or where it ends, and nothing else (``lmcb.engine.scene.RESUMABLE_KEYS``: ``--resume
+--set time.block_levels=3`` continues a global-step run with block steps, ``--set time.t_end=150``
+takes it further); record.json lists each such
 change under ``integration_changes`` with the time and step it took effect, and each invocation
 under ``legs`` with its code version and where it took the run up.
 """
@@ -217,9 +218,9 @@ class Run:
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
             now = [{"t": sim.t, "step": sim.step_count, **c} for c in changes]
             for c in now:
-                log.warning("%s: %s changes from %r to %r at t = %.6g (step %d): the run from here on is "
-                            "integrated differently (recorded as integration_changes)", self.case_id, c["key"],
-                            c["from"], c["to"], sim.t, sim.step_count)
+                log.warning("%s: %s changes from %r to %r at t = %.6g (step %d): %s (recorded as "
+                            "integration_changes)", self.case_id, c["key"], c["from"], c["to"], sim.t,
+                            sim.step_count, scene_mod.RESUMABLE_KEYS[c["key"]])
             self.record["integration_changes"] = earlier + now
             self.record["legs"] = _loop_json(loop, "legs", []) + [self._leg(sim)]
             if "timed_from_t" in clock:

@@ -475,10 +475,13 @@ def dump(scene: dict) -> str:
     return yaml.safe_dump(scene, sort_keys=False)
 
 
-#: Keys that choose how a run is integrated, not what it models: a run may resume from a
-#: checkpoint under a change of one of them (``Run`` records it in record.json as
-#: ``integration_changes``, with the time it took effect). Any other difference refuses the resume.
-RESUMABLE_KEYS = ("time.block_levels",)
+#: Keys that choose how a run is integrated or how long it runs, not what it models, and what a
+#: change of each means: a run may resume from a checkpoint under such a change (``Run`` records it
+#: in record.json as ``integration_changes``, with the time it took effect). A later ``t_end``
+#: extends a run; an earlier one, not before the checkpoint, ends it there (as Phantom's tmax).
+#: Any other difference refuses the resume.
+RESUMABLE_KEYS = {"time.block_levels": "the run from here on is integrated differently",
+                  "time.t_end": "the run now ends at the new time"}
 
 
 def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:

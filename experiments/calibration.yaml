@@ -8,7 +8,8 @@
 #   snakemake calibration --cores 2      the table from the shipped runs (results-of-record/calibration/)
 #   snakemake calibration --cores 2 --config from_record=false     rerun every reading (hours)
 #
-# Output: results/calibration/calibration.{md,csv} (one row per reading and target).
+# Output: results/calibration/calibration.{md,csv} (one row per reading and target). A reading may
+# `stop` a case before the profile's t_end, with its reason: the table shows each run's t_reached.
 
 profile: paper               # the resolution the readings are judged at (experiments/grid.yaml)
 scene:                       # keys every reading shares
@@ -25,6 +26,19 @@ readings:
   half_angle:
     description: "1 rad is the angle between the cone's axis and its rim: 8.1x the base area of `spec`"
     scene: {injection.opening_measure: half, injection.velocity: radial}
+    # Runs ended before t = 100 once they had missed their targets in the direction time moves them
+    # (delete a stop to run on: time.t_end is resumable, the run continues from its checkpoint).
+    stop:
+      cubic-const-av-g1.1-inviscid:
+        t_end: 40
+        reason: >-
+          the disc's median neighbour count stays at 8-10 from t = 4 to 39 and falls (paper 12-15), its
+          radius grows past 0.35 and S stays below 0.06 (paper 0.1-0.2); t = 100 would take ~14 h more here
+      cubic-asph-av-g1.1-inviscid:
+        t_end: 8
+        reason: >-
+          at t = 7 the disc holds 3.4e4 particles, 5x the paper's 6-7e3 at t = 100, and the number grows
+          with every unit of time while the stream feeds it; t = 100 would take ~30 h here
 
 # The paper's numbers each reading is measured against. `metric` names a disc diagnostic of the
 # case's last snapshot (analysis.reduce), or a derived quantity of analysis.calibration.METRICS.

@@ -31,6 +31,8 @@ def test_every_reading_runs_every_case_at_the_papers_resolution(spec):
             section, name = key.split(".")
             assert scene[section][name] == value
         assert scene["time"]["block_levels"] == 3
+        stop = spec["readings"][reading].get("stop", {}).get(case)
+        assert scene["time"]["t_end"] == (stop["t_end"] if stop else 100.0)
     half = calibration.reading_scene(grid, spec, "half_angle", "cubic-const-av-g1.1-inviscid")
     full = calibration.reading_scene(grid, spec, "spec", "cubic-const-av-g1.1-inviscid")
     assert (half["injection"]["opening_measure"], full["injection"]["opening_measure"]) == ("half", "full")
@@ -44,6 +46,9 @@ def test_every_reading_runs_every_case_at_the_papers_resolution(spec):
      "case 'erf-const-av-g1.1-inviscid' is not in cases"),
     (("    range: [12, 15]", "    range: [12]"), "targets.0.range"),
     (("readings:", "reading:"), "'reading' was unexpected"),
+    (("    stop:\n      cubic-const-av-g1.1-inviscid:", "    stop:\n      erf-const-av-g1.1-inviscid:"),
+     r"readings.half_angle.stop: case 'erf-const-av-g1.1-inviscid' is not one the reading runs"),
+    (("        t_end: 40\n", ""), "readings.half_angle.stop.cubic-const-av-g1.1-inviscid: 't_end' is a required"),
 ])
 def test_a_bad_calibration_file_is_refused_naming_the_key(tmp_path, edit, words):
     bad = tmp_path / "calibration.yaml"
@@ -88,6 +93,8 @@ def test_the_table_puts_each_reading_beside_the_papers_numbers_and_names_the_clo
     assert s.loc["spec", "targets_met"] == len(spec["targets"]) - 3  # nn, ASPH N and C1's ratio miss
     assert s.loc["spec", "stream_per_t"] == pytest.approx(100.0)
     assert table.closest(summary, rows) == "half_angle"
+    assert "cubic-asph-av-g1.1-inviscid at t = 8: at t = 7 the disc holds" in s.loc["half_angle", "stopped"]
+    assert s.loc["spec", "stopped"] == ""
     nn = rows[(rows.reading == "spec") & (rows.metric == "nn_median")].iloc[0]
     assert nn["value"] == 5 and nn["meets"] == "no" and nn["distance"] == pytest.approx((12 - 5) / 3)
     ratio = rows[(rows.reading == "spec") & (rows.metric == "disc_n_ratio")].iloc[0]

@@ -194,7 +194,34 @@ def test_resume_from_block_steps_back_to_the_global_step(tmp_path):
     assert second["config"]["time"]["block_levels"] == 0
 
 
-def test_resumable_changes_admit_the_time_integration_only():
+def test_a_resume_may_extend_or_end_a_run_earlier(tmp_path):
+    """time.t_end is resumable: a run stopped at t_end = 0.01 and resumed with 0.02 reaches the state
+    of one run straight to 0.02, bit for bit (0.01 is one of both runs' snapshot times), and records
+    the change; an earlier t_end not before the checkpoint ends the run there; one before it is
+    refused, naming the times."""
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole", overrides=SEDOV_SMALL)
+    short = SEDOV_SMALL + [("time.t_end", 0.01)]
+    first = run_scene(SCENES / "sedov.yaml", tmp_path / "extended", overrides=short)
+    assert first["status"] == "completed" and first["t_reached"] == pytest.approx(0.01)
+    second = run_scene(SCENES / "sedov.yaml", tmp_path / "extended", overrides=SEDOV_SMALL, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "extended")
+    (change,) = second["integration_changes"]
+    assert (change["key"], change["from"], change["to"]) == ("time.t_end", 0.01, 0.02)
+    assert second["t_end"] == 0.02 and len(second["legs"]) == 2
+
+    stopped = run_scene(SCENES / "sedov.yaml", tmp_path / "ended", overrides=SEDOV_SMALL, stop_after_steps=7)
+    t_stop = stopped["t_reached"]
+    assert stopped["status"] == "interrupted" and 0.005 < t_stop < 0.015
+    ended = run_scene(SCENES / "sedov.yaml", tmp_path / "ended", overrides=SEDOV_SMALL + [("time.t_end", 0.015)],
+                      resume=True)
+    assert ended["status"] == "completed" and ended["t_reached"] == pytest.approx(0.015)
+    with pytest.raises(checkpoint.CheckpointError, match=r"lies outside .*time.t_end = 0.005"):
+        run_scene(SCENES / "sedov.yaml", tmp_path / "ended", overrides=SEDOV_SMALL + [("time.t_end", 0.005)],
+                  resume=True)
+
+
+def test_resumable_changes_admit_the_time_integration_and_t_end_only():
     from lmcb.engine.scene import dump, load_scene, resumable_changes
 
     base = load_scene(SCENES / "sedov.yaml")
@@ -204,6 +231,10 @@ def test_resumable_changes_admit_the_time_integration_only():
     assert resumable_changes(dump(base), dump(block)) == [{"key": "time.block_levels", "from": 0, "to": 3}]
     assert resumable_changes(dump(block), dump(base)) == [{"key": "time.block_levels", "from": 3, "to": 0}]
     assert resumable_changes(dump(base), dump(both)) is None
+    longer = load_scene(SCENES / "sedov.yaml", [("time.t_end", 2 * base["time"]["t_end"])])
+    assert resumable_changes(dump(base), dump(longer)) == [
+        {"key": "time.t_end", "from": base["time"]["t_end"], "to": 2 * base["time"]["t_end"]}]
+    assert resumable_changes(dump(base), dump(load_scene(SCENES / "sedov.yaml", [("time.c_cfl", 0.1)]))) is None
 
 
 def test_a_checkpoint_from_before_a_defaulted_key_resumes():

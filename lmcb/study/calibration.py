@@ -30,7 +30,11 @@ SCHEMA = {
         "readings": {"type": "object", "minProperties": 1, "additionalProperties": {
             "type": "object", "additionalProperties": False, "required": ["description", "scene"],
             "properties": {"description": {"type": "string"}, "scene": {"type": "object"},
-                           "cases": {"type": "array", "items": {"type": "string"}}}}},
+                           "cases": {"type": "array", "items": {"type": "string"}},
+                           "stop": {"type": "object", "additionalProperties": {
+                               "type": "object", "additionalProperties": False, "required": ["t_end", "reason"],
+                               "properties": {"t_end": {"type": "number", "exclusiveMinimum": 0},
+                                              "reason": {"type": "string", "minLength": 1}}}}}}},
         "targets": {"type": "array", "minItems": 1, "items": {
             "type": "object", "additionalProperties": False, "required": ["metric", "case", "range", "source"],
             "properties": {"metric": {"type": "string"}, "case": {"type": "string"}, "versus": {"type": "string"},
@@ -58,6 +62,10 @@ def reading_scene(grid, spec: dict, reading: str, case: str) -> dict:
     for key, value in {**spec.get("scene", {}), **spec["readings"][reading]["scene"]}.items():
         scene_mod.set_key(scene, key, value)
     scene["description"] += f" Calibration reading {reading!r}: {spec['readings'][reading]['description']}."
+    stop = spec["readings"][reading].get("stop", {}).get(case)
+    if stop is not None:
+        # A run ended before the profile's t_end resumes to it when the stop is removed (t_end is resumable).
+        scene_mod.set_key(scene, "time.t_end", stop["t_end"])
     return scene_mod.validate(scene)
 
 
@@ -72,6 +80,11 @@ def load(path) -> dict:
     except jsonschema.ValidationError as exc:
         where = ".".join(map(str, exc.absolute_path)) or "(top level)"
         raise CalibrationError(f"calibration file: {where}: {exc.message}") from None
+    for reading, r in spec["readings"].items():
+        for case in r.get("stop", {}):
+            if case not in table.cases_of(spec, reading):
+                raise CalibrationError(f"calibration file: readings.{reading}.stop: case {case!r} is not one the "
+                                       f"reading runs ({', '.join(table.cases_of(spec, reading))})")
     known = sorted(set(table.METRICS) | set(table.DIAGNOSTICS))
     for t in spec["targets"]:
         if t["metric"] not in known:
