@@ -30,8 +30,13 @@ def _final(ds: xr.Dataset, name: str) -> float:
 
 
 def _disc_n_ratio(ds, versus):
-    d = _final(versus, "disc_n")
-    return _final(ds, "disc_n") / d if d else math.nan
+    """disc_n of ``ds`` over that of ``versus`` at the last time both reached (a run stopped early is
+    compared with the other at its own end)."""
+    if not (ds.time.size and versus.time.size):
+        return math.nan
+    t = min(float(ds.time[-1]), float(versus.time[-1]))
+    d = float(versus["disc_n"].sel(time=t, method="nearest"))
+    return float(ds["disc_n"].sel(time=t, method="nearest")) / d if d else math.nan
 
 
 def _rates_ordered(ds, versus=None):

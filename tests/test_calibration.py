@@ -139,3 +139,13 @@ def test_cli_scene_and_a_bad_dataset_argument():
     assert res.returncode == 2 and "expected READING/CASE=PATH" in res.stderr
     res = run("runs")
     assert res.returncode == 0 and "half_angle cubic-const-av-g1.1-inviscid" in res.stdout
+
+
+def test_disc_n_ratio_compares_two_runs_at_the_last_time_both_reached():
+    """A run stopped at t = 4 is compared with the other's disc at t = 4, not at its t = 10."""
+    grows = xr.Dataset({"disc_n": ("time", 1000.0 * np.arange(11.0))}, coords={"time": np.arange(11.0)})
+    stopped = xr.Dataset({"disc_n": ("time", 500.0 * np.arange(5.0))}, coords={"time": np.arange(5.0)})
+    target = {"metric": "disc_n_ratio", "case": "a", "versus": "b"}
+    assert table.measure(target, {"a": stopped, "b": grows}) == pytest.approx(0.5)
+    assert table.measure(target, {"a": grows, "b": stopped}) == pytest.approx(2.0)
+    assert math.isnan(table.measure(target, {"a": grows}))
