@@ -19,15 +19,21 @@ cases:
   - cubic-const-av-g1.1-inviscid
   - cubic-asph-av-g1.1-inviscid
 
+# A reading's `stop` ends a run before t = 100 once it has missed its targets in the direction time
+# moves them (delete a stop to run on: time.t_end is resumable, the run continues from its checkpoint).
 readings:
   spec:
     description: "SPEC §1: 1 rad is the cone's full apex angle (rim to rim); velocities radial from L1"
     scene: {injection.opening_measure: full, injection.velocity: radial}
+    stop:
+      cubic-asph-av-g1.1-inviscid:
+        t_end: 50
+        reason: >-
+          from t = 27 the disc holds 1.1-1.3e4 particles, twice the paper's 6-7e3 at t = 100, and gains
+          ~50 per unit of time; t = 100 would take ~4 h more here
   half_angle:
     description: "1 rad is the angle between the cone's axis and its rim: 8.1x the base area of `spec`"
     scene: {injection.opening_measure: half, injection.velocity: radial}
-    # Runs ended before t = 100 once they had missed their targets in the direction time moves them
-    # (delete a stop to run on: time.t_end is resumable, the run continues from its checkpoint).
     stop:
       cubic-const-av-g1.1-inviscid:
         t_end: 40

@@ -63,7 +63,9 @@ selections:
   # The quick profile's cases: every paper case whose cost at that profile fits the default
   # reproduction (docs/pipeline.md): the compact kernels, the gamma = 5/3 case and the Werf `av`
   # cases. Left to the paper profile: the damped-EoS cases (inviscid and viscous; their time step,
-  # set by close Werf pairs and the damped signal speed, is 1e-6 - 2e-5) and Werf + XSPH.
+  # set by close Werf pairs and the damped signal speed, is 1e-6 - 2e-5), Werf + XSPH, and the
+  # refined Werf gamma = 1.01 case (its t_end of 30 costs hours here, and its disc, like the gamma = 1.1
+  # refined one's, is not judgeable while A.39 creates the energy it holds: docs/physics.md).
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -81,7 +83,6 @@ selections:
     - wendland_c2-asph-av_balsara-g1.01-inviscid
     - wendland_c2-asph-av_mm-g1.01-inviscid
     - erf-const-av-g1.01-inviscid
-    - erf-const-av-refine-g1.01-inviscid
 
 # Resolution profiles (SPEC §7). `scale` multiplies h and the injection spacing delta (the
 # particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end;

@@ -94,7 +94,7 @@ def test_the_table_puts_each_reading_beside_the_papers_numbers_and_names_the_clo
     assert s.loc["spec", "stream_per_t"] == pytest.approx(100.0)
     assert table.closest(summary, rows) == "half_angle"
     assert "cubic-asph-av-g1.1-inviscid at t = 8: at t = 7 the disc holds" in s.loc["half_angle", "stopped"]
-    assert s.loc["spec", "stopped"] == ""
+    assert s.loc["spec", "stopped"].startswith("cubic-asph-av-g1.1-inviscid at t = 50: ")
     nn = rows[(rows.reading == "spec") & (rows.metric == "nn_median")].iloc[0]
     assert nn["value"] == 5 and nn["meets"] == "no" and nn["distance"] == pytest.approx((12 - 5) / 3)
     ratio = rows[(rows.reading == "spec") & (rows.metric == "disc_n_ratio")].iloc[0]
