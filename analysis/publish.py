@@ -127,11 +127,15 @@ def measurements_section(bench_dir) -> str:
              for what, c in r["commands"].items()]
     text = (f"_Measured by `benchmarks/bench_reproduce.py` on a fresh clone ({r['date'][:10]}, commit "
             f"{r['commit']}, {r['cpus']} CPUs, `benchmarks/results/reproduce.md`)_: " + "; ".join(parts) + ".")
-    cases = r.get("cases") or []
+    restored = [c for c in r.get("cases") or [] if c.get("restored")]
+    cases = [c for c in r.get("cases") or [] if not c.get("restored")]
+    if restored:
+        text += f" {len(restored)} cases were restored from `results-of-record/`" + (
+            ", none run." if not cases else ".")
     if cases:
         slow = max(cases, key=lambda c: c["wall_s"] or 0)
         compile_s = max((c["compile_s"] or 0) for c in cases)
-        text += (f" The reproduction's {len(cases)} cases took {min(c['wall_s'] for c in cases):.0f}-"
+        text += (f" The {len(cases)} cases it ran took {min(c['wall_s'] for c in cases):.0f}-"
                  f"{slow['wall_s']:.0f} s each (slowest `{slow['case']}`); the first run of a step variant "
                  f"compiles for up to {compile_s:.0f} s (numba, cached in `.numba_cache/` for the next run).")
     if r.get("claims"):

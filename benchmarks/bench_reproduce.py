@@ -40,7 +40,8 @@ def _cases(clone: Path, profile: str) -> list[dict]:
     for rec in sorted((clone / "results" / profile).glob("*/record.json")):
         r = json.loads(rec.read_text())
         rows.append({"case": r["case_id"], "status": r["status"], "wall_s": r.get("wall_s"),
-                     "compile_s": r.get("compile_s"), "particle_steps": r.get("particle_steps")})
+                     "compile_s": r.get("compile_s"), "particle_steps": r.get("particle_steps"),
+                     "restored": (rec.parent / "restore.log").is_file()})  # from results-of-record, not run
     return rows
 
 
@@ -89,8 +90,9 @@ def main(argv=None) -> int:
         lines.append("\nClaims at the quick profile: " + ", ".join(f"{n} {v}" for v, n in sorted(counts.items())))
     if result.get("cases"):
         lines += ["\n| case | status | wall (s) | compile (s) | particle-steps |", "|---|---|---|---|---|"]
-        lines += [f"| {c['case']} | {c['status']} | {c['wall_s']:.0f} | {c['compile_s'] or 0:.0f} | {c['particle_steps']:.3g} |"
-                  for c in result["cases"]]
+        lines += [f"| {c['case']} | {'restored' if c.get('restored') else c['status']} | {c['wall_s']:.0f} | "
+                  f"{c['compile_s'] or 0:.0f} | {c['particle_steps']:.3g} |" for c in result["cases"]]
+        lines.append("\n(restored: shipped in results-of-record/, not run; its times are the recorded run's)")
     (args.out / "reproduce.md").write_text("\n".join(lines) + "\n")
     return 0 if all(r["returncode"] == 0 for r in result["commands"].values()) else 1
 

@@ -97,3 +97,25 @@ def test_figure_gallery_refuses_a_profile_that_drew_nothing(tmp_path):
     with pytest.raises(publish.PublishError, match="quik/figures does not exist"):
         publish.figures_section(tmp_path / "figures.yaml", tmp_path, "quik", page, tmp_path / "images")
     assert "kept" in page.read_text()
+
+
+def test_measurements_say_which_cases_ran_and_which_were_restored(tmp_path):
+    import json
+
+    def case(name, wall, restored):
+        return {"case": name, "status": "completed", "wall_s": wall, "compile_s": 100.0, "particle_steps": 1e6,
+                "restored": restored}
+
+    r = {"date": "2026-12-24T04:00:00", "commit": "abc123def456", "host": "vm", "cpus": 2,
+         "commands": {"reproduce": {"returncode": 0, "wall_s": 1500.0}},
+         "cases": [case("a", 9000.0, True), case("b", 4000.0, True)], "claims": {"C1": "holds", "C2": "inconclusive"}}
+    (tmp_path / "reproduce.json").write_text(json.dumps(r))
+    text = publish.measurements_section(tmp_path)
+    assert "`make reproduce` 25 min" in text and "2 cases were restored from `results-of-record/`, none run." in text
+    assert "9000" not in text and "judges 1 of the 2 claims" in text  # a restored case's time is not this run's
+    r["cases"].append(case("c", 300.0, False))
+    (tmp_path / "reproduce.json").write_text(json.dumps(r))
+    text = publish.measurements_section(tmp_path)
+    assert "2 cases were restored from `results-of-record/`." in text and "The 1 cases it ran took 300-300 s" in text
+    with pytest.raises(publish.PublishError, match="bench_reproduce.py"):
+        publish.measurements_section(tmp_path / "none")
