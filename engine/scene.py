@@ -475,13 +475,14 @@ def dump(scene: dict) -> str:
     return yaml.safe_dump(scene, sort_keys=False)
 
 
-#: Keys that choose how a run is integrated or how long it runs, not what it models, and what a
-#: change of each means: a run may resume from a checkpoint under such a change (``Run`` records it
+#: Keys that choose how a run is integrated, how long it runs or how it is described, not what it
+#: models, and what a change of each means: a run may resume from a checkpoint under such a change (``Run`` records it
 #: in record.json as ``integration_changes``, with the time it took effect). A later ``t_end``
 #: extends a run; an earlier one, not before the checkpoint, ends it there (as Phantom's tmax).
 #: Any other difference refuses the resume.
 RESUMABLE_KEYS = {"time.block_levels": "the run from here on is integrated differently",
-                  "time.t_end": "the run now ends at the new time"}
+                  "time.t_end": "the run now ends at the new time",
+                  "description": "the scene is described differently (nothing it computes changes)"}
 
 
 def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:
@@ -498,9 +499,11 @@ def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:
     new = validate(load_yaml(new_yaml))
     changes = []
     for dotted in RESUMABLE_KEYS:
-        section, key = dotted.split(".")
-        before, after = old.get(section, {}).get(key), new.get(section, {}).get(key)
+        *section, key = dotted.split(".")
+        where_old = old.setdefault(section[0], {}) if section else old
+        where_new = new.get(section[0], {}) if section else new
+        before, after = where_old.get(key), where_new.get(key)
         if before != after:
             changes.append({"key": dotted, "from": before, "to": after})
-            old.setdefault(section, {})[key] = after
+            where_old[key] = after
     return changes if old == new else None

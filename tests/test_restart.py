@@ -235,6 +235,10 @@ def test_resumable_changes_admit_the_time_integration_and_t_end_only():
     assert resumable_changes(dump(base), dump(longer)) == [
         {"key": "time.t_end", "from": base["time"]["t_end"], "to": 2 * base["time"]["t_end"]}]
     assert resumable_changes(dump(base), dump(load_scene(SCENES / "sedov.yaml", [("time.c_cfl", 0.1)]))) is None
+    # a calibration run continued as the grid's case: only its description differs
+    renamed = {**base, "description": base["description"] + " Continued as another study's case."}
+    assert resumable_changes(dump(base), dump(renamed)) == [
+        {"key": "description", "from": base["description"], "to": renamed["description"]}]
 
 
 def test_a_checkpoint_from_before_a_defaulted_key_resumes():
