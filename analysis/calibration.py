@@ -104,7 +104,7 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
         summary.append({"reading": reading, "description": spec["readings"][reading]["description"],
                         "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
                         "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items()),
-                        "stopped": "; ".join(f"{c} at t = {s['t_end']:g}: {s['reason']}" for c, s in stops.items())})
+                        "stopped": "\n".join(f"{c} at t = {s['t_end']:g}: {s['reason']}" for c, s in stops.items())})
     return pd.DataFrame(rows), pd.DataFrame(summary)
 
 

@@ -119,3 +119,16 @@ def test_measurements_say_which_cases_ran_and_which_were_restored(tmp_path):
     assert "2 cases were restored from `results-of-record/`." in text and "The 1 cases it ran took 300-300 s" in text
     with pytest.raises(publish.PublishError, match="bench_reproduce.py"):
         publish.measurements_section(tmp_path / "none")
+
+
+def test_calibration_block_lists_the_stopped_runs_under_the_table(tmp_path):
+    out = tmp_path / "calibration"
+    out.mkdir()
+    pd.DataFrame({"reading": ["spec", "half"], "targets_met": [4, 2],
+                  "stopped": ["a at t = 50: grows; would take 4 h", "b at t = 40: falls\nc at t = 8: five times"]}
+                 ).to_csv(out / "calibration_summary.csv", index=False)
+    pd.DataFrame({"reading": ["spec"], "metric": ["nn_median"], "value": [5.0], "source": ["§3.1"]}
+                 ).to_csv(out / "calibration.csv", index=False)
+    text = publish.calibration_section(tmp_path)
+    assert "- `spec`: a at t = 50: grows; would take 4 h\n- `half`: b at t = 40: falls\n- `half`: c at t = 8" in text
+    assert "stopped" not in text.split("Runs stopped")[0] and "§3.1" not in text
