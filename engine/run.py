@@ -58,6 +58,13 @@ LAST_RECORD = ".last_record.json"
 LAST_STATUS = ".last_status.json"  # the status alone, written by earlier versions (still read)
 
 
+def _extends(changes: list) -> bool:
+    """Whether a checkpoint's admitted changes move t_end later (and change nothing that is integrated)."""
+    keys = {c["key"] for c in changes}
+    return any(c["key"] == "time.t_end" and c["to"] > c["from"] for c in changes) and keys <= {"time.t_end",
+                                                                                                 "description"}
+
+
 class Interrupted(RuntimeError):
     """SIGINT or SIGTERM arrived; the run stopped at the end of a step."""
 
@@ -74,7 +81,9 @@ class Run:
     resume : bool or "if-same"
         Continue from the newest valid checkpoint in ``out`` (a fresh start when there is none).
         ``"if-same"`` also starts fresh when the checkpoints are of another scene or unusable
-        (the pipeline: an edited case reruns from the start) instead of refusing. A checkpoint
+        (the pipeline: an edited case reruns from the start) instead of refusing, and when the run
+        here completed or failed, except that a completed run asked for a later ``time.t_end``
+        continues. A checkpoint
         whose scene differs only in ``RESUMABLE_KEYS`` is of the same scene for both.
     stop_after_steps : int, optional
         Stop as if interrupted after this many steps of this invocation (tests of restart).
@@ -302,10 +311,15 @@ class Run:
         if not (self.resume and checkpoint.exists(self.out)):
             return
         try:
-            checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()), self.scene_yaml,
-                                   scene_mod.resumable_changes, check=self._checkpoint_problem, warn=False)
+            _, _, _, changes = checkpoint.load_latest(self.out, Particles(1, effects=physics.effects()),
+                                                      self.scene_yaml, scene_mod.resumable_changes,
+                                                      check=self._checkpoint_problem, warn=False)
             previous = self._previous_status()
             if self.resume != "if-same" or previous not in ("completed", "failed"):
+                return
+            if previous == "completed" and _extends(changes):
+                # A later t_end asks for more of the same run (as the paper's t = 100 -> 150): continue it.
+                log.info("%s: the run here completed; continuing it to the later time.t_end", self.case_id)
                 return
             # The pipeline asks again for a run that finished (or failed): a rerun, not a resume.
             log.info("%s: the last run here %s; rerunning from the initial conditions", self.case_id, previous)

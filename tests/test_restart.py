@@ -221,6 +221,23 @@ def test_a_resume_may_extend_or_end_a_run_earlier(tmp_path):
                   resume=True)
 
 
+def test_the_pipeline_continues_a_completed_run_asked_for_a_later_t_end(tmp_path):
+    """--resume-if-same (the pipeline's mode) reruns a completed run asked for again, but continues one
+    asked for a later t_end, to the state of a run straight there; a failed run is rerun either way."""
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole", overrides=SEDOV_SMALL)
+    short = SEDOV_SMALL + [("time.t_end", 0.01)]
+    first = run_scene(SCENES / "sedov.yaml", tmp_path / "run", overrides=short, resume="if-same")
+    again = run_scene(SCENES / "sedov.yaml", tmp_path / "run", overrides=short, resume="if-same")
+    assert again["status"] == "completed" and again["resumed_from"] is None and again["steps"] == first["steps"]
+    longer = run_scene(SCENES / "sedov.yaml", tmp_path / "run", overrides=SEDOV_SMALL, resume="if-same")
+    assert longer["resumed_from"] == "checkpoint.h5" and longer["steps"] == whole["steps"]
+    assert [c["key"] for c in longer["integration_changes"]] == ["time.t_end"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "run")
+    # an earlier t_end is not "more of the same run": the pipeline reruns it
+    shorter = run_scene(SCENES / "sedov.yaml", tmp_path / "run", overrides=short, resume="if-same")
+    assert shorter["resumed_from"] is None and shorter["steps"] == first["steps"]
+
+
 def test_resumable_changes_admit_the_time_integration_and_t_end_only():
     from lmcb.engine.scene import dump, load_scene, resumable_changes
 
