@@ -185,6 +185,29 @@ class CaseData:
         return (loop_s / steps if steps else math.nan), steps
 
 
+def settling(data: CaseData, cases) -> str:
+    """How much the claim's discs still changed over the last quarter of their runs: the case whose
+    R95 changed most, its relative change of R95 and of disc N (a disc that still contracts or fills
+    is judged before its steady state, which the paper's t = 100 figures show). Empty without data."""
+    worst = None
+    for case in cases:
+        got = data.get(case)
+        if got is None or got[0]["disc_radius"].size < 4:
+            continue
+        ds = got[0]
+        t = ds["time"].values
+        first = ds.sel(time=t[-1] - (t[-1] - t[0]) / 4, method="nearest")
+        last = ds.isel(time=-1)
+        dr = float(last["disc_radius"] / first["disc_radius"] - 1)
+        dn = float(last["disc_n"] / first["disc_n"] - 1) if float(first["disc_n"]) else math.nan
+        if math.isfinite(dr) and (worst is None or abs(dr) > abs(worst[1])):
+            worst = (case, dr, dn, float(first["time"]), float(last["time"]))
+    if worst is None:
+        return ""
+    case, dr, dn, t0, t1 = worst
+    return f"R95 {dr:+.0%}, N {dn:+.0%} over t = {t0:g}-{t1:g} ({case})"
+
+
 def final(ds, name):
     v = ds[name].values
     return float(v[-1]) if v.size else math.nan
@@ -482,15 +505,18 @@ def neighbour_counts(data, claim) -> Verdict:
                   claim["threshold"], bool(values) and ok, cases, {"nn_median": values}, problem)
 
 
-def claims_frame(verdicts, judged_at=None) -> pd.DataFrame:
+def claims_frame(verdicts, judged_at=None, settled=None) -> pd.DataFrame:
     """One row per verdict; ``judged_at`` ({claim id: [profile, ...]}) adds the profiles whose case
-    selection holds every case the claim needs."""
+    selection holds every case the claim needs, ``settled`` ({claim id: text}, :func:`settling`) how
+    much its discs still changed at the end."""
     rows = [{"claim": v.claim_id, "verdict": v.verdict, "metric": v.metric, "value": v.value,
              "threshold": v.threshold, "reason": v.reason, "figures": ", ".join(v.figures),
              "statement": v.claim} for v in verdicts]
-    if judged_at is not None:
-        for row in rows:
+    for row in rows:
+        if judged_at is not None:
             row["profiles"] = ", ".join(judged_at.get(row["claim"], ()))
+        if settled is not None:
+            row["disc_change"] = settled.get(row["claim"], "")
     return pd.DataFrame(rows)
 
 
@@ -501,7 +527,7 @@ def profiles_judging(claims: dict, selections: dict) -> dict:
 
 
 def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: str = "",
-                 judged_at=None) -> pd.DataFrame:
+                 judged_at=None, settled=None) -> pd.DataFrame:
     """claims.csv, claims.md and claims.html (with the figure each claim rests on); ``provenance``
     (e.g. ``CaseData.integration_note()``) is added to the note under the table; ``judged_at``
     (``profiles_judging``) names the profiles that run every case of each claim."""
@@ -511,13 +537,15 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
     from lmcb.analysis.tables import write_table
 
     out_dir = Path(out_dir)
-    df = claims_frame(verdicts, judged_at)
+    df = claims_frame(verdicts, judged_at, settled)
     counts = df["verdict"].value_counts().to_dict()
     note = (f"Profile `{profile}`. " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) +
             f". Inconclusive: a case missing or not completed, fewer than {MIN_DISC_N} disc particles, an energy "
             f"budget off by more than {ENERGY_BUDGET_MAX:g} x the injected energy, or a case under-resolved (median "
             f"neighbours < {WERF_MIN_NEIGHBOURS:.1f} for Werf, spacing > 2h; < {COMPACT_MIN_NEIGHBOURS:.0f} for a "
             "compact kernel); such a claim still shows the value its cases give."
+            + (" disc_change: the largest change of a claim's disc radius R95 (and its disc N) over the last "
+               "quarter of the run, a disc still settling." if settled is not None else "")
             + (f" {provenance}" if provenance else ""))
     write_table(df, out_dir / "claims.csv", out_dir / "claims.md", "The paper's claims (SPEC §11)", note,
                 html=False)  # claims.html is the page below, with the figures
@@ -527,6 +555,8 @@ def write_claims(verdicts, out_dir, profile: str, figures_dir=None, provenance: 
         parts.append(f"<h2>{v.claim_id}: <span style='color:{colour}'>{v.verdict}</span></h2>"
                      f"<p>{html.escape(v.claim)}</p><p><b>{html.escape(v.metric)}</b> = {v.value:.4g} "
                      f"(threshold {html.escape(v.threshold)}: {html.escape(v.reason)})</p>"
+                     + (f"<p>Still changing at the end: {html.escape(settled[v.claim_id])}</p>"
+                        if settled and settled.get(v.claim_id) else "") +
                      f"<pre>{html.escape(json.dumps(v.details, indent=1, default=str))}</pre>")
         for fig in v.figures:
             png = Path(figures_dir or out_dir.parent / "figures") / f"{fig}.png"

@@ -262,3 +262,21 @@ def test_a_ratio_claim_shows_the_pair_that_decides(tmp_path):
     make_case(tmp_path, "wendland_c2-asph-av-g1.01-inviscid", 600, radius=0.24)  # 0.8: both pass
     v = verdict(tmp_path, "C11")
     assert v.verdict == "holds" and v.value == pytest.approx(0.8, rel=0.02)  # the nearest to 0.9
+
+
+def test_disc_change_names_the_claims_disc_that_still_changed_most_at_the_end(tmp_path):
+    """A ring growing 0.2 -> 0.28 over t = 0..4 changes R95 by 0.28 / 0.26 - 1 = +7.7 % over the last quarter
+    (t = 3..4); a steady ring by 0 (within the sampling of 600 particles): the growing one is named."""
+    times = (0.0, 1.0, 2.0, 3.0, 4.0)
+    make_case(tmp_path, "cubic-const-av-g1.1-inviscid", 600, times=times)
+    make_case(tmp_path, "cubic-asph-av-g1.1-inviscid", 600, times=times, radius_growth=0.02)
+    data = claims.CaseData(tmp_path, "smoke")
+    text = claims.settling(data, ["cubic-const-av-g1.1-inviscid", "cubic-asph-av-g1.1-inviscid"])
+    assert text.startswith("R95 +8%, N +0% over t = 3-4 (cubic-asph-av-g1.1-inviscid)"), text
+    assert claims.settling(data, ["wendland_c2-const-av-g1.1-inviscid"]) == ""  # not run: nothing to say
+    verdicts = claims.evaluate(data, CLAIMS)
+    settled = {v.claim_id: claims.settling(data, v.cases) for v in verdicts}
+    df = claims.write_claims(verdicts, tmp_path / "claims", "smoke", settled=settled)
+    row = df.set_index("claim").loc["C1"]
+    assert row["disc_change"] == text and "disc_change: the largest change" in (tmp_path / "claims" / "claims.md").read_text()
+    assert "Still changing at the end: R95 +8%" in (tmp_path / "claims" / "claims.html").read_text()

@@ -108,7 +108,9 @@ def _cmd_claims(args) -> int:
     grid = Grid.load(args.grid or experiments.path("grid.yaml"))
     judged_at = claims.profiles_judging(table, {p: grid.cases(grid.profile(p).selection) for p in grid.profiles})
     out = args.out or f"{args.results}/{args.profile}/claims"
-    df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note(), judged_at=judged_at)
+    settled = {v.claim_id: claims.settling(data, v.cases) for v in verdicts}
+    df = claims.write_claims(verdicts, out, args.profile, provenance=data.integration_note(), judged_at=judged_at,
+                             settled=settled)
     claims.record(verdicts, db, args.profile)
     print(df[["claim", "verdict", "value", "threshold"]].to_markdown(index=False))
     print(f"{out}/claims.csv, claims.md, claims.html; verdicts recorded in {db.where}")
