@@ -69,10 +69,12 @@ def test_figure_gallery_shows_what_was_drawn_beside_the_papers_statement(tmp_pat
     from PIL import Image
 
     (tmp_path / "figures.yaml").write_text(
-        "fig01:\n  family: xy_map\n  cases: [a-case]\n  caption: xy maps. (L1)\n  expect: '\"no disc\" (L2)'\n"
+        "fig01:\n  family: xy_map\n  cases: [a-case, c-case]\n  caption: xy maps. (L1)\n  expect: '\"no disc\" (L2)'\n"
         "fig02:\n  family: rates\n  cases: [b-case]\n  caption: rates. (L3)\n  expect: null\n")
     drawn = tmp_path / "results" / "quick" / "figures"
     drawn.mkdir(parents=True)
+    (tmp_path / "results" / "quick" / "a-case").mkdir()
+    (tmp_path / "results" / "quick" / "a-case" / "profiles.nc").write_bytes(b"")  # a-case ran, c-case did not
     fig = plt.figure(figsize=(20, 10), dpi=100)  # 2000 x 1000 pixels
     fig.savefig(drawn / "fig01.png")
     plt.close(fig)
@@ -83,7 +85,8 @@ def test_figure_gallery_shows_what_was_drawn_beside_the_papers_statement(tmp_pat
                                    tmp_path / "docs" / "images" / "figures")
     publish.replace_block(page, "figures", body)
     text = page.read_text()
-    assert "1 of 2 figures drawn at the `quick` profile" in text
+    assert "1 of 2 figures drawn at the `quick` profile" in text and "from `results/quick/figures/`" in text
+    assert "**Cases:** `a-case`, `c-case` (not run at `quick`)" in text and str(tmp_path / "results") not in text
     assert '**The paper:** "no disc" (L2)' in text and "![fig01 at the quick profile](images/figures/quick/fig01.png)" in text
     assert "### Fig. 2: rates. (L3)" in text and "_Not drawn at `quick`" in text and "**The paper:**" not in text.split("Fig. 2")[1]
     with Image.open(tmp_path / "docs" / "images" / "figures" / "quick" / "fig01.png") as im:
