@@ -32,7 +32,8 @@ def _run(cmd, cwd, log):
         rc = subprocess.run(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT).returncode
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {"command": " ".join(cmd), "returncode": rc, "wall_s": time.perf_counter() - t0,
-            "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), "log": str(log)}
+            "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+            "log": Path(log).name}  # beside reproduce.json (not committed)
 
 
 def _cases(clone: Path, profile: str) -> list[dict]:

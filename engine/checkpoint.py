@@ -18,8 +18,8 @@ the scene's, the next snapshot within its list). Restoring every array exactly m
 run bit-identical to an uninterrupted one (``tests/test_restart.py``).
 
 A checkpoint resumes only the scene it was written by, unless the caller's ``accepts`` admits
-the difference (``lmcb.engine.scene.resumable_changes``: a change of the time integration or of t_end). The
-block-step fields (``PER_CYCLE``) are set afresh at every cycle's start, and a checkpoint is
+the difference (``lmcb.engine.scene.resumable_changes``: a change of the time integration, of
+t_end or of the description). The block-step fields (``PER_CYCLE``) are set afresh at every cycle's start, and a checkpoint is
 always written between cycles: a checkpoint of the global step resumes with block steps.
 """
 from __future__ import annotations

@@ -59,10 +59,10 @@ LAST_STATUS = ".last_status.json"  # the status alone, written by earlier versio
 
 
 def _extends(changes: list) -> bool:
-    """Whether a checkpoint's admitted changes move t_end later (and change nothing that is integrated)."""
-    keys = {c["key"] for c in changes}
-    return any(c["key"] == "time.t_end" and c["to"] > c["from"] for c in changes) and keys <= {"time.t_end",
-                                                                                                 "description"}
+    """Whether a checkpoint's admitted changes move t_end later and change nothing else that is
+    integrated (a new description is allowed)."""
+    later = {c["key"]: c["to"] > c["from"] for c in changes if c["key"] != "description"}
+    return later == {"time.t_end": True}
 
 
 class Interrupted(RuntimeError):

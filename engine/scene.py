@@ -476,10 +476,10 @@ def dump(scene: dict) -> str:
 
 
 #: Keys that choose how a run is integrated, how long it runs or how it is described, not what it
-#: models, and what a change of each means: a run may resume from a checkpoint under such a change (``Run`` records it
-#: in record.json as ``integration_changes``, with the time it took effect). A later ``t_end``
-#: extends a run; an earlier one, not before the checkpoint, ends it there (as Phantom's tmax).
-#: Any other difference refuses the resume.
+#: models, and what a change of each means: a run may resume from a checkpoint under such a change
+#: (``Run`` records it in record.json as ``integration_changes``, with the time it took effect). A
+#: later ``t_end`` extends a run; an earlier one, not before the checkpoint, ends it there (as
+#: Phantom's tmax). Any other difference refuses the resume.
 RESUMABLE_KEYS = {"time.block_levels": "the run from here on is integrated differently",
                   "time.t_end": "the run now ends at the new time",
                   "description": "the scene is described differently (nothing it computes changes)"}
