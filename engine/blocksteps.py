@@ -41,6 +41,7 @@ from numba import njit, prange
 from lmcb.engine.health import HealthError
 from lmcb.engine.integrate import kick_row, rotating_kick_row
 from lmcb.engine.jitopts import PRANGE
+from lmcb.engine.physics import evolved
 
 #: Ticks per cycle, 2^TICK_BITS: a particle may shorten its step down to cycle / 2^30 within a
 #: cycle (the cycle itself is 2^block_levels of the shortest step at its start), so a step that
@@ -95,12 +96,13 @@ def align_levels(idx, level, tick):
 
 @njit(cache=True)
 def wake_neighbours(act, level, tick_start, tick_end, nbr, nnb, tick, delta, vel, acc, eint, deint, rho, divv,
-                    continuity):
+                    continuity, state, srate, scap):
     """Cut the running steps of neighbours more than 4x longer than a new step (Durier & Dalla
     Vecchia 2012); returns how many were cut.
 
     The cut step ends at the first tick after ``tick`` of level (new + 2); its first half kick,
-    given for the old length, is corrected to the new one.
+    given for the old length, is corrected to the new one, that of the evolved state ``state``
+    (rate ``srate``, within [0, scap]; empty: none) included.
     """
     woken = 0
     for a in range(act.shape[0]):
@@ -121,6 +123,8 @@ def wake_neighbours(act, level, tick_start, tick_end, nbr, nnb, tick, delta, vel
             eint[j] += dhalf * deint[j]
             if continuity:
                 rho[j] *= math.exp(-dhalf * divv[j])
+            if state.shape[0]:
+                state[j] = min(max(state[j] + dhalf * srate[j], 0.0), scap)
             tick_end[j] = end
             level[j] = cap
             woken += 1
@@ -200,6 +204,9 @@ class BlockCycle:
         last = 1 << top
         delta = cycle / last
         omega = sim.binary.omega if sim.binary is not None else 0.0
+        ev = ph.term.evolved
+        state, spred, srate, scap = ((getattr(p, ev.value), getattr(p, ev.pred), getattr(p, ev.rate), getattr(ph, ev.cap))
+                                     if ev is not None else (sc._empty, sc._empty, sc._empty, 0.0))
         if not sc.neighbours.current:
             # The limiter needs the lists of the present particles; injection and removal since
             # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
@@ -216,6 +223,8 @@ class BlockCycle:
             add_coriolis_rows(every, p.vel, omega, p.acc)
         half_kick(every, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                   ph.continuity)
+        if ev is not None:
+            evolved.kick_rows(every, p.tick_start, p.tick_end, delta, state, srate, scap)
         evaluated = 0
         tick = 0
         while tick < last:
@@ -223,6 +232,8 @@ class BlockCycle:
             drift_and_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                               p.tick_start, p.tick_end, n, (nxt - tick) * delta, nxt, delta, ph.continuity,
                               ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
+            if ev is not None:
+                evolved.predict_at_tick(state, spred, srate, p.tick_start, p.tick_end, n, nxt, delta, scap)
             tick = nxt
             evaluated += sc.derivatives(p, tick=tick)  # may reorder the particles: indices after it
             self.ticks += 1
@@ -233,6 +244,8 @@ class BlockCycle:
             else:
                 half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                           ph.continuity)
+            if ev is not None:
+                evolved.kick_rows(act, p.tick_start, p.tick_end, delta, state, srate, scap)
             if tick == last:
                 break
             act = self._remove_crossed(sim, act)
@@ -252,13 +265,15 @@ class BlockCycle:
             nbr, nnb = sc.neighbours.nbr, sc.neighbours.nnb
             limit_by_neighbours(act, p.level, nbr, nnb)
             self.woken += wake_neighbours(act, p.level, p.tick_start, p.tick_end, nbr, nnb, tick, delta, p.vel,
-                                          p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity)
+                                          p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity, state, srate, scap)
             p.tick_start[act] = tick
             p.tick_end[act] = tick + (1 << p.level[act])
             if omega:
                 add_coriolis_rows(act, p.vel, omega, p.acc)
             half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                       ph.continuity)
+            if ev is not None:
+                evolved.kick_rows(act, p.tick_start, p.tick_end, delta, state, srate, scap)
         self.evaluations += evaluated
         return evaluated
 

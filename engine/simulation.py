@@ -11,6 +11,7 @@ from lmcb.engine.eos import ideal_gas
 from lmcb.engine.health import VIOLATIONS, HealthError, first_violation
 from lmcb.engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, particle_timesteps, timestep_limits
 from lmcb.engine.blocksteps import BlockCycle
+from lmcb.engine.physics import evolved
 from lmcb.engine.physics.conduction import conduction_timestep, length_factor
 from lmcb.engine.physics.external import add_coriolis, orbital_timestep, orbital_timesteps, roche_potential_array
 from lmcb.engine.particles import Particles
@@ -195,12 +196,13 @@ class Simulation:
             add_coriolis(p.vel, p.n, self.binary.omega, p.acc)
         kick_drift_predict(p.pos, p.vel, p.vpred, p.acc, p.eint, p.epred, p.deint, p.rho, p.rhopred, p.divv,
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
-        term = ph.term
-        if term.first_kick is not None:
-            term.first_kick(p, 0.5 * dt, ph)
+        ev = ph.term.evolved
+        if ev is not None:
+            evolved.kick_predict(getattr(p, ev.value), getattr(p, ev.pred), getattr(p, ev.rate), p.n, 0.5 * dt,
+                                 getattr(ph, ev.cap))
         sc.derivatives(p)
-        if term.second_kick is not None:
-            term.second_kick(p, 0.5 * dt, ph)
+        if ev is not None:
+            evolved.kick(getattr(p, ev.value), getattr(p, ev.rate), p.n, 0.5 * dt, getattr(ph, ev.cap))
         if self.binary is not None:
             final_kick_rotating(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity,
                                 self.binary.omega)

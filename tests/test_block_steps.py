@@ -2,6 +2,7 @@
 import dataclasses
 import math
 
+import h5py
 import numpy as np
 import pytest
 
@@ -16,20 +17,23 @@ from lmcb.engine.snapshots import list_snapshots
 from conftest import SCENES
 
 
-def _sod_simulation(levels):
+def _sod_simulation(levels, dissipation="av"):
     # A weak tube (p 1 | 0.9, equal densities): every particle's limit stays within 2x of the shortest.
     scene = scene_mod.load_scene(SCENES / "sod.yaml", [("initial_conditions.n_per_length", 200),
-                                                       ("initial_conditions.right", {"rho": 1.0, "p": 0.9, "v": 0.0})])
+                                                       ("initial_conditions.right", {"rho": 1.0, "p": 0.9, "v": 0.0}),
+                                                       ("physics.dissipation", dissipation)])
     physics = dataclasses.replace(physics_from_scene(scene), block_levels=levels)
     return Simulation(physics, particles_from_scene(scene, physics))
 
 
-def test_a_cycle_whose_particles_share_one_level_is_the_global_step_bit_for_bit():
+@pytest.mark.parametrize("dissipation", ["av", "av_mm"])
+def test_a_cycle_whose_particles_share_one_level_is_the_global_step_bit_for_bit(dissipation):
     """With L = 1 and every particle's limit within 2x of the shortest, all take the cycle's shortest
     level: the cycle is then two global steps of half the cycle, exactly (the tick arithmetic is
-    powers of two). (Later cycles differ once a limit falls below half a cycle mid-cycle: that
-    particle halves its step where the global run keeps the step it was given.)"""
-    glob, block = _sod_simulation(0), _sod_simulation(1)
+    powers of two), av_mm's evolved alpha included (kicked and predicted as eps). (Later cycles
+    differ once a limit falls below half a cycle mid-cycle: that particle halves its step where the
+    global run keeps the step it was given.)"""
+    glob, block = _sod_simulation(0, dissipation), _sod_simulation(1, dissipation)
     cycle = block.next_dt()
     assert cycle == 2 * glob.next_dt()
     block.step(cycle)
@@ -37,7 +41,9 @@ def test_a_cycle_whose_particles_share_one_level_is_the_global_step_bit_for_bit(
     glob.step(cycle / 2)
     assert block.blocks.last_occupancy[1] == 1.0  # everyone one level below the cycle
     assert block.particle_steps == glob.particle_steps == 2 * glob.p.n
-    for name in ("pos", "vel", "eint", "rho", "acc", "deint"):
+    fields = ("pos", "vel", "eint", "rho", "acc", "deint") + (("alpha", "alphapred", "dalpha") if dissipation == "av_mm"
+                                                              else ())
+    for name in fields:
         assert np.array_equal(getattr(glob.p, name)[: glob.p.n], getattr(block.p, name)[: block.p.n]), name
 
 
@@ -72,15 +78,18 @@ def test_wake_up_cuts_a_long_step_and_corrects_its_first_kick():
     deint = np.array([0.0, 0.3])
     rho = np.ones(2)
     divv = np.array([0.0, 0.2])
+    alpha = np.array([0.5, 0.5 + 16 * delta * 1.5])  # an evolved state (av_mm's alpha), rate 1.5
+    dalpha = np.array([0.0, 1.5])
     woken = bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint, rho,
-                               divv, True)
+                               divv, True, alpha, dalpha, 1.0)
     assert woken == 1 and end[1] == 4 and level[1] == 2
+    assert alpha[1] == pytest.approx(0.5 + 2 * delta * 1.5, abs=1e-15)
     assert np.allclose(vel[1], 2 * delta * acc[1], rtol=0, atol=1e-15)  # half of 4 ticks
     assert eint[1] == pytest.approx(1.0 + 2 * delta * 0.3, abs=1e-15)
     assert rho[1] == pytest.approx(math.exp(14 * delta * 0.2))  # continuity: exp(-dhalf div v), dhalf < 0
     # a neighbour already within 4x is left alone
     assert bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint,
-                              rho, divv, True) == 0
+                              rho, divv, True, np.empty(0), np.empty(0), 0.0) == 0
 
 
 @pytest.mark.parametrize("levels", [3])
@@ -101,12 +110,15 @@ def test_sod_with_block_steps_matches_the_global_step(tmp_path, levels):
     assert rb["steps"] < rg["steps"] / 4  # cycles of 8 shortest steps
 
 
-def test_sedov_blast_with_block_steps_saves_work_and_keeps_the_shock(tmp_path):
+@pytest.mark.parametrize("dissipation", ["av", "av_mm"])
+def test_sedov_blast_with_block_steps_saves_work_and_keeps_the_shock(tmp_path, dissipation):
     """Sedov at 16^3: the cold gas outside the blast steps up to 16x longer. Measured at L = 4: the
-    shock radius equals the global step's (0.3696 both), energy to 2.2e-4, particle-steps 0.25 of the
-    global step's. Bounds: radius within 1 % (a tenth of the 10 % the coarse grid's shock is off
-    the similarity solution), energy 1e-3, work below 0.4."""
-    over = [("initial_conditions.n_side", 16)]
+    shock radius equals the global step's (av 0.3696 both; av_mm 0.3693 and 0.3694), energy to
+    2.2e-4 (av_mm 2.8e-4), particle-steps 0.25 of the global step's (av_mm 0.24). Bounds: radius
+    within 1 % (a tenth of the 10 % the coarse grid's shock is off the similarity solution), energy
+    1e-3, work below 0.4; av_mm's alpha, particle by particle, within 0.01 of the global step's
+    (1 % of alpha_max; measured at most 0.0027, in the shock)."""
+    over = [("initial_conditions.n_side", 16), ("physics.dissipation", dissipation)]
     glob = run_scene(SCENES / "sedov.yaml", tmp_path / "g", overrides=over)
     block = run_scene(SCENES / "sedov.yaml", tmp_path / "b", overrides=over + [("time.block_levels", 4)])
     sg, sb = (sedov_shock(list_snapshots(tmp_path / d)[-1]) for d in ("g", "b"))
@@ -115,6 +127,14 @@ def test_sedov_blast_with_block_steps_saves_work_and_keeps_the_shock(tmp_path):
     assert abs(sb["energy"] - 1.0) < 1e-3 and block["health"]["energy_error"] < 1e-3
     assert block["particle_steps"] < 0.4 * glob["particle_steps"]
     assert block["health"]["min_internal_energy"] > 0
+    if dissipation == "av_mm":
+        alpha = {}
+        for d in ("g", "b"):
+            with h5py.File(list_snapshots(tmp_path / d)[-1]) as f:
+                part = f["PartType0"]
+                alpha[d] = part["Alpha"][:][np.argsort(part["ParticleIDs"][:])]
+        assert alpha["g"].max() == alpha["b"].max() == 1.0  # the shock drives alpha to its cap in both
+        assert np.abs(alpha["g"] - alpha["b"]).max() < 0.01
 
 
 def test_binary_with_block_steps_keeps_its_budget(tmp_path):
@@ -133,7 +153,7 @@ def test_binary_with_block_steps_keeps_its_budget(tmp_path):
     assert record["particle_steps"] < 0.3 * 2_014_194
 
 
-@pytest.mark.parametrize("key, value", [("physics.dissipation", "eos_damping"), ("physics.dissipation", "av_mm")])
+@pytest.mark.parametrize("key, value", [("physics.dissipation", "eos_damping")])
 def test_block_steps_refuse_what_they_do_not_advance(tmp_path, key, value):
     with pytest.raises((SceneError, ValueError), match=r"block_levels"):
         run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("time.block_levels", 2), (key, value)])

@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
-from lmcb.engine.physics.terms import Dissipation, Param, register
+from lmcb.engine.physics.terms import Dissipation, Evolved, Param, register
 
 
 @njit(cache=True, **PRANGE)
@@ -22,31 +22,13 @@ def balsara_switch(divv, curlv, cs, h, n, f):
 
 
 @njit(cache=True, **PRANGE)
-def mm_alpha_rate(alpha, divv, cs, h, n, alpha0, c_decay, dalpha):
-    """d alpha_i/dt = -(alpha_i - alpha0)/tau_i + max(-div v_i, 0), tau_i = h_i / (C c_i)  (B.7-B.9)."""
-    for i in prange(n):
+def mm_alpha_rate(rows, alpha, divv, cs, h, alpha0, c_decay, dalpha):
+    """d alpha_i/dt = -(alpha_i - alpha0)/tau_i + max(-div v_i, 0), tau_i = h_i / (C c_i)  (B.7-B.9),
+    for i in ``rows`` (the particles just evaluated)."""
+    for a in prange(rows.shape[0]):
+        i = rows[a]
         tau_inv = c_decay * cs[i] / h[i]
         dalpha[i] = -(alpha[i] - alpha0) * tau_inv + max(-divv[i], 0.0)
-
-
-@njit(cache=True, **PRANGE)
-def kick_predict_alpha(alpha, alphapred, dalpha, n, half, alpha_max):
-    """First half kick of alpha and its full-step prediction (as for eps), within [0, alpha_max].
-
-    The rate depends on alpha itself, so the force evaluation must see the predicted value,
-    as it sees the predicted eps: a half-step value there makes the decay first order.
-    """
-    for i in prange(n):
-        a = min(max(alpha[i] + half * dalpha[i], 0.0), alpha_max)
-        alpha[i] = a
-        alphapred[i] = min(max(a + half * dalpha[i], 0.0), alpha_max)
-
-
-@njit(cache=True, **PRANGE)
-def advance_alpha(alpha, dalpha, n, half, alpha_max):
-    """Second half kick of alpha, kept within [0, alpha_max] (SPEC §4)."""
-    for i in prange(n):
-        alpha[i] = min(max(alpha[i] + half * dalpha[i], 0.0), alpha_max)
 
 
 def _balsara_prepare(scheme, p, rho):
@@ -63,7 +45,7 @@ def _mm_check(scene):
 
 def _mm_rate(scheme, p):
     ph = scheme.physics
-    mm_alpha_rate(p.alphapred, p.divv, p.cs, p.h, p.n, ph.mm_alpha0, ph.mm_c, p.dalpha)
+    mm_alpha_rate(scheme.rows, p.alphapred, p.divv, p.cs, p.h, ph.mm_alpha0, ph.mm_c, p.dalpha)
 
 
 register(Dissipation(
@@ -85,6 +67,6 @@ register(Dissipation(
     check=_mm_check,
     prepare=lambda scheme, p, rho: (p.cs, p.alphapred),
     rate=_mm_rate,
-    first_kick=lambda p, half, ph: kick_predict_alpha(p.alpha, p.alphapred, p.dalpha, p.n, half, ph.mm_alpha_max),
-    second_kick=lambda p, half, ph: advance_alpha(p.alpha, p.dalpha, p.n, half, ph.mm_alpha_max),
+    evolved=Evolved("alpha", "alphapred", "dalpha", "mm_alpha_max"),
+    block_steps=True,
     snapshot={"Alpha": "alpha"}))

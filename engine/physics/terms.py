@@ -59,6 +59,22 @@ def _no_check(scene: dict) -> str | None:
 
 
 @dataclass(frozen=True)
+class Evolved:
+    """A per-particle scalar a term integrates in time, d(value)/dt = rate, kept within [0, cap].
+
+    Particle arrays ``value`` (the state), ``pred`` (its prediction at the evaluation's time, what
+    the force loop reads, as it reads the predicted eps) and ``rate`` (written by the term's
+    ``rate`` hook); ``cap`` names the Physics attribute of the upper bound. The global step and the
+    block steps both advance it (``lmcb.engine.physics.evolved``), each particle on its own step.
+    """
+
+    value: str
+    pred: str
+    rate: str
+    cap: str
+
+
+@dataclass(frozen=True)
 class Dissipation:
     """A value of ``physics.dissipation`` and everything the engine needs to know of it.
 
@@ -82,7 +98,7 @@ class Dissipation:
     curl : bool
         Whether it needs curl v (the force loop computes it then).
     block_steps : bool
-        Whether block steps can advance it (its state, if any, is kicked by the global step only).
+        Whether block steps can advance it.
     stiff : bool
         Whether a global step whose new limit falls below half of it is rejected and retried
         (``Simulation.step``).
@@ -94,9 +110,9 @@ class Dissipation:
         Before the pair force loop: the sound speed of the pairs' signal and the per-particle
         coefficient array of the pair form (None: ``(p.cs, empty)``).
     rate : callable(scheme, particles) or None
-        After the force loop: the rates of its evolved state.
-    first_kick, second_kick : callable(particles, half_dt, physics) or None
-        The evolved state's half kicks (and prediction) around the force evaluation.
+        After the force loop: the rates of its evolved state on the evaluated rows (``scheme.rows``).
+    evolved : Evolved or None
+        Its per-particle state integrated in time (kicked and predicted like eps).
     snapshot : dict
         Snapshot field name -> particle array written with every snapshot.
     """
@@ -116,8 +132,7 @@ class Dissipation:
     derive: Callable | None = None
     prepare: Callable | None = None
     rate: Callable | None = None
-    first_kick: Callable | None = None
-    second_kick: Callable | None = None
+    evolved: Evolved | None = None
     snapshot: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -126,6 +141,10 @@ class Dissipation:
         scene_keys = [p.key for p in self.params if p.key is not None]
         if len(set(scene_keys)) != len(scene_keys):
             raise ValueError(f"dissipation {self.name!r}: a key of physics.{self.block} is declared twice")
+        ev = self.evolved
+        if ev is not None and not ({ev.value, ev.pred, ev.rate} <= set(self.fields) and self.rate is not None):
+            raise ValueError(f"dissipation {self.name!r}: its evolved state needs the fields {ev.value}, {ev.pred}, "
+                             f"{ev.rate} and a rate hook")
 
     def block_schema(self) -> dict:
         """The JSON Schema of its block ``physics.<block>``."""
