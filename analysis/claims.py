@@ -10,7 +10,9 @@ reason, and a verdict: ``holds``, ``fails`` or ``inconclusive`` — the last whe
 missing, did not complete, has too few disc particles for the metric to mean anything
 (``MIN_DISC_N``), or has a disc too coarse for its kernel: a Werf case whose particles are too
 far apart to interact (``WERF_MIN_NEIGHBOURS``), a compact-kernel case with under half the
-paper's neighbour count (``COMPACT_MIN_NEIGHBOURS``). The numbers behind each verdict go with it.
+paper's neighbour count (``COMPACT_MIN_NEIGHBOURS``), or discs not yet settled: the same claim
+judged on the runs cut at ``SETTLED_AT`` of their length gives the other verdict
+(``settled``). The numbers behind each verdict go with it.
 
 A claim's verdict is about the profile that was run: at ``quick`` the runs end at t = 20 instead
 of the paper's 100, so a "holds" there says the trend is already present early in the run.
@@ -20,7 +22,7 @@ from __future__ import annotations
 import json
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -62,6 +64,9 @@ COMPACT_MIN_NEIGHBOURS = 6.0
 #: it was given [decision]. Time-step errors stay well below it (the quick records: 0.005-0.5); the
 #: refinements' non-conservative pair forces do not (docs/physics.md: 2.7 on the quick refined disc).
 ENERGY_BUDGET_MAX = 1.0
+#: The maturity check's earlier look, as a fraction of each run (the last quarter being the span over
+#: which ``settling`` reports the discs' change): a verdict that is the other one there is not settled.
+SETTLED_AT = 0.75
 
 
 @dataclass
@@ -185,6 +190,42 @@ class CaseData:
         return (loop_s / steps if steps else math.nan), steps
 
 
+class EarlierData(CaseData):
+    """The cases of ``data`` as they were at ``fraction`` of their runs: each dataset cut at that
+    time (the snapshots' and the rates' time axes), the records unchanged."""
+
+    def __init__(self, data: CaseData, fraction: float):
+        super().__init__(data.dir.parent, data.profile, data.db)
+        self._base, self.fraction = data, fraction
+
+    def get(self, case: str):
+        if case not in self._cache:
+            got = self._base.get(case)
+            self._cache[case] = None if got is None else (_cut(got[0], self.fraction), got[1])
+        return self._cache[case]
+
+
+def _cut(ds, fraction):
+    t = ds["time"].values
+    if t.size < 2:
+        return ds
+    end = t[0] + fraction * (t[-1] - t[0]) + 1e-9 * max(abs(t[-1]), 1.0)
+    ds = ds.isel(time=t <= end)
+    return ds.isel(rate_time=ds["rate_time"].values <= end) if "rate_time" in ds.dims else ds
+
+
+def settled(now: Verdict, before: Verdict, fraction: float = SETTLED_AT) -> Verdict:
+    """``now``, or inconclusive when the claim judged on the runs cut at ``fraction`` of their length
+    (``before``) gave the other verdict: the discs are still changing what the claim is about, so the
+    verdict of the run's end is a moment of a transient, not the steady disc the paper describes."""
+    judged = ("holds", "fails")
+    if now.verdict in judged and before.verdict in judged and before.verdict != now.verdict:
+        return replace(now, verdict="inconclusive",
+                       reason=f"not settled: {before.verdict} ({before.value:.3g}) at {fraction:g} of the run, "
+                              f"{now.verdict} ({now.value:.3g}) at its end")
+    return now
+
+
 def settling(data: CaseData, cases) -> str:
     """How much the claim's discs still changed over the last quarter of their runs: the case whose
     R95 changed most, its relative change of R95 and of disc N (a disc that still contracts or fills
@@ -286,8 +327,11 @@ def _named_cases(entry: dict) -> list[str]:
 
 
 def evaluate(data: CaseData, claims: dict) -> list[Verdict]:
-    """Every claim of ``claims`` (:func:`load_claims`) for one profile, in order."""
-    return [METRICS[claim["metric"]](data, claim) for claim in claims.values()]
+    """Every claim of ``claims`` (:func:`load_claims`) for one profile, in order, each checked for
+    maturity (``settled``) against the same claim at ``SETTLED_AT`` of the runs."""
+    earlier = EarlierData(data, SETTLED_AT)
+    return [settled(METRICS[claim["metric"]](data, claim), METRICS[claim["metric"]](earlier, claim))
+            for claim in claims.values()]
 
 
 def _judge(data, claim, value, threshold, ok, cases=(), details=None, problem=None) -> Verdict:
@@ -367,6 +411,9 @@ def spreading(data, claim) -> Verdict:
     problem = data.problem(cases)
     # dict.fromkeys, not set: the details keep one order from run to run (a set's follows PYTHONHASHSEED)
     rates = {c: _growth_rate(data.dataset(c)) for c in dict.fromkeys(cases)} if data.measurable(cases) else {}
+    short = [c for c, r in rates.items() if not math.isfinite(r)]
+    if short:
+        problem = problem or f"{short[0]}: fewer than 3 snapshots with a disc radius in the second half of the run"
     diffs = {f"{a} - {b}": rates[a] - rates[b] for a, b in pairs} if rates else {}
     worst = max(diffs.values()) if diffs else math.nan
     return _judge(data, claim, worst, f"< {below:g}", worst < below, cases,

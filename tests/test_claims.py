@@ -280,3 +280,24 @@ def test_disc_change_names_the_claims_disc_that_still_changed_most_at_the_end(tm
     row = df.set_index("claim").loc["C1"]
     assert row["disc_change"] == text and "disc_change: the largest change" in (tmp_path / "claims" / "claims.md").read_text()
     assert "Still changing at the end: R95 +8%" in (tmp_path / "claims" / "claims.html").read_text()
+
+
+def test_a_verdict_that_differs_at_three_quarters_of_the_run_is_not_settled(tmp_path):
+    """C11 (ASPH / const radius < 0.9 for W3 and W1): W1's ASPH ring grows 0.2 -> 0.28 over t = 0..4 beside
+    a steady constant-h ring of 0.3, so the ratio is 0.87 at t = 3 (holds) and 0.93 at t = 4 (fails):
+    inconclusive, both verdicts named. Steady rings keep their verdict (fails at both times)."""
+    times = (0.0, 1.0, 2.0, 3.0, 4.0)
+    for k in ("cubic", "wendland_c2"):
+        make_case(tmp_path, f"{k}-const-av-g1.01-inviscid", 600, radius=0.3, times=times)
+    make_case(tmp_path, "cubic-asph-av-g1.01-inviscid", 600, radius=0.15, times=times)
+    make_case(tmp_path, "wendland_c2-asph-av-g1.01-inviscid", 600, radius=0.2, radius_growth=0.02, times=times)
+    data = claims.CaseData(tmp_path, "smoke")
+    now = claims.METRICS["ratio"](data, CLAIMS["C11"])
+    before = claims.METRICS["ratio"](claims.EarlierData(data, claims.SETTLED_AT), CLAIMS["C11"])
+    assert (now.verdict, before.verdict) == ("fails", "holds")
+    assert now.value == pytest.approx(0.28 / 0.3, rel=0.03) and before.value == pytest.approx(0.26 / 0.3, rel=0.03)
+    v = verdict(tmp_path, "C11")
+    assert v.verdict == "inconclusive" and v.value == now.value
+    assert v.reason.startswith("not settled: holds (0.8") and "fails (0.9" in v.reason and "0.75 of the run" in v.reason
+    make_case(tmp_path, "wendland_c2-asph-av-g1.01-inviscid", 600, radius=0.3, times=times)  # steady: fails throughout
+    assert verdict(tmp_path, "C11").verdict == "fails"
