@@ -54,8 +54,9 @@ def test_stop_and_resume_is_bit_identical(tmp_path):
 
 # The smoke binary (test_skin) with block steps, to t = 3.3: the stream reaches R_in at t ~ 2.7,
 # so particles are injected before the stop and injected and removed after the resume.
+# SPEC's narrower stream: a fifth of the binary scene's particles, the same injection and removal
 BINARY_BLOCKS = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.block_levels", 3), ("time.t_end", 3.3),
-                 ("output.dt_snapshot", 0.55), ("output.dt_rates", 0.55)]
+                 ("output.dt_snapshot", 0.55), ("output.dt_rates", 0.55), ("injection.opening_measure", "full")]
 
 
 def test_block_step_binary_resumes_bit_identically(tmp_path):

@@ -270,17 +270,19 @@ def _scene_simulation(path, overrides, skin):
                       dt_max=min(o["dt_snapshot"], o["dt_rates"]), effects=effects, dt_empty=dt_empty)
 
 
+SPEC_STREAM = ("injection.opening_measure", "full")
 SCENE_RUNS = {
     "sod": ("sod.yaml", [("initial_conditions.n_per_length", 200), ("time.t_end", 0.1)], 0.1),
     "sedov": ("sedov.yaml", [("initial_conditions.n_side", 14)], 0.01),
     "werf_blob": ("blob.yaml", [("physics.kernel", "erf"), ("initial_conditions.arrangement", "lattice"),
                                 ("initial_conditions.n", 1200)], 0.5),
-    # t_end 2.5: the stream has reached R_in (particles came and went), the CI's budget
-    "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01)], 2.5),
-    "binary_asph": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
+    # t_end 2.5: the stream has reached R_in (particles came and went), the CI's budget; SPEC's
+    # narrower stream (a fifth of the particles) tests the lists as well
+    "binary": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01), SPEC_STREAM], 2.5),
+    "binary_asph": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01), SPEC_STREAM,
                                   ("physics.adaptive", "asph")], 2.5),
     # block steps evaluate a subset per tick on lists updated at every tick: still history-free
-    "binary_block_steps": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01),
+    "binary_block_steps": ("lmcb.yaml", [("injection.delta", 0.01), ("injection.h", 0.01), SPEC_STREAM,
                                          ("time.block_levels", 3)], 3.0),
 }
 

@@ -5,7 +5,8 @@
 
 rule stability:
     localrule: True
-    # the longest single job of a smoke reproduction (~1.5 min): started first, it overlaps the case runs
+    # the longest single job of a smoke reproduction (~2 min, one process): started first on one core, it
+    # overlaps the case runs
     priority: 50
     input:
         suite="experiments/stability.yaml",
@@ -18,7 +19,6 @@ rule stability:
         out=output_dir("csv"),
     log:
         f"{STABILITY_OUT}/logs/stability.log",
-    threads: 2
     conda:
         ENV
     shell:
