@@ -16,17 +16,6 @@ physics:
   xsph_eps: 1.0
   xsph_weights: shepard
   xsph_continuity: drift
-  av_mm:
-    alpha0: 0.1
-    alpha_max: 1.0
-    c: 0.2
-  monaghan97:
-    k: 1.0
-    beta: 1.0
-  eos_damping:
-    k: 2000.0
-    r: 1000.0
-    number_density: particles
   asph:
     n_p: 40.0
     h_max: 0.1
@@ -37,6 +26,17 @@ physics:
     alpha: 1.0
     beta: 2.0
     xi_frac: 0.01
+  monaghan97:
+    k: 1.0
+    beta: 1.0
+  av_mm:
+    alpha0: 0.1
+    alpha_max: 1.0
+    c: 0.2
+  eos_damping:
+    k: 2000.0
+    r: 1000.0
+    number_density: particles
   q_min: 0.001
   curl: false
   viscosity:
@@ -76,11 +76,11 @@ time:
   t_end: 20.0
   c_cfl: 0.3
   c_force: 0.25
+  block_levels: 3
   t_start: 0.0
   step_length: own
   max_steps: 10000000
   dt_min: 1.0e-10
-  block_levels: 0
 output:
   dt_snapshot: 1.0
   dt_rates: 0.1
