@@ -76,11 +76,11 @@ time:
   t_end: 20.0
   c_cfl: 0.3
   c_force: 0.25
+  block_levels: 3
   t_start: 0.0
   step_length: own
   max_steps: 10000000
   dt_min: 1.0e-10
-  block_levels: 0
 output:
   dt_snapshot: 1.0
   dt_rates: 0.1
