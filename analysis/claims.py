@@ -12,7 +12,7 @@ missing, did not complete, has too few disc particles for the metric to mean any
 far apart to interact (``WERF_MIN_NEIGHBOURS``), a compact-kernel case with under half the
 paper's neighbour count (``COMPACT_MIN_NEIGHBOURS``), or discs not yet settled: the same claim
 judged on the runs cut at ``SETTLED_AT`` of their length gives the other verdict
-(``settled``). The numbers behind each verdict go with it.
+(``settled_verdict``). The numbers behind each verdict go with it.
 
 A claim's verdict is about the profile that was run: at ``quick`` the runs end at t = 20 instead
 of the paper's 100, so a "holds" there says the trend is already present early in the run.
@@ -214,7 +214,7 @@ def _cut(ds, fraction):
     return ds.isel(rate_time=ds["rate_time"].values <= end) if "rate_time" in ds.dims else ds
 
 
-def settled(now: Verdict, before: Verdict, fraction: float = SETTLED_AT) -> Verdict:
+def settled_verdict(now: Verdict, before: Verdict, fraction: float = SETTLED_AT) -> Verdict:
     """``now``, or inconclusive when the claim judged on the runs cut at ``fraction`` of their length
     (``before``) gave the other verdict: the discs are still changing what the claim is about, so the
     verdict of the run's end is a moment of a transient, not the steady disc the paper describes."""
@@ -328,9 +328,9 @@ def _named_cases(entry: dict) -> list[str]:
 
 def evaluate(data: CaseData, claims: dict) -> list[Verdict]:
     """Every claim of ``claims`` (:func:`load_claims`) for one profile, in order, each checked for
-    maturity (``settled``) against the same claim at ``SETTLED_AT`` of the runs."""
+    maturity (``settled_verdict``) against the same claim at ``SETTLED_AT`` of the runs."""
     earlier = EarlierData(data, SETTLED_AT)
-    return [settled(METRICS[claim["metric"]](data, claim), METRICS[claim["metric"]](earlier, claim))
+    return [settled_verdict(METRICS[claim["metric"]](data, claim), METRICS[claim["metric"]](earlier, claim))
             for claim in claims.values()]
 
 

@@ -205,8 +205,12 @@ class BlockCycle:
         delta = cycle / last
         omega = sim.binary.omega if sim.binary is not None else 0.0
         ev = ph.term.evolved
-        state, spred, srate, scap = ((getattr(p, ev.value), getattr(p, ev.pred), getattr(p, ev.rate), getattr(ph, ev.cap))
-                                     if ev is not None else (sc._empty, sc._empty, sc._empty, 0.0))
+        # the term's evolved state (av_mm's alpha), kicked with each half kick: empty arrays without one
+        state, spred, srate, scap = ev.arrays(p, ph) if ev is not None else (sc._empty, sc._empty, sc._empty, 0.0)
+
+        def kick_state(rows):
+            if ev is not None:
+                evolved.kick_rows(rows, p.tick_start, p.tick_end, delta, state, srate, scap)
         if not sc.neighbours.current:
             # The limiter needs the lists of the present particles; injection and removal since
             # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
@@ -223,8 +227,7 @@ class BlockCycle:
             add_coriolis_rows(every, p.vel, omega, p.acc)
         half_kick(every, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                   ph.continuity)
-        if ev is not None:
-            evolved.kick_rows(every, p.tick_start, p.tick_end, delta, state, srate, scap)
+        kick_state(every)
         evaluated = 0
         tick = 0
         while tick < last:
@@ -244,8 +247,7 @@ class BlockCycle:
             else:
                 half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                           ph.continuity)
-            if ev is not None:
-                evolved.kick_rows(act, p.tick_start, p.tick_end, delta, state, srate, scap)
+            kick_state(act)
             if tick == last:
                 break
             act = self._remove_crossed(sim, act)
@@ -272,8 +274,7 @@ class BlockCycle:
                 add_coriolis_rows(act, p.vel, omega, p.acc)
             half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                       ph.continuity)
-            if ev is not None:
-                evolved.kick_rows(act, p.tick_start, p.tick_end, delta, state, srate, scap)
+            kick_state(act)
         self.evaluations += evaluated
         return evaluated
 

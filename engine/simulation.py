@@ -198,11 +198,11 @@ class Simulation:
                            p.n, dt, ph.continuity, ph.periodic, sc.box_lo, sc.box, ph.xsph, ph.xsph_eps, p.xsph_dv)
         ev = ph.term.evolved
         if ev is not None:
-            evolved.kick_predict(getattr(p, ev.value), getattr(p, ev.pred), getattr(p, ev.rate), p.n, 0.5 * dt,
-                                 getattr(ph, ev.cap))
+            state, spred, srate, scap = ev.arrays(p, ph)
+            evolved.kick_predict(state, spred, srate, p.n, 0.5 * dt, scap)
         sc.derivatives(p)
         if ev is not None:
-            evolved.kick(getattr(p, ev.value), getattr(p, ev.rate), p.n, 0.5 * dt, getattr(ph, ev.cap))
+            evolved.kick(state, srate, p.n, 0.5 * dt, scap)
         if self.binary is not None:
             final_kick_rotating(p.vel, p.acc, p.eint, p.deint, p.rho, p.divv, p.n, dt, ph.continuity,
                                 self.binary.omega)

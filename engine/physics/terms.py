@@ -73,6 +73,11 @@ class Evolved:
     rate: str
     cap: str
 
+    def arrays(self, particles, physics) -> tuple:
+        """(value, pred, rate) arrays of ``particles`` and the cap from ``physics``."""
+        return (getattr(particles, self.value), getattr(particles, self.pred), getattr(particles, self.rate),
+                getattr(physics, self.cap))
+
 
 @dataclass(frozen=True)
 class Dissipation:
