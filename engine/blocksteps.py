@@ -63,8 +63,9 @@ def levels_from_dt(dt, idx, delta, top, level):
 
 
 @njit(cache=True)
-def limit_by_neighbours(idx, level, nbr, nnb):
-    """Saitoh & Makino (2009): level_i <= level_j + 2 for every neighbour j, for i in ``idx``.
+def limit_by_neighbours(idx, level, nbr, nnb, spread):
+    """Saitoh & Makino (2009): level_i <= level_j + spread_j for every neighbour j, for i in ``idx``
+    (spread 2, steps within 4x; 1 beside a stiff particle, ``BlockCycle``).
 
     Sweeps until nothing changes (a level only falls, so it ends within top + 1 sweeps);
     returns the sweeps made.
@@ -78,7 +79,8 @@ def limit_by_neighbours(idx, level, nbr, nnb):
             i = idx[a]
             lo = level[i]
             for k in range(nnb[i]):
-                lo = min(lo, level[nbr[i, k]] + 2)
+                j = nbr[i, k]
+                lo = min(lo, level[j] + spread[j])
             if lo < level[i]:
                 level[i] = lo
                 changed = True
@@ -96,18 +98,18 @@ def align_levels(idx, level, tick):
 
 @njit(cache=True)
 def wake_neighbours(act, level, tick_start, tick_end, nbr, nnb, tick, delta, vel, acc, eint, deint, rho, divv,
-                    continuity, state, srate, scap):
-    """Cut the running steps of neighbours more than 4x longer than a new step (Durier & Dalla
-    Vecchia 2012); returns how many were cut.
+                    continuity, state, srate, scap, spread):
+    """Cut the running steps of neighbours more than 2^spread times longer than a new step (Durier &
+    Dalla Vecchia 2012; spread as in ``limit_by_neighbours``); returns how many were cut.
 
-    The cut step ends at the first tick after ``tick`` of level (new + 2); its first half kick,
+    The cut step ends at the first tick after ``tick`` of level (new + spread); its first half kick,
     given for the old length, is corrected to the new one, that of the evolved state ``state``
     (rate ``srate``, within [0, scap]; empty: none) included.
     """
     woken = 0
     for a in range(act.shape[0]):
         i = act[a]
-        cap = level[i] + 2
+        cap = level[i] + spread[i]
         for k in range(nnb[i]):
             j = nbr[i, k]
             if tick_end[j] == tick or tick_start[j] == tick or level[j] <= cap:
@@ -180,6 +182,29 @@ def drift_and_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, di
             rhopred[i] = rho[i] * math.exp(-lead * divv[i])
 
 
+def _stiff_margin(rows, stiff, level):
+    """A level lower where the stiff term sets the limit: half the step its limit allows, so that
+    the limit may halve within the step before the cycle is rejected for it."""
+    sel = rows[stiff]
+    level[sel] = np.maximum(level[sel] - 1, 0)
+
+
+def _apply_caps(caps, rows, ids, delta, top, level):
+    """level[i] = min(level[i], the level of caps[ids[i]]) for the rows whose particle id ``caps``
+    names (``caps``: particle id -> the longest step it may take)."""
+    if not caps or rows.shape[0] == 0:
+        return
+    want = np.fromiter(caps.keys(), dtype=np.int64, count=len(caps))
+    cap = np.fromiter(caps.values(), dtype=np.float64, count=len(caps))
+    order = np.argsort(want)
+    want, cap = want[order], cap[order]
+    at = np.minimum(np.searchsorted(want, ids[rows]), want.shape[0] - 1)
+    hit = want[at] == ids[rows]
+    capped = np.empty(level.shape[0], dtype=level.dtype)
+    levels_from_dt(cap[at[hit]], rows[hit], delta, top, capped)
+    level[rows[hit]] = np.minimum(level[rows[hit]], capped[rows[hit]])
+
+
 class BlockCycle:
     """Advance a ``Simulation`` by one cycle of individual steps (see the module docstring).
 
@@ -190,15 +215,26 @@ class BlockCycle:
 
     def __init__(self, levels: int):
         self.levels = int(levels)
+        self.overlong = {}  # stiff terms: particle id -> the step it should have taken (``advance``)
+        self._spread_buf = np.zeros(0, dtype=np.int64)
         self.evaluations = 0
         self.ticks = 0
         self.woken = 0
         self.removed = 0
         self.last_occupancy = np.zeros(self.levels + 1)
 
-    def advance(self, sim, cycle: float) -> int:
-        """Advance every particle by ``cycle``; returns the particles evaluated."""
+    def advance(self, sim, cycle: float, caps: dict | None = None, stiff: bool = False) -> int:
+        """Advance every particle by ``cycle``; returns the particles evaluated.
+
+        ``caps`` (particle id -> the longest step it may take) bounds those particles' levels. With
+        ``stiff`` a step whose particle ends it with a limit below half its length (or with eps <= 0)
+        stops the cycle at that tick: ``overlong`` then maps each such particle to the step its limit
+        allows, for the caller to restore the cycle's start and retry with those caps
+        (``Simulation._advance_blocks``), the block form of the global step's rejection.
+        """
         p, ph, sc = sim.p, sim.physics, sim.scheme
+        self.overlong = {}
+        stiff_rows = ph.term.stiff_rows if stiff else None
         n = p.n
         top = TICK_BITS
         last = 1 << top
@@ -218,7 +254,11 @@ class BlockCycle:
         every = np.arange(n)
         # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.
         levels_from_dt(sim.particle_dt(every), every, delta, top, p.level)
-        limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb)
+        if stiff_rows is not None:
+            _stiff_margin(every, stiff_rows(p, every), p.level)
+        _apply_caps(caps, every, p.ids, delta, top, p.level)
+        spread = self._spread(p, every, stiff_rows)
+        limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb, spread)
         p.tick_start[:n] = 0
         p.tick_end[:n] = 1 << p.level[:n]
         # Occupancy of the levels in use, counted from the cycle's own (top) level down.
@@ -248,13 +288,16 @@ class BlockCycle:
                 half_kick(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho, p.divv,
                           ph.continuity)
             kick_state(act)
+            if tick < last:
+                act = self._remove_crossed(sim, act)
+                n = p.n
+                if n == 0:
+                    break
+            dt = sim.particle_dt(act)
+            if stiff_rows is not None and self._find_overlong(p, act, dt, delta, top, stiff_rows):
+                break
             if tick == last:
                 break
-            act = self._remove_crossed(sim, act)
-            n = p.n
-            if n == 0:
-                break
-            dt = sim.particle_dt(act)
             shortest = dt.min() if act.size else np.inf
             if shortest < max(ph.dt_min, delta):
                 i = act[np.argmin(dt)]
@@ -263,11 +306,16 @@ class BlockCycle:
                                   f"{max(ph.dt_min, delta):.3g} at t = {sim.t + tick * delta:.6g} "
                                   "(block steps)", particle_id=int(p.ids[i]), step=sim.step_count, quantity="dt")
             levels_from_dt(dt, act, delta, top, p.level)
+            if stiff_rows is not None:
+                _stiff_margin(act, stiff_rows(p, act), p.level)
+            _apply_caps(caps, act, p.ids, delta, top, p.level)
             align_levels(act, p.level, tick)
             nbr, nnb = sc.neighbours.nbr, sc.neighbours.nnb
-            limit_by_neighbours(act, p.level, nbr, nnb)
+            spread = self._spread(p, np.arange(n), stiff_rows)
+            limit_by_neighbours(act, p.level, nbr, nnb, spread)
             self.woken += wake_neighbours(act, p.level, p.tick_start, p.tick_end, nbr, nnb, tick, delta, p.vel,
-                                          p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity, state, srate, scap)
+                                          p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity, state, srate, scap,
+                                          spread)
             p.tick_start[act] = tick
             p.tick_end[act] = tick + (1 << p.level[act])
             if omega:
@@ -277,6 +325,39 @@ class BlockCycle:
             kick_state(act)
         self.evaluations += evaluated
         return evaluated
+
+    def _spread(self, p, every, stiff_rows):
+        """Levels a neighbour may sit above each particle: 2 (steps within 4x), 1 beside a particle
+        where the stiff term sets the limit, whose neighbours' pressure it reads as of their last
+        evaluation (the damped EoS's p* follows their own div v: a neighbour compressed since then
+        would push back too little)."""
+        n = every.shape[0]
+        if self._spread_buf.shape[0] < n:
+            self._spread_buf = np.full(max(n, 2 * self._spread_buf.shape[0]), 2, dtype=np.int64)
+        spread = self._spread_buf[:n]
+        spread[:] = 2
+        if stiff_rows is not None:
+            spread[stiff_rows(p, every)] = 1
+        return spread
+
+    def _find_overlong(self, p, act, dt, delta, top, stiff_rows) -> bool:
+        """Record in ``overlong`` the particles of ``act`` whose step just taken exceeds twice
+        their new limit ``dt`` where the stiff term sets it (``stiff_rows``), or left eps <= 0 or
+        non-finite: the limit the damped EoS switches on within a step is invisible at its start."""
+        taken = (p.tick_end[act] - p.tick_start[act]) * delta
+        e = p.eint[act]
+        broken = ~(e > 0.0) | ~np.isfinite(e) | ~np.isfinite(dt)
+        bad = broken | ((taken > 2.0 * dt) & stiff_rows(p, act))
+        if not bad.any():
+            return False
+        rows = act[bad]
+        level = np.empty(p.level.shape[0], dtype=p.level.dtype)
+        levels_from_dt(dt[bad], rows, delta, top, level)
+        # eps <= 0 says only that the step was too long: a quarter of it (as the global step retries)
+        level[rows[broken[bad]]] = p.level[rows[broken[bad]]] - 2
+        for i in rows:
+            self.overlong[int(p.ids[i])] = (1 << max(min(int(level[i]), int(p.level[i]) - 1), 0)) * delta
+        return True
 
     def _remove_crossed(self, sim, act):
         """The domain boundary's removal of the particles whose step ends at this tick

@@ -156,6 +156,14 @@ class ShellBoundary:
         self._remove(sim, fate, removed, exact_rows=rows)
         return fate[:n].copy()
 
+    def books(self) -> dict:
+        """The accounting's state, for a rejected block cycle to restore (``restore_books``)."""
+        return self.accounting.as_dict()
+
+    def restore_books(self, state: dict) -> None:
+        for key, tally in Accounting.from_dict(state).__dict__.items():
+            setattr(self.accounting, key, tally)
+
     def _fates(self, p):
         if self._fate.shape[0] < p.capacity:
             self._fate = np.zeros(p.capacity, dtype=np.int8)

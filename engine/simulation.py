@@ -62,6 +62,7 @@ class Simulation:
         self.dt_empty = dt_empty
         self.binary = physics.binary_obj
         self.blocks = BlockCycle(physics.block_levels) if physics.block_levels else None
+        self._stiff_caps: dict = {}  # block steps, stiff terms: particle id -> longest step (_advance_blocks)
         p = self.p
         n = p.n
         if physics.adaptive == "constant" and n and np.ptp(p.h[:n]) > 1e-12 * p.h[:n].max():
@@ -155,7 +156,7 @@ class Simulation:
             dt = self.next_dt()
         evaluated = self.p.n
         if self.blocks is not None and self.p.n:
-            evaluated = self.blocks.advance(self, dt)
+            evaluated = self._advance_blocks(dt)
         elif not self.physics.term.stiff:
             self._advance(dt)
         else:
@@ -186,6 +187,33 @@ class Simulation:
         for effect in self.effects:
             effect.apply(self)
         return dt
+
+    def _advance_blocks(self, cycle: float) -> int:
+        """One block-step cycle (``lmcb.engine.blocksteps``). With a stiff dissipation a cycle in
+        which a particle's step proved over-long is restored and retried with that particle's steps
+        capped to what its new limit allows, so the stiff particles alone shorten theirs; a cap
+        doubles at each cycle that passes and lapses at the cycle's length (a stiff particle
+        lengthens its step by at most 2x a cycle, where its lagged limit would jump)."""
+        if not self.physics.term.stiff:
+            return self.blocks.advance(self, cycle)
+        backup = self._backup()
+        books = [(e, e.books()) for e in self.effects if hasattr(e, "books")]
+        removed = self.blocks.removed
+        caps = self._stiff_caps
+        for _ in range(30):
+            evaluated = self.blocks.advance(self, cycle, caps=caps, stiff=True)
+            if not self.blocks.overlong:
+                self._stiff_caps = {pid: 2.0 * c for pid, c in caps.items() if 2.0 * c < cycle}
+                return evaluated
+            for pid, c in self.blocks.overlong.items():
+                caps[pid] = min(c, caps.get(pid, c))
+            self._restore(backup)
+            self.blocks.removed = removed
+            for effect, state in books:
+                effect.restore_books(state)
+            self.rejected_steps += 1
+        raise HealthError(f"block cycle at step {self.step_count} (t = {self.t:.6g}) rejected 30 times: the damped "
+                          f"EoS keeps stiffening ({len(caps)} particles capped)", step=self.step_count, quantity="dt")
 
     def _advance(self, dt: float) -> None:
         p = self.p

@@ -57,8 +57,12 @@ def test_limiter_keeps_neighbours_within_four_times():
         nbr[i, : len(row)] = row
         nnb[i] = len(row)
     level = np.array([0, 6, 6, 6, 6], dtype=np.int64)
-    bs.limit_by_neighbours(np.arange(n), level, nbr, nnb)
+    bs.limit_by_neighbours(np.arange(n), level, nbr, nnb, np.full(n, 2))
     assert level.tolist() == [0, 2, 4, 6, 6]
+    # beside a stiff particle (spread 1) the steps stay within 2x
+    level = np.array([0, 6, 6, 6, 6], dtype=np.int64)
+    bs.limit_by_neighbours(np.arange(n), level, nbr, nnb, np.array([1, 2, 2, 2, 2]))
+    assert level.tolist() == [0, 1, 3, 5, 6]
 
 
 def test_wake_up_cuts_a_long_step_and_corrects_its_first_kick():
@@ -81,7 +85,7 @@ def test_wake_up_cuts_a_long_step_and_corrects_its_first_kick():
     alpha = np.array([0.5, 0.5 + 16 * delta * 1.5])  # an evolved state (av_mm's alpha), rate 1.5
     dalpha = np.array([0.0, 1.5])
     woken = bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint, rho,
-                               divv, True, alpha, dalpha, 1.0)
+                               divv, True, alpha, dalpha, 1.0, np.full(2, 2))
     assert woken == 1 and end[1] == 4 and level[1] == 2
     assert alpha[1] == pytest.approx(0.5 + 2 * delta * 1.5, abs=1e-15)
     assert np.allclose(vel[1], 2 * delta * acc[1], rtol=0, atol=1e-15)  # half of 4 ticks
@@ -89,7 +93,7 @@ def test_wake_up_cuts_a_long_step_and_corrects_its_first_kick():
     assert rho[1] == pytest.approx(math.exp(14 * delta * 0.2))  # continuity: exp(-dhalf div v), dhalf < 0
     # a neighbour already within 4x is left alone
     assert bs.wake_neighbours(np.array([0]), level, start, end, nbr, nnb, 3, delta, vel, acc, eint, deint,
-                              rho, divv, True, np.empty(0), np.empty(0), 0.0) == 0
+                              rho, divv, True, np.empty(0), np.empty(0), 0.0, np.full(2, 2)) == 0
 
 
 @pytest.mark.parametrize("levels", [3])
@@ -153,7 +157,81 @@ def test_binary_with_block_steps_keeps_its_budget(tmp_path):
     assert record["particle_steps"] < 0.3 * 2_014_194
 
 
-@pytest.mark.parametrize("key, value", [("physics.dissipation", "eos_damping")])
+def _by_id(run_dir):
+    with h5py.File(list_snapshots(run_dir)[-1]) as f:
+        part = f["PartType0"]
+        order = np.argsort(part["ParticleIDs"][:])
+        return {k: part[k][:][order] for k in ("Coordinates", "Density")}
+
+
+@pytest.mark.parametrize("levels", [3, 4])
+def test_sedov_with_the_damped_eos_under_block_steps_follows_the_global_step(tmp_path, levels):
+    """The damped EoS (K = 20; the grid's 2e3 collapses the step of a 16^3 blast in both integrators) is
+    stiff: its pressure grows with the compression a particle meets within its step. Block steps
+    reject a cycle in which a damped particle's step proves over-long and retry it with that particle
+    capped. Measured against the global step, particle by particle at t_end: density L1 1.2e-3 (L=3)
+    and 1.3e-3 (L=4), largest displacement 0.0038 / 0.0034 (6 % of the 1/16 spacing), energy 0.40 / 0.57 % against
+    the global step's 0.83 %, particle-steps 0.58 / 0.53. (The half-height shock radius of
+    ``sedov_shock`` moves by a 50-bin profile's bin between such runs at 16^3: it is not the measure
+    here.) Bounds: density L1 1e-2, displacement a fifth of the spacing, energy 1 %, work 0.75."""
+    over = [("initial_conditions.n_side", 16), ("physics.dissipation", "eos_damping"), ("physics.eos_damping.k", 20.0)]
+    glob = run_scene(SCENES / "sedov.yaml", tmp_path / "g", overrides=over)
+    block = run_scene(SCENES / "sedov.yaml", tmp_path / "b", overrides=over + [("time.block_levels", levels)])
+    assert block["status"] == "completed", block["error"]
+    g, b = _by_id(tmp_path / "g"), _by_id(tmp_path / "b")
+    assert np.abs(b["Density"] - g["Density"]).sum() / g["Density"].sum() < 1e-2
+    assert np.linalg.norm(b["Coordinates"] - g["Coordinates"], axis=1).max() < 0.2 / 16
+    assert block["health"]["energy_error"] < 1e-2 and block["health"]["min_internal_energy"] > 0
+    assert block["particle_steps"] < 0.75 * glob["particle_steps"]
+
+
+def test_an_over_long_stiff_step_caps_that_particle_and_the_caps_map_by_id():
+    """``_find_overlong`` names a damped particle whose step exceeded twice its new limit (and any whose
+    eps went <= 0) with the step it may take; ``_apply_caps`` lowers those particles' levels, found by
+    id after the rows were reordered."""
+    from types import SimpleNamespace
+
+    delta, top = 1.0 / 2**10, 10
+    p = SimpleNamespace(tick_start=np.zeros(4, dtype=np.int64), tick_end=np.full(4, 64, dtype=np.int64),
+                        level=np.full(4, 6, dtype=np.int64), eint=np.array([1.0, 1.0, 1.0, -1e-3]),
+                        ids=np.array([10, 11, 12, 13]), cstar=np.array([3.0, 1.0, 3.0, 1.0]), cs=np.ones(4))
+    dt = np.array([20, 20, 40, 64]) * delta  # 0: 64 > 2 x 20 and damped; 1: not damped; 2: 64 < 80
+    cycle = bs.BlockCycle(3)
+    assert cycle._find_overlong(p, np.arange(4), dt, delta, top, lambda p, rows: p.cstar[rows] > p.cs[rows])
+    assert cycle.overlong == {10: 16 * delta, 13: 16 * delta}  # level 4 (16 <= 20); eps < 0: a quarter of 64
+    level = np.array([6, 6, 6, 6], dtype=np.int64)
+    bs._apply_caps(cycle.overlong, np.arange(4), np.array([13, 12, 11, 10]), delta, top, level)
+    assert level.tolist() == [4, 6, 6, 4]
+
+
+def test_binary_with_the_damped_eos_under_block_steps_rejects_and_keeps_its_budget(tmp_path):
+    """The smoke binary with the damped EoS (K = 2e3) and L = 3 to t = 1.5: cycles are rejected where
+    the stream's front compresses (measured 140), and the run keeps its energy budget to 2 % (measured
+    0.46 %; the global step 1.4 %, and to t = 3 the global step collapses its step at t = 2.45 where the
+    block run completes with 2.4 %)."""
+    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.t_end", 1.5), ("time.block_levels", 3),
+            ("injection.opening_measure", "full"), ("physics.dissipation", "eos_damping"), ("physics.kernel", "cubic")]
+    record = run_scene(SCENES / "lmcb.yaml", tmp_path, overrides=over)
+    assert record["status"] == "completed", record["error"]
+    h = record["health"]
+    assert h["rejected_steps"] > 0 and h["energy_error"] < 0.02 and h["min_internal_energy"] > 0
+    acc = record["accounting"]
+    assert acc["injected"]["count"] - acc["accreted"]["count"] - acc["lost"]["count"] == record["n_final"]
+
+
+def test_a_rejected_cycle_restores_the_boundary_books():
+    from lmcb.engine.domain import Accounting, ShellBoundary
+
+    books = Accounting()
+    boundary = ShellBoundary(0.01, 1.0, None, books)
+    saved = boundary.books()
+    books.accreted.add(np.array([2.0]), np.array([[1.0, 0.0, 0.0]]), np.array([0.5]), np.array([-1.0]))
+    assert books.accreted.count == 1
+    boundary.restore_books(saved)
+    assert books.accreted.count == 0 and books.accreted.mass == 0.0 and boundary.accounting is books
+
+
+@pytest.mark.parametrize("key, value", [("physics.viscosity", {"model": "constant", "nu_shear": 1e-4})])
 def test_block_steps_refuse_what_they_do_not_advance(tmp_path, key, value):
     with pytest.raises((SceneError, ValueError), match=r"block_levels"):
         run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("time.block_levels", 2), (key, value)])

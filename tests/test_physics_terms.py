@@ -81,8 +81,11 @@ def test_combination_rules_and_flags_of_the_terms():
     """The flags each term declares are what the scheme and the grid read."""
     assert Physics(dissipation="av_balsara").curl  # the switch needs curl v
     assert BLOCK_STEP_OPTIONS["dissipation"] == tuple(n for n, t in terms.DISSIPATIONS.items() if t.block_steps)
-    assert set(BLOCK_STEP_OPTIONS["dissipation"]) == {"none", "av", "av_balsara", "av_mm"}
+    assert set(BLOCK_STEP_OPTIONS["dissipation"]) == {"none", "av", "av_balsara", "av_mm", "eos_damping"}
     assert Physics(dissipation="eos_damping").term.stiff and not Physics().term.stiff
+    assert Physics(dissipation="eos_damping").term.stiff_rows is not None  # what block steps reject on
+    with pytest.raises(ValueError, match="needs stiff_rows"):
+        terms.Dissipation("stiff_test", "NONE", "x", stiff=True, block_steps=True)
     with pytest.raises(scene_mod.SceneError, match=r"physics.av_mm.alpha0: 0.5 exceeds physics.av_mm.alpha_max"):
         scene_mod.validate(_blob(dissipation="av_mm", av_mm={"alpha0": 0.5, "alpha_max": 0.4}))
     with pytest.raises(scene_mod.SceneError, match=r"'molecules' needs the `binary` section"):

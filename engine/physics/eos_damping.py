@@ -72,6 +72,11 @@ def _prepare(scheme, p, rho):
     return p.cstar, scheme._empty
 
 
+def _damped_rows(p, rows):
+    # the damping acts (c* > c) where the flow compresses: there its limit can fall within a step
+    return p.cstar[rows] > p.cs[rows]
+
+
 register(Dissipation(
     "eos_damping", "EOS_DAMPING", "the damped EoS (B.41-B.42)",
     block="eos_damping", block_description="Damped EoS (B.41-B.42).",
@@ -89,4 +94,4 @@ register(Dissipation(
                                "the SPH particle (n = rho/m_i), mu / N_A / M0 for the gas's molecules."})),
     fields={"exrho2": (np.float64, 1, "(p* - p)/rho^2 of the damped EoS (eos_damping only) [p0/rho0^2]"),
             "cstar": (np.float64, 1, "damped signal speed c (1 - C x) (eos_damping only) [v0]")},
-    stiff=True, check=_check, derive=_count_mass, prepare=_prepare))
+    stiff=True, block_steps=True, stiff_rows=_damped_rows, check=_check, derive=_count_mass, prepare=_prepare))

@@ -107,6 +107,11 @@ class Dissipation:
     stiff : bool
         Whether a global step whose new limit falls below half of it is rejected and retried
         (``Simulation.step``).
+    stiff_rows : callable(particles, rows) -> bool array, or None
+        Block steps of a stiff term: the rows where its own stiffness sets the limit; a step
+        found over-long there (or leaving eps <= 0 anywhere) rejects the cycle
+        (``lmcb.engine.blocksteps``). Elsewhere a limit falling within a step is the block
+        scheme's ordinary business, as without the term.
     check : callable(scene) -> str or None
         Combination rules on the resolved scene: the message of a refusal, or None.
     derive : callable(scene) -> dict or None
@@ -133,6 +138,7 @@ class Dissipation:
     curl: bool = False
     block_steps: bool = False
     stiff: bool = False
+    stiff_rows: Callable | None = None
     check: Callable = _no_check
     derive: Callable | None = None
     prepare: Callable | None = None
@@ -146,6 +152,8 @@ class Dissipation:
         scene_keys = [p.key for p in self.params if p.key is not None]
         if len(set(scene_keys)) != len(scene_keys):
             raise ValueError(f"dissipation {self.name!r}: a key of physics.{self.block} is declared twice")
+        if self.stiff and self.block_steps and self.stiff_rows is None:
+            raise ValueError(f"dissipation {self.name!r}: a stiff term advanced by block steps needs stiff_rows")
         ev = self.evolved
         if ev is not None and not ({ev.value, ev.pred, ev.rate} <= set(self.fields) and self.rate is not None):
             raise ValueError(f"dissipation {self.name!r}: its evolved state needs the fields {ev.value}, {ev.pred}, "
