@@ -217,6 +217,9 @@ class BlockCycle:
         self.levels = int(levels)
         self.overlong = {}  # stiff terms: particle id -> the step it should have taken (``advance``)
         self._spread_buf = np.zeros(0, dtype=np.int64)
+        # evaluations by depth below the cycle (0: a step of the whole cycle, L: of its shortest
+        # step at the start, deeper: woken, capped or shortened within the cycle)
+        self.by_depth = np.zeros(TICK_BITS + 1, dtype=np.int64)
         self.evaluations = 0
         self.ticks = 0
         self.woken = 0
@@ -281,6 +284,7 @@ class BlockCycle:
             evaluated += sc.derivatives(p, tick=tick)  # may reorder the particles: indices after it
             self.ticks += 1
             act = sc.rows  # the particles whose step ends now, as evaluated
+            self.by_depth += np.bincount(top - p.level[act], minlength=top + 1)
             if omega:
                 half_kick_rotating(act, p.tick_start, p.tick_end, delta, p.vel, p.acc, p.eint, p.deint, p.rho,
                                    p.divv, ph.continuity, omega)
@@ -325,6 +329,24 @@ class BlockCycle:
             kick_state(act)
         self.evaluations += evaluated
         return evaluated
+
+    def counters(self) -> dict:
+        """What record.json keeps of the cycles (``lmcb.engine.run``): ticks, steps cut by the
+        wake-up, removals at a tick, and the evaluations by depth below the cycle (trailing zeros
+        dropped; those of rejected cycles included, so their sum exceeds ``particle_steps`` by the
+        work a stiff case's rejections cost), where the work goes."""
+        last = int(np.flatnonzero(self.by_depth)[-1]) + 1 if self.by_depth.any() else 0
+        return {"ticks": self.ticks, "woken": self.woken, "removed_at_ticks": self.removed,
+                "evaluations_by_depth": self.by_depth[:last].tolist()}
+
+    def state(self) -> np.ndarray:
+        """The counters as one int array (a checkpoint's), ``restore_state``'s input."""
+        return np.concatenate([[self.ticks, self.woken, self.removed, self.evaluations], self.by_depth])
+
+    def restore_state(self, state) -> None:
+        state = np.asarray(state, dtype=np.int64)
+        self.ticks, self.woken, self.removed, self.evaluations = (int(x) for x in state[:4])
+        self.by_depth[:] = state[4:4 + self.by_depth.shape[0]]
 
     def _spread(self, p, every, stiff_rows):
         """Levels a neighbour may sit above each particle: 2 (steps within 4x), 1 beside a particle

@@ -62,7 +62,8 @@ for _name, (*_spec, _term) in terms.particle_fields().items():
     OPTIONAL_FIELDS[_name] = _term
 #: Initial value of a new particle's row, for the fields that do not start at 0.
 INITIAL_VALUES = {name: value for t in terms.DISSIPATIONS.values() for name, value in t.initial.items()}
-#: Fields every force evaluation recomputes after the sort, before any use: never permuted.
+#: Fields every force evaluation of the global step recomputes after the sort, before any use:
+#: permuted only under block steps, where a particle not evaluated at a tick keeps its own.
 DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
 
 
@@ -144,12 +145,15 @@ class Particles:
         if _is_identity(order):
             return
         scratch1, scratch3, scratch_i = self._scratch1, self._scratch3, self._scratch_i
+        keep_derived = "block_steps" in self.effects
         for name in self.fields:
-            if name in DERIVED_FIELDS:
+            if name in DERIVED_FIELDS and not keep_derived:
                 continue
             dtype, comps, _ = FIELDS[name]
             arr = getattr(self, name)
-            if comps == 3:
+            if comps not in (1, 3):
+                arr[: order.shape[0]] = arr[order]  # the stress (6 components): rare enough to allocate
+            elif comps == 3:
                 _gather3(arr, order, scratch3)
             elif dtype == np.float64:
                 _gather1(arr, order, scratch1)

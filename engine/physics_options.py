@@ -35,7 +35,7 @@ MAX_BLOCK_LEVELS = 12  # a cycle of 4096 smallest steps: beyond that the smalles
 #: The physics block steps (time.block_levels > 0) can run: every other value keeps per-particle
 #: state that the block scheme does not advance yet.
 BLOCK_STEP_OPTIONS = {"dissipation": tuple(n for n, t in terms.DISSIPATIONS.items() if t.block_steps),
-                      "viscosity": ("none",), "conduction": ("none",)}
+                      "viscosity": ("none", "constant", "turbulent"), "conduction": ("none",)}
 
 
 def block_steps_allowed(dissipation: str, viscosity: str = "none", conduction: str = "none") -> bool:

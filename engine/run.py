@@ -174,6 +174,8 @@ class Run:
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
                 "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable)),
                 "legs": np.bytes_(json.dumps(self.record["legs"], default=jsonable))}
+        if sim.blocks is not None:
+            loop["block_counters"] = sim.blocks.state()
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml, check=self._checkpoint_problem)
         self._last_checkpoint = time.perf_counter()
 
@@ -222,6 +224,8 @@ class Run:
             sim.particle_steps = int(clock["particle_steps"])
             sim.rejected_steps = int(clock.get("rejected_steps", 0))  # absent in older checkpoints
             sim.min_dt = float(clock.get("min_dt", np.inf))
+            if sim.blocks is not None and "block_counters" in loop:  # absent in older checkpoints
+                sim.blocks.restore_state(loop["block_counters"])
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
@@ -403,6 +407,8 @@ class Run:
                 self.record.update(steps=sim.step_count, particle_steps=sim.particle_steps, t_reached=sim.t,
                                    health=self._health(sim), accounting=self.accounting.as_dict(),
                                    n_final=sim.p.n)
+                if sim.blocks is not None:
+                    self.record["block_steps"] = sim.blocks.counters()
             self.record["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
             try:
                 self.write_record()

@@ -155,6 +155,7 @@ def test_binary_with_block_steps_keeps_its_budget(tmp_path):
     assert h["energy_error"] < 0.025
     assert h["min_internal_energy"] > 0
     assert record["particle_steps"] < 0.3 * 2_014_194
+    assert sum(record["block_steps"]["evaluations_by_depth"]) == record["particle_steps"]  # nothing rejected
 
 
 def _by_id(run_dir):
@@ -215,8 +216,31 @@ def test_binary_with_the_damped_eos_under_block_steps_rejects_and_keeps_its_budg
     assert record["status"] == "completed", record["error"]
     h = record["health"]
     assert h["rejected_steps"] > 0 and h["energy_error"] < 0.02 and h["min_internal_energy"] > 0
+    by_depth = record["block_steps"]["evaluations_by_depth"]
+    assert sum(by_depth) > record["particle_steps"]  # the rejected cycles' work is counted there
+    assert len(by_depth) > 4  # damped particles step below the cycle's shortest level (depth 3)
     acc = record["accounting"]
     assert acc["injected"]["count"] - acc["accreted"]["count"] - acc["lost"]["count"] == record["n_final"]
+
+
+def test_a_re_sort_under_block_steps_keeps_each_particles_viscous_stress():
+    """The viscous stress, viscosity and mixing-length terms are recomputed by every global-step
+    evaluation (not permuted: ``DERIVED_FIELDS``); under block steps a particle not evaluated at a
+    tick keeps its own, so they move with it."""
+    from lmcb.engine.particles import Particles
+
+    for effects, kept in ((("viscosity", "turbulent", "block_steps"), True), (("viscosity", "turbulent"), False)):
+        p = Particles(4, effects=effects)
+        p.add(np.zeros((4, 3)), np.zeros((4, 3)), 1.0, 0.1, 1.0, 1.0)
+        p.tau[:4] = np.arange(24.0).reshape(4, 6)
+        p.nu[:4] = p.aux[:4, 0] = [0.0, 1.0, 2.0, 3.0]
+        p.permute(np.array([2, 0, 3, 1]))
+        assert np.array_equal(p.ids[:4], [2, 0, 3, 1])
+        if kept:
+            assert np.array_equal(p.tau[:4], np.arange(24.0).reshape(4, 6)[[2, 0, 3, 1]])
+            assert np.array_equal(p.nu[:4], [2.0, 0.0, 3.0, 1.0]) and np.array_equal(p.aux[:4, 0], p.nu[:4])
+        else:
+            assert np.array_equal(p.nu[:4], [0.0, 1.0, 2.0, 3.0])  # left for the evaluation to overwrite
 
 
 def test_a_rejected_cycle_restores_the_boundary_books():
@@ -231,7 +255,7 @@ def test_a_rejected_cycle_restores_the_boundary_books():
     assert books.accreted.count == 0 and books.accreted.mass == 0.0 and boundary.accounting is books
 
 
-@pytest.mark.parametrize("key, value", [("physics.viscosity", {"model": "constant", "nu_shear": 1e-4})])
+@pytest.mark.parametrize("key, value", [("physics.conduction", {"model": "constant", "kappa": 1e-4})])
 def test_block_steps_refuse_what_they_do_not_advance(tmp_path, key, value):
     with pytest.raises((SceneError, ValueError), match=r"block_levels"):
         run_scene(SCENES / "sod.yaml", tmp_path, overrides=[("time.block_levels", 2), (key, value)])

@@ -68,3 +68,21 @@ def test_ring_spreads_as_lynden_bell_pringle(tmp_path):
     assert var[-1] == pytest.approx(_moment(0.064), rel=0.2)      # measured -13 % (the wings are sparse)
     assert np.allclose(mass, mass[0], rtol=1e-14)        # no particle lost
     assert run["health"]["min_internal_energy"] > 0
+
+
+def test_ring_with_block_steps_spreads_as_the_global_step(tmp_path):
+    """Block steps (L = 3) on the viscous ring: the viscous stress of a particle not evaluated at a
+    tick is that of its last evaluation, kept with it through re-sorts. Measured: the L1 profile
+    error 0.0556 at tau = 0.016 and 0.0713 at 0.064 (the global step: 0.0554 and 0.0675), the second
+    moment within 0.1 % of the global step's, energy budget 0.0079 both, 0.93 of the particle-steps
+    (the ring's limits are alike everywhere). Bounds: those of the global step's test above."""
+    run = run_scene(SCENES / "ring.yaml", tmp_path, overrides=[("time.block_levels", 3)])
+    assert run["status"] == "completed", run["error"]
+    rows = [_profile(p) for p in list_snapshots(tmp_path)]
+    taus, l1, var, mass = map(np.array, zip(*rows))
+    k016 = int(np.argmin(np.abs(taus - 0.016)))
+    assert l1[k016] < 0.10 and l1[-1] < 0.10
+    assert var[k016] == pytest.approx(_moment(0.016), rel=0.05)
+    assert var[-1] == pytest.approx(_moment(0.064), rel=0.2)
+    assert np.allclose(mass, mass[0], rtol=1e-14)
+    assert run["health"]["min_internal_energy"] > 0 and run["health"]["energy_error"] < 0.02
