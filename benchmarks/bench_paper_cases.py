@@ -17,7 +17,10 @@ The state is a run's snapshot, kept outside git (a paper-profile disc is ~1e5 pa
 ``--state`` the benchmark makes one once, running the W3 case at the paper profile to ``--mature``
 into ``~/.cache/lmcb/bench_state`` (hours). What carries over: positions, velocities, masses,
 densities and thermal energies; h is the case's own (its injection h for constant h, C.5 from the
-density for ASPH), so a Werf case sees the W3 disc's particles with Werf's neighbour count.
+density for ASPH). A divergent kernel (Werf) cannot start from a compact kernel's disc: W3 lets
+pairs come to 1e-3 h, and Werf's centre blows them apart in the first steps (the step collapses
+even with the pairs closer than 0.2 h merged first); give those cases a state of their own kernel
+with ``--state-for erf=PATH``, else their rows say why they failed.
 """
 from __future__ import annotations
 
@@ -67,8 +70,9 @@ def state_particles(path, physics, scene):
     return p, float(snap["header"]["Time"]), np.asarray(f["Masses"]).mean()
 
 
-def time_case(case: str, state: Path, warm: int, steps: int) -> dict:
-    """Advance ``case`` from ``state``: ``warm`` steps untimed, then ``steps`` timed."""
+def time_case(case: str, state: Path, warm: int, steps: int, state_for=None) -> dict:
+    """Advance ``case`` from ``state`` (or its kernel's in ``state_for``): ``warm`` steps untimed,
+    then ``steps`` timed."""
     from lmcb.engine import scene as scene_mod
     from lmcb.engine.assemble import effects_from_scene, physics_from_scene
     from lmcb.engine.domain import Accounting
@@ -78,6 +82,7 @@ def time_case(case: str, state: Path, warm: int, steps: int) -> dict:
     grid = Grid.load(ROOT / "experiments" / "grid.yaml")
     scene = scene_mod.validate(scene_mod.load_yaml(grid.scene_yaml(case, "paper")))
     physics = physics_from_scene(scene)
+    state = (state_for or {}).get(physics.kernel, state)
     p, t0, _ = state_particles(state, physics, scene)
     out = scene["output"]
     sim = Simulation(physics, p, t0=t0, dt_max=min(out["dt_snapshot"], out["dt_rates"]),
@@ -94,12 +99,15 @@ def time_case(case: str, state: Path, warm: int, steps: int) -> dict:
     return {"case": case, "n": n0, "block_levels": physics.block_levels, "t_end": scene["time"]["t_end"],
             "wall_s": wall, "span": span, "dt_mean": span / steps, "s_per_unit": per_unit,
             "particle_steps_per_s": (sim.particle_steps - work0) / wall,
-            "projected_h": per_unit * scene["time"]["t_end"] / 3600.0, "rejected": sim.rejected_steps}
+            "projected_h": per_unit * scene["time"]["t_end"] / 3600.0, "rejected": sim.rejected_steps,
+            "state": Path(state).name}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--state", default=None, help="a binary run's snapshot (default: make one, see --mature)")
+    ap.add_argument("--state-for", nargs="+", default=[], metavar="KERNEL=PATH",
+                    help="a state of its own for the cases of a kernel (Werf: erf=PATH)")
     ap.add_argument("--mature", type=float, default=50.0, help="time of the state the benchmark makes itself")
     ap.add_argument("--cases", nargs="+", default=None, help="case ids (default: the paper grid's 25)")
     ap.add_argument("--steps", type=int, default=6, help="timed steps (block-step cycles) per case")
@@ -107,6 +115,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reference", action="store_true", help="time the C reference step before and after")
     ap.add_argument("--rows", default=None, metavar="LOG",
                     help="tabulate (and publish) the rows a previous run printed to LOG instead of running")
+    ap.add_argument("--rows-version", default=None, help="with --rows: the code version the rows were measured at")
     ap.add_argument("--publish", default=None, metavar="FILE:BLOCK",
                     help="write the table to benchmarks/results/BLOCK.md and FILE's generated block BLOCK")
     ap.add_argument("--publish-summary", default=None, metavar="FILE:BLOCK",
@@ -127,7 +136,8 @@ def main(argv=None) -> int:
         rows = []
         for case in cases:
             try:
-                row = time_case(case, state, args.warm, args.steps)
+                row = time_case(case, state, args.warm, args.steps,
+                                dict(item.split("=", 1) for item in args.state_for))
             except Exception as exc:  # noqa: BLE001  (a case that cannot run is a row, not the end of the table)
                 row = {"case": case, "error": f"{exc.__class__.__name__}: {exc}"}
             rows.append(row)
@@ -151,11 +161,18 @@ def report(rows, state, reference, args, argv) -> int:
                       f"{reference[0]:.3g} particle-steps/s before, {reference[1]:.3g} after."]
     print("\n" + "\n".join(lines))
     how = f"one process, cases in sequence, {args.warm} untimed then {args.steps} timed steps each"
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if args.rows:  # the measuring command, not the tabulating one
+        for flag in ("--rows", "--rows-version"):
+            if flag in argv:
+                k = argv.index(flag)
+                del argv[k:k + 2]
+        how += f"; tabulated from the rows it printed ({args.rows_version or 'code version not given'})"
     from publishing import publish
 
     for target, text in ((args.publish, lines), (args.publish_summary, lines[-1:])):
         if target:
-            publish(target, text, "bench_paper_cases.py", sys.argv[1:] if argv is None else argv, how)
+            publish(target, text, "bench_paper_cases.py", argv, how)
     return 0
 
 

@@ -305,10 +305,14 @@ class BlockCycle:
             shortest = dt.min() if act.size else np.inf
             if shortest < max(ph.dt_min, delta):
                 i = act[np.argmin(dt)]
+                # a negative limit comes from eps <= 0 (the cooling limit C eps / |deps/dt|): say so
+                state = (f"eps = {p.eint[i]:.3g} <= 0 after its step" if not p.eint[i] > 0.0 else
+                         f"v_sig = {p.vsig[i]:.3g}, |a| = {np.linalg.norm(p.acc[i]):.3g}, div v = {p.divv[i]:.3g}")
                 raise HealthError(f"time step {shortest:.3g} of particle id {int(p.ids[i])} below "
                                   f"{'time.dt_min' if shortest < ph.dt_min else 'the cycle resolution'} = "
                                   f"{max(ph.dt_min, delta):.3g} at t = {sim.t + tick * delta:.6g} "
-                                  "(block steps)", particle_id=int(p.ids[i]), step=sim.step_count, quantity="dt")
+                                  f"(block steps; {state}, h = {p.h[i]:.3g}, rho = {p.rho[i]:.3g})",
+                                  particle_id=int(p.ids[i]), step=sim.step_count, quantity="dt")
             levels_from_dt(dt, act, delta, top, p.level)
             if stiff_rows is not None:
                 _stiff_margin(act, stiff_rows(p, act), p.level)
