@@ -187,13 +187,23 @@ def ring_keeps_radius(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
     return ok, f"mean radius {r0:.4f} -> {r1:.4f} ({dr:+.2e}); L_z drift {dl:.2e}"
 
 
+def stiff_cycles_retried(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
+    """Block steps met the damped EoS's stiffness (cycles rejected and retried: ``rejected_steps``), and
+    damped particles stepped below the cycle's shortest level (evaluations deeper than L)."""
+    rejected = int(record["health"].get("rejected_steps") or 0)
+    by_depth = (record.get("block_steps") or {}).get("evaluations_by_depth", [])
+    deeper = sum(by_depth[scene["time"]["block_levels"] + 1:])
+    return rejected > 0 and deeper > 0, f"{rejected} cycles retried; {deeper} evaluations below the cycle's levels"
+
+
 def none(scene: dict, record: dict, out: Path) -> tuple[bool, str]:
     """No check beyond the health of the run."""
     return True, "health only"
 
 
 CHECKS = {f.__name__: f for f in (none, pair_separates, collision_compresses, sedov_contrast, sod_matches_riemann,
-                                  stream_reaches_ring, both_shells_crossed, ballistic, h_capped, ring_keeps_radius)}
+                                  stream_reaches_ring, both_shells_crossed, ballistic, h_capped, ring_keeps_radius,
+                                  stiff_cycles_retried)}
 
 
 # -- running and judging --------------------------------------------------------------------

@@ -177,6 +177,26 @@ cases:
     energy_bound: 0.05   # measured 4.7e-3; with xsph_weights: a19 and xsph_continuity: velocity it stops at t = 0.86
     check: none
 
+  damped_eos_stream_block_steps:
+    what: >-
+      The W3 L1 stream (smoke resolution) with the damped EoS at the paper's K = 2e3 under block steps
+      (L = 3): where the stream's front compresses, p* grows within a step; the over-long steps are
+      rejected and retried with those particles capped (docs/design.md). To t = 3 the global step
+      collapses its step at t = 2.45 where block steps complete (energy budget 2.4 %).
+    base: scenes/lmcb.yaml
+    set:
+      name: damped_eos_stream_block_steps
+      physics: {kernel: cubic, adaptive: constant, dissipation: eos_damping, gamma: 1.1}
+      injection.delta: 0.01
+      injection.h: 0.01
+      injection.opening_measure: full
+      time.t_end: 1.5
+      time.block_levels: 3
+      output.dt_snapshot: 0.5
+      output.dt_rates: 0.1
+    energy_bound: 0.05   # measured 4.6e-3 (140 cycles retried)
+    check: stiff_cycles_retried
+
   crossing_r_in_and_r_out:
     what: In the binary field, one particle crosses R_in and one R_out in the same (first) step; two spectators stay.
     base: scenes/lmcb.yaml
