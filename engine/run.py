@@ -176,6 +176,10 @@ class Run:
                 "legs": np.bytes_(json.dumps(self.record["legs"], default=jsonable))}
         if sim.blocks is not None:
             loop["block_counters"] = sim.blocks.state()
+            # a stiff term's caps (particle id -> longest step): a resume must step as the run would
+            caps = sim.stiff_caps
+            loop["stiff_cap_ids"] = np.fromiter(caps.keys(), dtype=np.int64, count=len(caps))
+            loop["stiff_cap_dt"] = np.fromiter(caps.values(), dtype=np.float64, count=len(caps))
         checkpoint.save(self.out, sim.p, clock, loop, self.scene_yaml, check=self._checkpoint_problem)
         self._last_checkpoint = time.perf_counter()
 
@@ -226,6 +230,7 @@ class Run:
             sim.min_dt = float(clock.get("min_dt", np.inf))
             if sim.blocks is not None and "block_counters" in loop:  # absent in older checkpoints
                 sim.blocks.restore_state(loop["block_counters"])
+                sim.stiff_caps = {int(i): float(c) for i, c in zip(loop["stiff_cap_ids"], loop["stiff_cap_dt"])}
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)

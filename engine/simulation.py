@@ -62,7 +62,7 @@ class Simulation:
         self.dt_empty = dt_empty
         self.binary = physics.binary_obj
         self.blocks = BlockCycle(physics.block_levels) if physics.block_levels else None
-        self._stiff_caps: dict = {}  # block steps, stiff terms: particle id -> longest step (_advance_blocks)
+        self.stiff_caps: dict = {}  # block steps, stiff terms: particle id -> longest step (_advance_blocks)
         p = self.p
         n = p.n
         if physics.adaptive == "constant" and n and np.ptp(p.h[:n]) > 1e-12 * p.h[:n].max():
@@ -199,11 +199,11 @@ class Simulation:
         backup = self._backup()
         books = [(e, e.books()) for e in self.effects if hasattr(e, "books")]
         removed = self.blocks.removed
-        caps = self._stiff_caps
+        caps = self.stiff_caps
         for _ in range(30):
             evaluated = self.blocks.advance(self, cycle, caps=caps, stiff=True)
             if not self.blocks.overlong:
-                self._stiff_caps = {pid: 2.0 * c for pid, c in caps.items() if 2.0 * c < cycle}
+                self.stiff_caps = {pid: 2.0 * c for pid, c in caps.items() if 2.0 * c < cycle}
                 return evaluated
             for pid, c in self.blocks.overlong.items():
                 caps[pid] = min(c, caps.get(pid, c))

@@ -77,6 +77,25 @@ def test_block_step_binary_resumes_bit_identically(tmp_path):
     removed = {k: whole["accounting"][k]["count"] - first["accounting"][k]["count"] for k in ("accreted", "lost")}
     assert first["accounting"]["injected"]["count"] > 0 and sum(removed.values()) > 0, removed
 
+def test_damped_eos_block_step_binary_resumes_bit_identically(tmp_path):
+    """A stiff term's block cycles carry state between cycles (the caps of the particles whose steps
+    proved over-long, ``Simulation._advance_blocks``): the checkpoint keeps them, so a resumed run
+    rejects and caps as the uninterrupted one, bit for bit."""
+    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.block_levels", 3), ("time.t_end", 1.5),
+            ("output.dt_snapshot", 0.5), ("output.dt_rates", 0.5), ("injection.opening_measure", "full"),
+            ("physics.dissipation", "eos_damping"), ("physics.kernel", "cubic")]
+    whole = run_scene(SCENES / "lmcb.yaml", tmp_path / "whole", overrides=over)
+    assert whole["status"] == "completed" and whole["health"]["rejected_steps"] > 0
+    first = run_scene(SCENES / "lmcb.yaml", tmp_path / "split", overrides=over, stop_after_steps=whole["steps"] * 3 // 4)
+    assert first["status"] == "interrupted"
+    second = run_scene(SCENES / "lmcb.yaml", tmp_path / "split", overrides=over, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    assert second["particle_steps"] == whole["particle_steps"]
+    assert second["health"]["rejected_steps"] == whole["health"]["rejected_steps"]
+    assert second["block_steps"] == whole["block_steps"]
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+
+
 def test_loop_cost_counts_the_particle_steps_the_timings_cover():
     from lmcb.analysis.db import loop_cost
 
