@@ -230,7 +230,8 @@ class Run:
             sim.min_dt = float(clock.get("min_dt", np.inf))
             if sim.blocks is not None and "block_counters" in loop:  # absent in older checkpoints
                 sim.blocks.restore_state(loop["block_counters"])
-                sim.stiff_caps = {int(i): float(c) for i, c in zip(loop["stiff_cap_ids"], loop["stiff_cap_dt"])}
+                if "stiff_cap_ids" in loop:  # absent in checkpoints written before the caps were kept
+                    sim.stiff_caps = {int(i): float(c) for i, c in zip(loop["stiff_cap_ids"], loop["stiff_cap_dt"])}
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
