@@ -86,8 +86,8 @@ selections:
 
 # Resolution profiles (SPEC §7). `scale` multiplies h and the injection spacing delta (the
 # particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end;
-# `block_levels` gives block steps to the cases whose physics they advance (every dissipation,
-# inviscid; the viscous cases keep the global step); `selection` is what the workflow runs by default.
+# `block_levels` gives block steps to the cases whose physics they advance (every dissipation and
+# viscosity; conduction keeps the global step); `selection` is what the workflow runs by default.
 profiles:
   paper:
     description: "the paper's resolution and run length"

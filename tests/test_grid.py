@@ -114,14 +114,14 @@ def test_profile_scene_keys_reach_every_case(grid):
 
 
 def test_profile_block_steps_go_only_where_the_physics_allows_them(grid):
-    """A profile's block_levels reach the cases whose physics the block scheme advances (every
-    dissipation, inviscid); the viscous cases keep the global step."""
+    """A profile's block_levels reach the cases whose physics the block scheme advances: every case of
+    the grid (every dissipation, inviscid or with the turbulent viscosity; none has conduction)."""
     levels = grid.profile("quick").block_levels
     assert levels > 0
     for cid in grid.cases("paper"):
         scene = grid.scene(cid, "quick")
         ph = scene["physics"]
-        allowed = ph["viscosity"]["model"] == "none"
+        allowed = ph["conduction"]["model"] == "none"
         assert scene["time"]["block_levels"] == (levels if allowed else 0), cid
         assert grid.scene(cid, "paper")["time"]["block_levels"] == grid.profile("paper").block_levels * allowed
 
