@@ -1,5 +1,6 @@
 """Claims C1-C14 (SPEC §11) on synthetic run directories whose answers are known."""
 import json
+import zlib
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ CLAIMS = claims.load_claims(EXPERIMENTS / "claims.yaml")
 
 def make_case(root, case, n, radius=0.2, thickness=0.05, s=0.15, status="completed", times=(0.0, 1.0, 2.0),
               radius_growth=0.0, wall_s=2.0, particle_steps=10_000_000, rng=None, neighbours=None, energy_error=0.01):
-    rng = rng or np.random.default_rng(abs(hash(case)) % 2**32)
+    rng = rng or np.random.default_rng(zlib.crc32(case.encode()))  # not hash(): salted per process
     snaps = [(t, *keplerian_ring(n, radius + radius_growth * t, thickness, s, rng)) for t in times]
     run = root / "smoke" / case
     if neighbours is None:  # the paper's regimes (C14): Werf hundreds, compact kernels tens
@@ -69,9 +70,11 @@ def test_c3_spreading_rate_and_c4_torus_drift(tmp_path):
     assert v.verdict == "holds" and v.value == pytest.approx(0.005 - 0.02, abs=0.003)
     v = verdict(tmp_path, "C4")
     assert v.verdict == "holds" and v.value == pytest.approx(0.5, rel=0.05)
-    # a torus that moves outwards by 0.04 per unit time: over the last third (t = 4, 5, 6) the peak
-    # ranges over 0.18-0.26, a third of its radius, while the disc stays smaller than the av one
-    times = times + (6.0,)
+    # a torus that moves outwards by 0.04 per unit time: over the last third (t = 4-6) the peak
+    # ranges over 0.18-0.26, a third of its radius, while the disc stays smaller than the av one; so
+    # it does over the last third of the run cut at 3/4 (t = 3-4.5, the settled check): snapshots
+    # every 0.5 keep that window wide enough (two snapshots a unit apart made it ~20 %, the threshold)
+    times = tuple(np.arange(0.0, 6.25, 0.5))
     make_case(tmp_path, "erf-const-av-refine-g1.1-inviscid", 400, radius=0.32, times=times)
     make_case(tmp_path, "erf-const-eos_damping-refine-g1.1-inviscid", 400, radius=0.02, radius_growth=0.04, times=times)
     v = verdict(tmp_path, "C4")
