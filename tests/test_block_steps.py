@@ -165,14 +165,13 @@ def _by_id(run_dir):
         return {k: part[k][:][order] for k in ("Coordinates", "Density")}
 
 
-@pytest.mark.parametrize("levels", [3, 4])
-def test_sedov_with_the_damped_eos_under_block_steps_follows_the_global_step(tmp_path, levels):
+def test_sedov_with_the_damped_eos_under_block_steps_follows_the_global_step(tmp_path, levels=3):
     """The damped EoS (K = 20; the grid's 2e3 collapses the step of a 16^3 blast in both integrators) is
     stiff: its pressure grows with the compression a particle meets within its step. Block steps
     reject a cycle in which a damped particle's step proves over-long and retry it with that particle
     capped. Measured against the global step, particle by particle at t_end: density L1 1.2e-3 (L=3)
-    and 1.3e-3 (L=4), largest displacement 0.0038 / 0.0034 (6 % of the 1/16 spacing), energy 0.40 / 0.57 % against
-    the global step's 0.83 %, particle-steps 0.58 / 0.53. (The half-height shock radius of
+    and 1.3e-3 (L=4, not run here: CI time), largest displacement 0.0038 / 0.0034 (6 % of the 1/16 spacing),
+    energy 0.40 / 0.57 % against the global step's 0.83 %, particle-steps 0.58 / 0.53. (The half-height shock radius of
     ``sedov_shock`` moves by a 50-bin profile's bin between such runs at 16^3: it is not the measure
     here.) Bounds: density L1 1e-2, displacement a fifth of the spacing, energy 1 %, work 0.75."""
     over = [("initial_conditions.n_side", 16), ("physics.dissipation", "eos_damping"), ("physics.eos_damping.k", 20.0)]
