@@ -200,9 +200,10 @@ def _apply_caps(caps, rows, ids, delta, top, level):
     want, cap = want[order], cap[order]
     at = np.minimum(np.searchsorted(want, ids[rows]), want.shape[0] - 1)
     hit = want[at] == ids[rows]
-    capped = np.empty(level.shape[0], dtype=level.dtype)
-    levels_from_dt(cap[at[hit]], rows[hit], delta, top, capped)
-    level[rows[hit]] = np.minimum(level[rows[hit]], capped[rows[hit]])
+    sel = rows[hit]
+    capped = np.empty(sel.shape[0], dtype=level.dtype)
+    levels_from_dt(cap[at[hit]], np.arange(sel.shape[0]), delta, top, capped)
+    level[sel] = np.minimum(level[sel], capped)
 
 
 class BlockCycle:
@@ -260,7 +261,7 @@ class BlockCycle:
         if stiff_rows is not None:
             _stiff_margin(every, stiff_rows(p, every), p.level)
         _apply_caps(caps, every, p.ids, delta, top, p.level)
-        spread = self._spread(p, every, stiff_rows)
+        spread = self._spread(p, stiff_rows)
         limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb, spread)
         p.tick_start[:n] = 0
         p.tick_end[:n] = 1 << p.level[:n]
@@ -319,7 +320,7 @@ class BlockCycle:
             _apply_caps(caps, act, p.ids, delta, top, p.level)
             align_levels(act, p.level, tick)
             nbr, nnb = sc.neighbours.nbr, sc.neighbours.nnb
-            spread = self._spread(p, np.arange(n), stiff_rows)
+            spread = self._spread(p, stiff_rows)
             limit_by_neighbours(act, p.level, nbr, nnb, spread)
             self.woken += wake_neighbours(act, p.level, p.tick_start, p.tick_end, nbr, nnb, tick, delta, p.vel,
                                           p.acc, p.eint, p.deint, p.rho, p.divv, ph.continuity, state, srate, scap,
@@ -352,18 +353,19 @@ class BlockCycle:
         self.ticks, self.woken, self.removed, self.evaluations = (int(x) for x in state[:4])
         self.by_depth[:] = state[4:4 + self.by_depth.shape[0]]
 
-    def _spread(self, p, every, stiff_rows):
+    def _spread(self, p, stiff_rows):
         """Levels a neighbour may sit above each particle: 2 (steps within 4x), 1 beside a particle
         where the stiff term sets the limit, whose neighbours' pressure it reads as of their last
         evaluation (the damped EoS's p* follows their own div v: a neighbour compressed since then
         would push back too little)."""
-        n = every.shape[0]
+        n = p.n
         if self._spread_buf.shape[0] < n:
             self._spread_buf = np.full(max(n, 2 * self._spread_buf.shape[0]), 2, dtype=np.int64)
         spread = self._spread_buf[:n]
+        if stiff_rows is None:
+            return spread  # 2 everywhere, never written
         spread[:] = 2
-        if stiff_rows is not None:
-            spread[stiff_rows(p, every)] = 1
+        spread[stiff_rows(p, np.arange(n))] = 1
         return spread
 
     def _find_overlong(self, p, act, dt, delta, top, stiff_rows) -> bool:
@@ -377,12 +379,12 @@ class BlockCycle:
         if not bad.any():
             return False
         rows = act[bad]
-        level = np.empty(p.level.shape[0], dtype=p.level.dtype)
-        levels_from_dt(dt[bad], rows, delta, top, level)
+        level = np.empty(rows.shape[0], dtype=p.level.dtype)
+        levels_from_dt(dt[bad], np.arange(rows.shape[0]), delta, top, level)
         # eps <= 0 says only that the step was too long: a quarter of it (as the global step retries)
-        level[rows[broken[bad]]] = p.level[rows[broken[bad]]] - 2
-        for i in rows:
-            self.overlong[int(p.ids[i])] = (1 << max(min(int(level[i]), int(p.level[i]) - 1), 0)) * delta
+        level[broken[bad]] = p.level[rows[broken[bad]]] - 2
+        for i, k in zip(rows, level):
+            self.overlong[int(p.ids[i])] = (1 << max(min(int(k), int(p.level[i]) - 1), 0)) * delta
         return True
 
     def _remove_crossed(self, sim, act):
