@@ -44,7 +44,7 @@ def physics_from_scene(scene: dict) -> Physics:
                    step_length=t["step_length"],
                    dt_min=t["dt_min"], block_levels=t["block_levels"],
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
-                   refine=ph["refine"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
+                   refine=ph["refine"], refine_gradient=ph["refine_gradient"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],
                    xsph_weights=ph["xsph_weights"], xsph_continuity=ph["xsph_continuity"],
                    asph_n_p=ph["asph"]["n_p"], asph_h_max=ph["asph"]["h_max"],
                    asph_symmetrisation=ph["asph"]["symmetrisation"], asph_grad_h=ph["asph"]["grad_h"],

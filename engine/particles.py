@@ -37,6 +37,7 @@ FIELDS = {
     "nnb": (np.int32, 1, "neighbour count within the kernel support"),
     "xsph_dv": (np.float64, 3, "XSPH velocity correction (xsph only) [v0]"),
     "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
+    "shep": (np.float64, 1, "Shepard sum S_i = sum_j (m_j/rho_j) W_ij, own term included (A.37; refine_sums only)"),
     "tau": (np.float64, 6, "viscous stress tau / rho^2 as xx, yy, zz, xy, xz, yz (viscosity only) [p0/rho0^2]"),
     "nu": (np.float64, 1, "largest kinematic viscosity, for the time step (viscosity only) [r0 v0]"),
     "nu_s": (np.float64, 1, "shear kinematic viscosity nu_i (viscosity only) [r0 v0]"),
@@ -52,7 +53,7 @@ FIELDS = {
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
-OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "xsph_dv": "xsph", "rhoscratch": "shepard", "tau": "viscosity", "nu": "viscosity",
+OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "xsph_dv": "xsph", "rhoscratch": "shepard", "shep": "refine_sums", "tau": "viscosity", "nu": "viscosity",
                    "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
                    "aux": "turbulent", "kappa": "conduction", "fgradh": "grad_h", "tick_start": "block_steps",
                    "tick_end": "block_steps", "level": "block_steps"}
@@ -62,9 +63,11 @@ for _name, (*_spec, _term) in terms.particle_fields().items():
     OPTIONAL_FIELDS[_name] = _term
 #: Initial value of a new particle's row, for the fields that do not start at 0.
 INITIAL_VALUES = {name: value for t in terms.DISSIPATIONS.values() for name, value in t.initial.items()}
+# A newborn's S_i until its first evaluation, which a neighbour's may precede under block steps.
+INITIAL_VALUES["shep"] = 1.0
 #: Fields every force evaluation of the global step recomputes after the sort, before any use:
 #: permuted only under block steps, where a particle not evaluated at a tick keeps its own.
-DERIVED_FIELDS = frozenset({"tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
+DERIVED_FIELDS = frozenset({"shep", "tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
 
 
 class Particles:

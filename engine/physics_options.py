@@ -18,6 +18,8 @@ DISSIPATIONS = {name: getattr(step_loops, t.pair_form) for name, t in terms.DISS
 CONDUCTION_MODELS = ("none", "constant", "viscous")
 ADAPTIVE_MODES = ("constant", "asph")
 XSPH_WEIGHTS = ("shepard", "a19")
+#: The refinements' pressure force: the conservative partner of their div v, or A.39 as written.
+REFINE_GRADIENTS = ("conservative", "a39")
 STEP_LENGTHS = ("own", "pair")
 XSPH_CONTINUITY = ("drift", "velocity")
 #: How the force loop visits a pair: once, both particles getting their share (``step_loops.forces_once``,
@@ -81,6 +83,10 @@ class CorePhysics:
         External field of the binary in its co-rotating frame (SPEC §1), or none.
     refine : bool
         The paper's refinements, A.37 + A.39 (SPEC §5).
+    refine_gradient : str
+        ``conservative``: the refinements' pressure force is the partner of their Shepard-normalised
+        div v, -(1/rho_i) sum_j V_j (p_i/S_i + p_j/S_j) grad_i W_ij (energy and momentum exact);
+        ``a39``: A.39's difference gradient as written.
     xsph, xsph_eps : bool, float
         XSPH position correction A.18-A.19 with epsilon_x.
     xsph_weights : str
@@ -144,6 +150,7 @@ class CorePhysics:
     count_effects: bool = False
     binary: tuple | None = None
     refine: bool = False
+    refine_gradient: str = "conservative"
     xsph: bool = False
     xsph_eps: float = 1.0
     xsph_weights: str = "shepard"
@@ -205,6 +212,8 @@ class CorePhysics:
                      "0 (the h-rho solve needs every particle at each evaluation)")
             _require(0.0 < self.asph_tol < 0.1, "asph.tol", self.asph_tol, "in (0, 0.1)")
         _require(self.step_length in STEP_LENGTHS, "time.step_length", self.step_length, ", ".join(STEP_LENGTHS))
+        _require(self.refine_gradient in REFINE_GRADIENTS, "refine_gradient", self.refine_gradient,
+                 ", ".join(REFINE_GRADIENTS))
         _require(self.xsph_weights in XSPH_WEIGHTS, "xsph_weights", self.xsph_weights, ", ".join(XSPH_WEIGHTS))
         _require(self.xsph_continuity in XSPH_CONTINUITY, "xsph_continuity", self.xsph_continuity,
                  ", ".join(XSPH_CONTINUITY))
@@ -268,6 +277,7 @@ class CorePhysics:
             "SHEPARD": self.shepard,
             "DISSIPATION": DISSIPATIONS[self.dissipation],
             "REFINE": bool(self.refine),
+            "REFINE_CONSERVATIVE": self.refine_sums,
             "XSPH": bool(self.xsph),
             "XSPH_SHEPARD": bool(self.xsph) and self.xsph_weights == "shepard",
             "VISCOSITY": self.viscosity != "none",
@@ -309,6 +319,8 @@ class CorePhysics:
             on.add(self.dissipation)
         if self.xsph:
             on.add("xsph")
+        if self.refine_sums:
+            on.add("refine_sums")
         if self.shepard:
             on.add("shepard")
         if self.viscosity != "none":
@@ -322,6 +334,12 @@ class CorePhysics:
         if self.asph_grad_h:
             on.add("grad_h")
         return frozenset(on)
+
+    @property
+    def refine_sums(self) -> bool:
+        """The refinements' Shepard sums S_i are computed before the force loop, which pairs p_i/S_i with
+        p_j/S_j (``refine_gradient: conservative``)."""
+        return bool(self.refine) and self.refine_gradient == "conservative"
 
     @property
     def shepard(self) -> bool:

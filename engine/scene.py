@@ -41,6 +41,12 @@ PHYSICS_SCHEMA = {
         "refine": {"type": "boolean", "default": False,
                    "description": "The paper's refinements: Shepard normalisation (A.37) and the normalised "
                                   "difference pressure gradient (A.39)."},
+        "refine_gradient": {"enum": ["conservative", "a39"], "default": "conservative",
+                            "description": "The refinements' pressure force: conservative (the partner of their "
+                                           "Shepard-normalised div v, -(1/rho_i) sum_j V_j (p_i/S_i + p_j/S_j) "
+                                           "grad_i W_ij: energy and momentum exact) or a39 (A.39's difference "
+                                           "gradient as written, which creates energy in a disordered flow; "
+                                           "docs/physics.md)."},
         "xsph": {"type": "boolean", "default": False, "description": "XSPH position correction (A.18-A.19)."},
         "xsph_eps": {"type": "number", "minimum": 0.0, "maximum": 1.0, "default": 1.0,
                      "description": "epsilon_x of XSPH (paper: 1)."},

@@ -196,6 +196,9 @@ class Scheme:
         try:
             ideal_gas(rho, p.epred, n, ph.gamma, ph.mu, p.pres, p.cs)
             pressure_factor(p.pres, rho, n, p.prho2)
+            if ph.refine_sums:
+                self.loops.shepard_sums(p.pos, p.mass, p.h, rho, self.neighbours.nbr, self.neighbours.nnb, rows,
+                                        self.box, self.qmin, p.shep)
             signal_cs, dcoef = self._dissipation_terms(p, rho)
             self._transport_terms(p, rho)
             self._pair_forces(p, rho, signal_cs, dcoef, once)
@@ -216,8 +219,8 @@ class Scheme:
     def _divergence(self, p, vel, rho, out) -> None:
         """div of ``vel`` on the evaluated rows into ``out`` (``step_loops.velocity_divergence``), gathered:
         a loop this light gained nothing from each pair once (its scattered writes cost what it saved)."""
-        self.loops.velocity_divergence(p.pos, vel, p.mass, p.h, rho, self.neighbours.nbr, self.neighbours.nnb,
-                                       self.rows, self.box, self.qmin, out)
+        self.loops.velocity_divergence(p.pos, vel, p.mass, p.h, rho, p.shep, self.neighbours.nbr,
+                                       self.neighbours.nnb, self.rows, self.box, self.qmin, out)
 
     def _dissipation_terms(self, p, rho):
         """The dissipation's per-particle inputs of the force loop: (the signal's sound speed, the
@@ -252,14 +255,15 @@ class Scheme:
         ph = self.physics
         nbr, nnb, rows = self.neighbours.nbr, self.neighbours.nnb, self.rows
         if once:
-            self.loops.forces_once(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, nbr, nnb,
+            self.loops.forces_once(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.shep, nbr,
+                                   nnb,
                                    rows, self._active, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac, ph.m97_k,
                                    ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                                    self._once_buf)
             return
         fgradh = p.fgradh if ph.asph_grad_h else self._empty
         self.loops.forces(p.pos, p.vpred, p.mass, p.h, rho, signal_cs, p.prho2, p.exrho2, dcoef, p.tau, p.vheat,
-                          p.epred, p.kappa, fgradh, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
+                          p.epred, p.kappa, fgradh, p.shep, nbr, nnb, rows, self.box, self.qmin, ph.alpha, ph.beta, ph.xi_frac,
                           ph.m97_k, ph.m97_beta, p.acc, p.deint, p.drho, p.divv, p.curlv, p.xsph_dv, p.vsig, p.hdt,
                           self.counters)
 

@@ -39,6 +39,7 @@ CASES = {
     "erf-const-av-xsph-velocity": dict(kernel="erf", dissipation="av", xsph=True, xsph_continuity="velocity"),
     "erf-const-eos-damping": dict(kernel="erf", dissipation="eos_damping", gamma=1.1),
     "erf-const-av-refine": dict(kernel="erf", dissipation="av", refine=True, curl=True),
+    "erf-const-av-refine-a39": dict(kernel="erf", dissipation="av", refine=True, refine_gradient="a39", curl=True),
     "erf-const-eos-damping-refine-xsph": dict(kernel="erf", dissipation="eos_damping", refine=True, xsph=True,
                                               gamma=1.01),
     "cubic-asph-av-refine": dict(kernel="cubic", adaptive="asph", dissipation="av", refine=True),
@@ -74,7 +75,8 @@ def test_pair_once_equals_the_gather_form(case):
         assert np.abs(a - b).max() <= 1e-12 * scale, (name, np.abs(a - b).max() / scale)
     assert np.array_equal(once.vsig[:n], gather.vsig[:n])
     assert np.array_equal(once.hdt[:n], gather.hdt[:n])
-    if not ph.refine:  # Newton's third law, pair by pair: the momentum change vanishes (SPEC §5: not A.39's)
+    if not ph.refine or ph.refine_sums:  # Newton's third law, pair by pair: the momentum change vanishes
+        # (SPEC §5: not A.39's)
         total = (once.mass[:n, None] * once.acc[:n]).sum(0)
         assert np.abs(total).max() < 1e-12 * (once.mass[:n, None] * np.abs(once.acc[:n])).sum()
 

@@ -186,11 +186,11 @@ def test_sod_with_eos_damping_alone_finishes_and_its_error_is_reported(tmp_path)
 
 
 # -- refinements (A.37, A.39) ---------------------------------------------------------------------
-def _blob_lattice(refine, density="summation", rho_field=None):
+def _blob_lattice(refine, density="summation", rho_field=None, gradient="a39"):
     pos = _lattice(12, box=1.0)
     pos = pos[np.linalg.norm(pos, axis=1) < 0.45]  # a free surface all round
     n = pos.shape[0]
-    ph = Physics(dissipation="none", refine=refine, density=density)
+    ph = Physics(dissipation="none", refine=refine, density=density, refine_gradient=gradient)
     rho = np.ones(n) if rho_field is None else rho_field(pos)
     volume = 1.0 / 12**3
     p = _particles(ph, pos, h=1.3 / 12, rho=rho, mass=rho * volume)
@@ -226,11 +226,53 @@ def test_refined_gradient_of_a_uniform_pressure_vanishes_at_the_free_surface():
 
 
 def test_refine_momentum_drift_is_reported(tmp_path):
-    run = run_scene(SCENES / "blob.yaml", tmp_path, overrides=[("physics.refine", True), ("time.t_end", 0.2)])
-    assert run["status"] == "completed"
-    drift = run["health"]["momentum_error"]
-    print("refine: momentum drift %.3g (relative to sum m|v|)" % drift)
-    assert drift is not None and np.isfinite(drift) and drift > 1e-15  # not conserved to round-off (SPEC §5)
+    """A.39's drift is reported (SPEC §5); the conservative partner's stays at round-off."""
+    drifts = {}
+    for gradient in ("a39", "conservative"):
+        run = run_scene(SCENES / "blob.yaml", tmp_path / gradient, overrides=[
+            ("physics.refine", True), ("physics.refine_gradient", gradient), ("time.t_end", 0.2)])
+        assert run["status"] == "completed"
+        drifts[gradient] = run["health"]["momentum_error"]
+    print("refine: momentum drift (relative to sum m|v|)", drifts)
+    assert drifts["a39"] is not None and np.isfinite(drifts["a39"]) and drifts["a39"] > 1e-15
+    assert drifts["conservative"] < 1e-3 * drifts["a39"]
+
+
+def _disordered_blob(kernel, gradient, seed=3):
+    """A jittered lattice ball with random velocities and a pressure varying by 2x: a disordered
+    flow where sum_j V_j grad_i W_ij != 0, the term A.39 leaves out."""
+    rng = np.random.default_rng(seed)
+    pos = _lattice(10, box=1.0) + rng.uniform(-0.3, 0.3, (1000, 3)) / 10
+    pos = pos[np.linalg.norm(pos, axis=1) < 0.45]
+    n = pos.shape[0]
+    ph = Physics(kernel=kernel, dissipation="none", refine=True, refine_gradient=gradient)
+    p = _particles(ph, pos, h=1.3 / 10, rho=1.0, mass=1.0 / 10**3)
+    p.vel[:n] = rng.normal(0.0, 0.3, (n, 3))
+    p.vpred[:n] = p.vel[:n]
+    p.eint[:n] = p.epred[:n] = rng.uniform(1.0, 2.0, n)
+    Scheme(ph, capacity=p.capacity).derivatives(p)
+    return p
+
+
+@pytest.mark.parametrize("kernel", ["cubic", "erf"])
+def test_conservative_refinement_conserves_energy_and_momentum(kernel):
+    """refine_gradient: conservative, -(1/rho_i) sum_j V_j (p_i/S_i + p_j/S_j) grad_i W_ij, is the partner
+    of the energy equation -(p_i/rho_i) div v_i with A.37's Shepard div v: sum_i m_i (v_i . a_i + deps_i/dt)
+    and sum_i m_i a_i vanish pair by pair (to round-off, 1e-12 of the sum of the terms' sizes). A.39 as
+    written creates energy at a rate that is a sizeable fraction of the pdV work in a disordered flow."""
+    rates = {}
+    for gradient in ("conservative", "a39"):
+        p = _disordered_blob(kernel, gradient)
+        n, m = p.n, p.mass[: p.n]
+        work = m * np.einsum("ij,ij->i", p.vpred[:n], p.acc[:n])
+        heat = m * p.deint[:n]
+        rates[gradient] = abs((work + heat).sum()) / np.abs(heat).sum()
+        momentum = np.abs((m[:, None] * p.acc[:n]).sum(0)).max() / (m[:, None] * np.abs(p.acc[:n])).sum()
+        if gradient == "conservative":
+            assert momentum < 1e-12, momentum
+    print(kernel, "energy rate / sum |m deps/dt|:", rates)
+    assert rates["conservative"] < 1e-12
+    assert rates["a39"] > 1e-3
 
 
 # -- XSPH (A.18-A.19) -----------------------------------------------------------------------------

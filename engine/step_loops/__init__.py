@@ -34,4 +34,5 @@ from .density import density_summation, gradh_density  # noqa: F401
 from .divergence import velocity_divergence  # noqa: F401
 from .forces import forces  # noqa: F401
 from .forces_once import ONCE_FIELDS, ONCE_SLICES, ONCE_SUPPORTED, forces_once  # noqa: F401
+from .shepard import shepard_sums  # noqa: F401
 from .viscosity import mixing_length_gradients, turbulent_viscosity, velocity_gradient  # noqa: F401

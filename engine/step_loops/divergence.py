@@ -6,16 +6,16 @@ from numba import njit, prange
 
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
-from .config import CONSTANT_H, DIM, KERNEL_MEAN, KERNEL_NORM, PAIR_KERNEL, REFINE, kernel_df, kernel_f
+from .config import CONSTANT_H, DIM, KERNEL_MEAN, KERNEL_NORM, PAIR_KERNEL, REFINE, REFINE_CONSERVATIVE, kernel_df, kernel_f
 from .pair import _inverse_box, _kernel_mean, _self_weight, _separation
 
 
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
-def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv):
+def velocity_divergence(pos, vel, mass, h, rho, shep, nbr, nnb, rows, box, qmin, divv):
     """div v of every particle, as ``forces`` computes it, for the damped EoS of the same evaluation.
 
     -(1/rho_i) sum_j m_j v_ij . grad_i W_ij, or with REFINE -D_i / S_i (A.37, S_i with its j = i
-    term). B.41's p* is a function of the current compression: with the div v of the previous
+    term; with REFINE_CONSERVATIVE the S_i of ``shep``, as the force loop's). B.41's p* is a function of the current compression: with the div v of the previous
     evaluation (a one-step lag) the stiff excess (up to (1 + K|x|)^2 ~ 1e6 p at K = 2e3) answered
     each step's compression in the next one, when the pair had already rebounded, and the
     alternation grew (binary, quick profile, t = 15.024: x alternating in sign with growing
@@ -31,7 +31,7 @@ def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv)
         rhoi = rho[i]
         dv = 0.0
         dvol = 0.0
-        shep = _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its j = i term (A.37)
+        ssum = _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its j = i term (A.37)
         for k in range(nnb[i]):
             j = nbr[i, k]
             dx, dy, dz = _separation(xi, yi, zi, j, pos, bx, by, bz, ibx, iby, ibz)
@@ -45,14 +45,16 @@ def velocity_divergence(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, divv)
             vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy + (vzi - vel[j, 2]) * dz
             if REFINE:
                 vj = mass[j] / rho[j]
-                if PAIR_KERNEL == KERNEL_MEAN:
-                    shep += vj * wij
+                if REFINE_CONSERVATIVE:
+                    pass
+                elif PAIR_KERNEL == KERNEL_MEAN:
+                    ssum += vj * wij
                 else:
-                    shep += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
+                    ssum += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
                 dvol += vj * vr * dwdr_r
             else:
                 dv += mass[j] * vr * dwdr_r
         if REFINE:
-            divv[i] = -dvol / max(shep, 1e-300)
+            divv[i] = -dvol / (shep[i] if REFINE_CONSERVATIVE else max(ssum, 1e-300))
         else:
             divv[i] = -dv / rhoi

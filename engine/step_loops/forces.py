@@ -24,11 +24,18 @@ receding neighbours out of thermal energy: shared evenly, it drained an expandin
 of the cooling limit); charged to the compressed particle itself, it drove that particle's eps
 negative in one step once its own excess had pushed its neighbours apart (t = 18.527).
 
-With REFINE (A.37, A.39; SPEC §5) the reversible force is the Shepard-normalised
-difference gradient, dv_i/dt = -(1/rho_i) sum_j (m_j/rho_j)(p_j - p_i) grad_i W_ij / S_i,
-div v is Shepard-normalised, and deps_i/dt = -(p_i/rho_i) div v_i; the dissipative part keeps
-the symmetric form (a difference form would cancel it). This does not conserve momentum
-exactly (SPEC §5: the drift is reported). S_i = sum_j (m_j/rho_j) W_ij runs over j = 1..N
+With REFINE (A.37, A.39; SPEC §5) div v is Shepard-normalised, div v_i = -(1/S_i) sum_j V_j v_ij .
+grad_i W_ij with V_j = m_j/rho_j, deps_i/dt = -(p_i/rho_i) div v_i, and the dissipative part keeps
+the symmetric form (a difference form would cancel it). The reversible force is, with
+REFINE_CONSERVATIVE (the default), that energy equation's partner,
+
+    dv_i/dt = -(1/rho_i) sum_j V_j (p_i/S_i + p_j/S_j) grad_i W_ij,
+
+for which sum_i m_i (v_i . dv_i/dt + deps_i/dt) and sum_i m_i dv_i/dt vanish pair by pair, the S_j
+coming from ``shepard_sums`` before the loop; otherwise A.39's Shepard-normalised difference
+gradient, dv_i/dt = -(1/rho_i) sum_j V_j (p_j - p_i) grad_i W_ij / S_i, which conserves neither
+(SPEC §5: the drift is reported) and creates energy wherever sum_j V_j grad_i W_ij != 0
+(docs/physics.md). S_i = sum_j (m_j/rho_j) W_ij runs over j = 1..N
 as A.37 writes it, i included: V_i W(0) for a kernel with a finite self term, and for Werf,
 whose W(0) diverges, its weight inside the particle's own volume V_i = m_i/rho_i, erf(a_i/h)
 (``lmcb.engine.kernels.erf_self_weight``). Without it a Werf particle whose neighbours sit in the
@@ -89,23 +96,35 @@ from numba import njit, prange
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
 from .config import (COUNT_EFFECTS, CONDUCTION, CURL, DISSIPATION, EOS_DAMPING, GRAD_H, NONE, PAIR_STEP_LENGTH, REFINE,
-                     SELF_TERM, VISCOSITY, XSPH, XSPH_SHEPARD)
+                     REFINE_CONSERVATIVE, SELF_TERM, VISCOSITY, XSPH, XSPH_SHEPARD)
 from .pair import (_inverse_box, _pair_dissipation, _pair_geometry, _pair_kernel, _pair_signal, _pair_weight,
                    _self_weight, _signal_speed, _signal_units)
 from .row_outputs import _write_row
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _reversible(mj, pri, prj, pgi, fgradh, j, diss, dwdr_r, dwi, dwj, vr):
+def _reversible(mj, pri, prj, pgi, fgradh, j, diss, dwdr_r, dwi, dwj, vr, pshep):
     """The pair's force factor f (dv_i/dt -= f r_ij), its term of deps_i/dt and m_j v_ij . grad_i W_ij:
     A.10 and SPEC §3; with GRAD_H C.11 (each particle's own kernel); with REFINE the dissipative part
-    only (the reversible force is A.39's difference gradient, the heating -(p_i/rho_i) div v_i)."""
+    only (the reversible heating is -(p_i/rho_i) div v_i, the reversible force A.39's difference
+    gradient) but with REFINE_CONSERVATIVE, whose reversible force is ``pshep`` =
+    (p_i/S_i + p_j/S_j)/(rho_i rho_j) (``_shepard_pressure``)."""
     s = mj * vr * dwdr_r
     if GRAD_H:
         return mj * (pgi * dwi + fgradh[j] * prj * dwj + diss * dwdr_r), pgi * mj * vr * dwi + 0.5 * diss * s, s
+    if REFINE_CONSERVATIVE:
+        return mj * (pshep + diss) * dwdr_r, 0.5 * diss * s, s
     if REFINE:
         return mj * diss * dwdr_r, 0.5 * diss * s, s
     return mj * (pri + prj + diss) * dwdr_r, (pri + 0.5 * diss) * s, s
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _shepard_pressure(psi, rhoi, j, prho2, rho, shep):
+    """(p_i/S_i + p_j/S_j)/(rho_i rho_j), ``psi`` = p_i/S_i: the pair's reversible force factor under
+    REFINE_CONSERVATIVE, the partner of the Shepard-normalised div v (docs/physics.md)."""
+    rhoj = rho[j]
+    return (psi + prho2[j] * rhoj * rhoj / shep[j]) / (rhoi * rhoj)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -129,7 +148,7 @@ def _count(counters, i, effect):
 
 
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, nbr, nnb, rows, box, qmin,
+def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, kappa, fgradh, shep, nbr, nnb, rows, box, qmin,
            alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, counters):
     """Pressure forces, thermal energy, continuity rate, div v, curl v, XSPH and signal speeds of ``rows``
     (the module's docstring gives the equations)."""
@@ -146,7 +165,9 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         exi = exrho2[i] if DISSIPATION == EOS_DAMPING else 0.0
         pgi = fgradh[i] * pri if GRAD_H else 0.0  # f_i p_i / rho_i^2
         ax = ay = az = de = dv = cx = cy = cz = gx = gy = gz = dvol = sx = sy = sz = 0.0
-        shep = _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its j = i term (A.37)
+        ssum = _self_weight(mass[i], rhoi, hi) if REFINE and not REFINE_CONSERVATIVE else 0.0  # S_i, j = i (A.37)
+        ssum = shep[i] if REFINE_CONSERVATIVE else ssum  # known before the loop: j's S_j is needed too
+        psi = pri * rhoi * rhoi / ssum if REFINE_CONSERVATIVE else 0.0
         xw = _self_weight(mass[i], rhoi, hi) if XSPH_SHEPARD else 0.0  # the XSPH weights, the particle's own first
         rmin = hi
         scale = ci if ci > 0.0 else 1.0
@@ -165,7 +186,8 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
                                                b97, dcoef, i, j)
             if DISSIPATION != NONE and DISSIPATION != EOS_DAMPING:
                 _count(counters, i, 0)
-            f, dep, s = _reversible(mj, pri, prj, pgi, fgradh, j, diss, dwdr_r, dwi, dwj, vr)
+            pshep = _shepard_pressure(psi, rhoi, j, prho2, rho, shep) if REFINE_CONSERVATIVE else 0.0
+            f, dep, s = _reversible(mj, pri, prj, pgi, fgradh, j, diss, dwdr_r, dwi, dwj, vr, pshep)
             ax -= f * dx
             ay -= f * dy
             az -= f * dz
@@ -173,14 +195,15 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             dv += s
             if CONDUCTION:  # r_ij . grad_i W_ij / r_ij^2 = (dW/dr)/r: heat goes down the eps difference
                 de += mj * (kapi / rho[j] + kappa[j] / rhoi) * (epsi - eps[j]) * dwdr_r
-            w = _pair_weight(r, q, hinv, hinv_i, h[j], qmin)
+            w = _pair_weight(r, q, hinv, hinv_i, h[j], qmin) if XSPH or not REFINE_CONSERVATIVE else 0.0
             if REFINE:  # A.37, A.39: the Shepard sum, the difference gradient and the volume divergence
                 vj = mj / rho[j]
-                shep += vj * w
-                dp = vj * (prj * rho[j] * rho[j] - pri * rhoi * rhoi) * dwdr_r
-                gx += dp * dx
-                gy += dp * dy
-                gz += dp * dz
+                if not REFINE_CONSERVATIVE:
+                    ssum += vj * w
+                    dp = vj * (prj * rho[j] * rho[j] - pri * rhoi * rhoi) * dwdr_r
+                    gx += dp * dx
+                    gy += dp * dy
+                    gz += dp * dz
                 dvol += vj * vr * dwdr_r
                 _count(counters, i, 1)
             if XSPH:  # A.19: m_j W_ij / rho_ij (v_j - v_i)
@@ -204,5 +227,5 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
             rmin = min(rmin, hij) if PAIR_STEP_LENGTH else rmin
             vunits = max(vunits, _signal_units(_pair_signal(cij, eta, vr, rinv, b97), inv_scale))
         sums = (ax, ay, az, de, dv, cx, cy, cz, sx, sy, sz, 0.0, gx, gy, gz, 0.0, dvol)
-        _write_row(i, sums, shep, xw, rmin, rhoi, pri, hi, qmin, vheat, acc, deint, drho, divv, curlv, xsph_dv, hdt)
+        _write_row(i, sums, ssum, xw, rmin, rhoi, pri, hi, qmin, vheat, acc, deint, drho, divv, curlv, xsph_dv, hdt)
         vsig[i] = _signal_speed(i, vunits, scale, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef, b97)

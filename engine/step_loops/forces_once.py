@@ -29,9 +29,10 @@ from numba import njit, prange
 from lmcb.engine.jitopts import FASTMATH, PARALLEL
 
 from .config import (CONDUCTION, COUNT_EFFECTS, CURL, DISSIPATION, EOS_DAMPING, GRAD_H, OWN_H, PAIR_STEP_LENGTH,
-                     REFINE, SELF_TERM, VISCOSITY, XSPH, XSPH_SHEPARD)
+                     REFINE, REFINE_CONSERVATIVE, SELF_TERM, VISCOSITY, XSPH, XSPH_SHEPARD)
 from .pair import (_inverse_box, _pair_dissipation, _pair_geometry, _pair_kernel, _pair_signal, _pair_weight,
                    _self_weight, _signal_speed, _signal_units)
+from .forces import _shepard_pressure
 from .row_outputs import ROW_SUMS, _write_row
 
 #: A particle's fields in ``forces_once``' buffer: its sums (``row_outputs.SUM_*``), then the time-step
@@ -78,11 +79,12 @@ def _give_j(bj, mi, vi, fpair, dx, dy, dz, diss, prj, spair, ux, uy, uz, wrho, w
         bj[9] += mi * wrho * wy
         bj[10] += mi * wrho * wz
         bj[11] += mi * wrho
-    if REFINE:
+    if REFINE and not REFINE_CONSERVATIVE:
         bj[12] += vi * pdiff * dx
         bj[13] += vi * pdiff * dy
         bj[14] += vi * pdiff * dz
         bj[15] += vi * w
+    if REFINE:
         bj[16] += vi * spair
     bj[ONCE_LENGTH] = min(bj[ONCE_LENGTH], length)
     bj[ONCE_SIGNAL] = max(bj[ONCE_SIGNAL], sig)
@@ -98,7 +100,7 @@ def _add_row(bi, sums, rmin, vmax):
 
 
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
-def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows, active, box, qmin,
+def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, shep, nbr, nnb, rows, active, box, qmin,
                 alpha, beta, xi_frac, k97, b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf):
     """``forces`` of ``rows`` with each pair evaluated once (the module's docstring gives the schedule)."""
     if not ONCE_SUPPORTED:
@@ -116,11 +118,12 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
             hi, ci, pri, rhoi, mi = h[i], cs[i], prho2[i], rho[i], mass[i]
             exi = exrho2[i] if DISSIPATION == EOS_DAMPING else 0.0
             ax = ay = az = de = dv = cx = cy = cz = sx = sy = sz = xw = 0.0
-            ux = uy = uz = wrho = gx = gy = gz = shep = dvol = vj = pdiff = 0.0
+            ux = uy = uz = wrho = gx = gy = gz = ssum = dvol = vj = pdiff = 0.0
             rmin = np.inf
             vmax = 0.0
             vi = mi / rhoi
             p_i = pri * rhoi * rhoi
+            psi = p_i / shep[i] if REFINE_CONSERVATIVE else 0.0
             for k in range(nnb[i]):
                 j = nbr[i, k]
                 aj = active[j] != 0
@@ -135,8 +138,12 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                 cij, eta, diss = _pair_dissipation(vr, r2, rinv, hij, ci, cs[j], rhoi, rho[j], pri, prj, exi,
                                                    exrho2[j] if DISSIPATION == EOS_DAMPING else 0.0, alpha, beta,
                                                    xi_frac, k97, b97, dcoef, i, j)
-                # With REFINE the reversible part is the difference gradient below.
-                fpair = diss * dwdr_r if REFINE else (pri + prj + diss) * dwdr_r
+                # With REFINE the reversible part is the difference gradient below, with REFINE_CONSERVATIVE
+                # (p_i/S_i + p_j/S_j)/(rho_i rho_j): both symmetric in i and j, as the dissipation is.
+                if REFINE_CONSERVATIVE:
+                    fpair = (_shepard_pressure(psi, rhoi, j, prho2, rho, shep) + diss) * dwdr_r
+                else:
+                    fpair = diss * dwdr_r if REFINE else (pri + prj + diss) * dwdr_r
                 ax -= mj * fpair * dx
                 ay -= mj * fpair * dy
                 az -= mj * fpair * dz
@@ -150,14 +157,15 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                     cx += mj * ux
                     cy += mj * uy
                     cz += mj * uz
-                w = _pair_weight(r, q, hinv, 1.0 / hi, h[j], qmin)
+                w = _pair_weight(r, q, hinv, 1.0 / hi, h[j], qmin) if XSPH or not REFINE_CONSERVATIVE else 0.0
                 if REFINE:  # A.37, A.39: both particles' sums carry (p_j - p_i) grad_i W_ij, times the other's volume
                     vj = mj / rho[j]
-                    pdiff = (prj * rho[j] * rho[j] - p_i) * dwdr_r
-                    gx += vj * pdiff * dx
-                    gy += vj * pdiff * dy
-                    gz += vj * pdiff * dz
-                    shep += vj * w
+                    if not REFINE_CONSERVATIVE:
+                        pdiff = (prj * rho[j] * rho[j] - p_i) * dwdr_r
+                        gx += vj * pdiff * dx
+                        gy += vj * pdiff * dy
+                        gz += vj * pdiff * dz
+                        ssum += vj * w
                     dvol += vj * spair
                 if XSPH:
                     wrho = w / (0.5 * (rhoi + rho[j]))
@@ -173,14 +181,14 @@ def forces_once(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, nbr, nnb, rows
                 if aj:
                     _give_j(buf[c, j], mi, vi, fpair, dx, dy, dz, diss, prj, spair, ux, uy, uz, wrho, wx, wy, wz,
                             pdiff, w, length, sig)
-            _add_row(buf[c, i], (ax, ay, az, de, dv, cx, cy, cz, sx, sy, sz, xw, gx, gy, gz, shep, dvol), rmin, vmax)
+            _add_row(buf[c, i], (ax, ay, az, de, dv, cx, cy, cz, sx, sy, sz, xw, gx, gy, gz, ssum, dvol), rmin, vmax)
     for a in prange(rows.shape[0]):
-        _once_finish(rows[a], pos, vel, mass, h, rho, cs, prho2, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac,
+        _once_finish(rows[a], pos, vel, mass, h, rho, cs, prho2, dcoef, shep, nbr, nnb, box, qmin, alpha, beta, xi_frac,
                      b97, acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _once_finish(i, pos, vel, mass, h, rho, cs, prho2, dcoef, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
+def _once_finish(i, pos, vel, mass, h, rho, cs, prho2, dcoef, shep, nbr, nnb, box, qmin, alpha, beta, xi_frac, b97,
                  acc, deint, drho, divv, curlv, xsph_dv, vsig, hdt, buf):
     """Row i of ``forces_once``'s outputs from the slices' sums (into slice 0's), as ``forces`` finishes a row."""
     tot = buf[0, i]
@@ -191,13 +199,14 @@ def _once_finish(i, pos, vel, mass, h, rho, cs, prho2, dcoef, nbr, nnb, box, qmi
         tot[ONCE_SIGNAL] = max(tot[ONCE_SIGNAL], buf[t, i, ONCE_SIGNAL])
     rhoi = rho[i]
     hi = h[i]
-    shep = tot[15] + _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its own term (A.37)
+    ssum = tot[15] + _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its own term (A.37)
+    ssum = shep[i] if REFINE_CONSERVATIVE else ssum
     xw = _self_weight(mass[i], rhoi, hi) + tot[11] if XSPH_SHEPARD else 0.0
     ci = cs[i]
     scale = ci if ci > 0.0 else 1.0
     inv_scale = 1.0 / scale
     vunits = max(_signal_units(ci, inv_scale), _signal_units(tot[ONCE_SIGNAL], inv_scale))
     # vheat (here rho, unread): a pair-once variant has no viscosity (forces_once refuses it)
-    _write_row(i, tot, shep, xw, min(hi, tot[ONCE_LENGTH]), rhoi, prho2[i], hi, qmin, rho, acc, deint, drho, divv,
+    _write_row(i, tot, ssum, xw, min(hi, tot[ONCE_LENGTH]), rhoi, prho2[i], hi, qmin, rho, acc, deint, drho, divv,
                curlv, xsph_dv, hdt)
     vsig[i] = _signal_speed(i, vunits, scale, pos, vel, h, cs, nbr, nnb, box, alpha, beta, xi_frac, dcoef, b97)

@@ -12,6 +12,7 @@ physics:
   gamma: 1.1
   mu: 1.0
   refine: true
+  refine_gradient: a39
   xsph: false
   xsph_eps: 1.0
   xsph_weights: shepard
