@@ -12,8 +12,9 @@ Configurations (``--config``, repeatable; default: all):
 - ``cubic``: W3, constant h, AV, N random particles in a periodic unit box, ~58 neighbours (as the
   references);
 - ``erf``: Werf, constant h, AV, the same box, ~460 neighbours (Werf's 4 h support at the paper's h);
-- ``KERNEL+EFFECT``: the same with an effect on, e.g. ``erf+refine`` (A.37-A.39), ``erf+xsph``, or another
-  dissipation, ``erf+refine+eos_damping`` (its extra div v pass is once too);
+- ``KERNEL+EFFECT``: the same with an effect on, e.g. ``erf+refine`` (A.37-A.39 with the conservative
+  force, whose Shepard-sum pass is timed with the loop), ``erf+refine+a39`` (A.39 as written),
+  ``erf+xsph``, or another dissipation, ``erf+refine+eos_damping`` (its extra div v pass is once too);
 - ``from:RUN_DIR``: a run's checkpoint (its scene, particles and state), e.g. a binary disc case.
 
     python benchmarks/bench_pair_once.py [--n 20000] [--rounds 5] [--config cubic --config erf
@@ -51,8 +52,10 @@ def box_state(config: str, n: int, seed: int = 1):
     support = get_kernel(kernel).support
     h = (BOX_NEIGHBOURS[kernel] * 3.0 / (4.0 * np.pi * n)) ** (1.0 / 3.0) / support
     dissipation = next((e for e in effects if e in DISSIPATIONS), "av")
+    gradient = "a39" if "a39" in effects else "conservative"
     ph = Physics(kernel=kernel, dissipation=dissipation, periodic=True, curl=False, gamma=5.0 / 3.0,
-                 **{effect: True for effect in effects if effect not in DISSIPATIONS})
+                 refine_gradient=gradient,
+                 **{effect: True for effect in effects if effect not in DISSIPATIONS and effect != "a39"})
     rng = np.random.default_rng(seed)
     pos = rng.uniform(0.0, 1.0, (n, 3))
     vel = 0.1 * rng.normal(size=(n, 3))

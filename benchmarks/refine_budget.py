@@ -4,8 +4,9 @@ The symmetric pair forces of A.10-A.11 conserve energy and angular momentum pair
 particle state, sum_i m_i (v_i . a_i + deps_i/dt) = 0 and sum_i m_i r_i x a_i = 0 to round-off
 (a_i the hydrodynamic acceleration, gravity and the frame's forces aside). The difference gradient of
 A.39 does not: the pair (i, j) pushes both particles the same way, and the budgets close only as far
-as sum_j V_j grad_i W_ij = 0, i.e. as far as the particles are ordered. This script evaluates both
-forms on the particles of a run's snapshots and prints, per snapshot,
+as sum_j V_j grad_i W_ij = 0, i.e. as far as the particles are ordered. The refinements' conservative
+force (``refine_gradient: conservative``) closes both again. This script evaluates the three forms on
+the particles of a run's snapshots and prints, per snapshot,
 
 - the energy the forces create per unit time, sum_i m_i (v_i . a_i + deps_i/dt), as a fraction of the
   thermal energy's turnover sum_i m_i |deps_i/dt| and as the time in which it would create the
@@ -14,11 +15,11 @@ forms on the particles of a run's snapshots and prints, per snapshot,
   when the torque drains the disc's rotation.
 
 With ``--switch-on SPAN --out DIR`` the run's last checkpoint (a disc grown with the symmetric forms)
-is first continued for SPAN time units with the refinements switched on, into DIR (resumed if it is
-there), and DIR's snapshots are evaluated after the run's last one: whether A.39 itself, on a
-well-resolved disc, drives the budgets apart.
+is first continued for SPAN time units with the refinements switched on (``--gradient``: A.39 as
+written unless asked), into DIR (resumed if it is there), and DIR's snapshots are evaluated after the
+run's last one: whether A.39 itself, on a well-resolved disc, drives the budgets apart.
 
-    python benchmarks/refine_budget.py RUN_DIR [--snapshots 3,4,5] [--switch-on 1 --out DIR]
+    python benchmarks/refine_budget.py RUN_DIR [--snapshots 3,4,5] [--switch-on 1 --out DIR [--gradient G]]
         [--publish FILE:BLOCK]
 """
 from __future__ import annotations
@@ -35,6 +36,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 #: The inner disc of the torque's time scale [r0]: inside the paper's Keplerian range (C9, 0.1-0.2).
 INNER_R = 0.2
+#: The force forms evaluated on each state: (label, physics.refine, physics.refine_gradient).
+FORMS = (("symmetric (A.10-A.11)", False, "conservative"),
+         ("A.39 difference (refine_gradient: a39)", True, "a39"),
+         ("conservative (refine_gradient: conservative)", True, "conservative"))
 
 
 def budgets(ph, fields) -> dict:
@@ -64,8 +69,9 @@ def budgets(ph, fields) -> dict:
             "torque_time": lz / torque if torque else np.inf}
 
 
-def switch_on(run_dir: Path, span: float, out: Path) -> Path:
-    """Continue ``run_dir``'s checkpoint for ``span`` with ``physics.refine: true`` into ``out``."""
+def switch_on(run_dir: Path, span: float, out: Path, gradient: str = "a39") -> Path:
+    """Continue ``run_dir``'s checkpoint for ``span`` with ``physics.refine: true`` and ``gradient``
+    into ``out``."""
     from bench_block_steps import _continue_from
 
     from lmcb.engine import scene as scene_mod
@@ -73,6 +79,7 @@ def switch_on(run_dir: Path, span: float, out: Path) -> Path:
 
     scene = scene_mod.load_yaml((run_dir / "scene.yaml").read_text())
     scene["physics"]["refine"] = True
+    scene["physics"]["refine_gradient"] = gradient
     scene["name"] = f"{scene['name']}-refine-switched-on"
     scene = scene_mod.validate(scene)
     resume = (out / "checkpoint.h5").exists()
@@ -92,6 +99,8 @@ def main(argv=None) -> int:
     parser.add_argument("--switch-on", type=float, metavar="SPAN",
                         help="first continue the run for SPAN with the refinements on (needs --out)")
     parser.add_argument("--out", type=Path, help="the continuation's run directory")
+    parser.add_argument("--gradient", choices=("a39", "conservative"), default="a39",
+                        help="the continuation's refine_gradient (default: a39, A.39 as written)")
     parser.add_argument("--publish", metavar="FILE:BLOCK", help="write benchmarks/results/BLOCK.md and the "
                         "generated block BLOCK of FILE")
     args = parser.parse_args(argv)
@@ -108,19 +117,19 @@ def main(argv=None) -> int:
         wanted = {int(k) for k in args.snapshots.split(",")}
         snaps = [s for i, s in enumerate(snaps) if i in wanted]
     if args.switch_on is not None:
-        snaps = snaps[-1:] + list_snapshots(switch_on(args.run_dir, args.switch_on, args.out))
+        snaps = snaps[-1:] + list_snapshots(switch_on(args.run_dir, args.switch_on, args.out, args.gradient))
     origin = (f", continued with the refinements switched on from t = {read_snapshot(snaps[0])['header']['Time']:.3g}"
               if args.switch_on is not None else "")
-    lines = [f"Particles of `{args.run_dir.name}` (ran with refine = {ph.refine}{origin}); each snapshot's state "
-             "evaluated by both force forms.", "",
+    ran = f"refine_gradient: {ph.refine_gradient}" if ph.refine else "refine = False"
+    lines = [f"Particles of `{args.run_dir.name}` (ran with {ran}{origin}); each snapshot's state "
+             "evaluated by each force form.", "",
              "| t | N | median neighbours | form | energy created / sum m abs(deps/dt) | "
              "E_th / creation rate | inner-disc L_z / torque |",
              "|---:|---:|---:|---|---:|---:|---:|"]
     for path in snaps:
         snap = read_snapshot(path)
-        for refine in (False, True):
-            b = budgets(replace(ph, refine=refine), snap["fields"])
-            form = "A.39 difference (refine)" if refine else "symmetric (A.10-A.11)"
+        for form, refine, gradient in FORMS:
+            b = budgets(replace(ph, refine=refine, refine_gradient=gradient), snap["fields"])
             lines.append(f"| {snap['header']['Time']:.3g} | {b['n']} | {b['nn']:.0f} | {form} | {b['fraction']:.2g} | "
                          f"{b['creation_time']:.3g} | {b['torque_time']:.3g} |")
             print(lines[-1], flush=True)
