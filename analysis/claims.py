@@ -283,11 +283,15 @@ def metric(name: str):
     return register
 
 
+#: A range claim's value to show (``in_range``).
+RANGE_WORST = ("outside", "from_centre", "largest")
+
+
 def load_claims(path) -> dict:
     """The claims of ``path`` (experiments/claims.yaml), in file order: ``{claim id: entry}``.
 
-    Checked: every claim has the common keys, names a registered metric, and every case it names
-    reads as a case id.
+    Checked: every claim has the common keys, names a registered metric (and a known ``worst``), and
+    every case it names reads as a case id.
     """
     import yaml
 
@@ -310,6 +314,8 @@ def load_claims(path) -> dict:
         if entry["metric"] not in METRICS:
             raise ClaimsError(f"{path}: claim {cid}: metric {entry['metric']!r} is not registered; "
                               f"allowed: {', '.join(sorted(METRICS))}")
+        if entry.get("worst", "outside") not in RANGE_WORST:
+            raise ClaimsError(f"{path}: claim {cid}: worst {entry['worst']!r}; allowed: {', '.join(RANGE_WORST)}")
         for case in _named_cases(entry):
             try:
                 parse(case)
@@ -479,7 +485,8 @@ def cost_ratio(data, claim) -> Verdict:
 @metric("range")
 def in_range(data, claim) -> Verdict:
     """Each case's diagnostic within [lo, hi]; the value farthest outside the band shown (or, with
-    ``worst: from_centre``, the one farthest from its centre)."""
+    ``worst: from_centre``, the one farthest from its centre; ``worst: largest``, the largest, for a
+    deviation whose band starts at its ideal value 0, where "nearest an edge" would show the best)."""
     cases, name = claim["cases"], claim["quantity"]
     lo, hi = claim["range"]
     problem = data.problem(cases)
@@ -487,6 +494,8 @@ def in_range(data, claim) -> Verdict:
     if claim.get("worst", "outside") == "from_centre":
         centre = (lo + hi) / 2
         worst = max(values.values(), key=lambda v: abs(v - centre)) if values else math.nan
+    elif claim.get("worst") == "largest":
+        worst = max(values.values()) if values else math.nan
     else:
         worst = max(values.values(), key=lambda v: max(lo - v, v - hi)) if values else math.nan
     ok = bool(values) and all(lo <= v <= hi for v in values.values())

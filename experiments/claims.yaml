@@ -13,7 +13,8 @@
 #                     t_end); the ratio farthest from 1 is shown; `below: x` (every ratio < x) or
 #                     `range: [lo, hi]` (every ratio within)
 #   range             each case's `quantity` within `range: [lo, hi]`; the value farthest outside
-#                     the band is shown (`worst: from_centre`: farthest from its centre); `details`
+#                     the band is shown (`worst: from_centre`: farthest from its centre; `worst:
+#                     largest`: the largest, for a deviation whose ideal is the band's 0); `details`
 #                     names the values' entry (default `values`)
 #   disc_fraction     pairs [numerator, denominator] of disc_n, where a numerator case need only
 #                     have completed (it may form no disc at all); the largest ratio, `below: x`
@@ -136,6 +137,7 @@ C9:
   cases: [cubic-const-av-g1.1-inviscid, wendland_c2-const-av-g1.1-inviscid, erf-const-av-refine-g1.1-inviscid,
           cubic-const-av-g1.01-inviscid, wendland_c2-const-av-g1.01-inviscid]
   range: [0.0, 0.1]
+  worst: largest
   reason: "within 10 % of Keplerian"
   figures: [fig10, fig25]
 

@@ -94,6 +94,8 @@ def test_c7_cost_ratio_and_c8_c9(tmp_path):
         make_case(tmp_path, case, 400, radius=0.1, s=0.15)
     assert verdict(tmp_path, "C8").verdict == "holds" and verdict(tmp_path, "C8").value == pytest.approx(0.15)
     assert verdict(tmp_path, "C9").verdict == "holds"  # Keplerian rings
+    c9 = verdict(tmp_path, "C9")  # the least Keplerian case is shown, not the most (worst: largest)
+    assert c9.value == pytest.approx(max(c9.details["values"].values()))
     make_case(tmp_path, "wendland_c2-const-av-g1.01-inviscid", 400, radius=0.1, s=0.5)
     assert verdict(tmp_path, "C8").verdict == "fails"
 
@@ -246,6 +248,8 @@ def test_a_new_claim_is_an_entry_of_the_claims_file(tmp_path):
     ("X1:\n  statement: s\n  metric: ratio\n  reason: r\n  figures: []\n", "claim X1: missing measures"),
     ("X1:\n  statement: s\n  metric: range\n  measures: m\n  reason: r\n  figures: []\n  cases: [cubic-av]\n",
      "claim X1: case id 'cubic-av' does not read as"),
+    ("X1:\n  statement: s\n  metric: range\n  measures: m\n  reason: r\n  figures: []\n  worst: biggest\n",
+     "claim X1: worst 'biggest'; allowed: outside, from_centre, largest"),
 ])
 def test_a_claims_file_error_names_the_claim(tmp_path, text, message):
     path = tmp_path / "claims.yaml"

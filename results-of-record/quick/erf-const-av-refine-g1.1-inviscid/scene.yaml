@@ -12,22 +12,11 @@ physics:
   gamma: 1.1
   mu: 1.0
   refine: true
-  refine_gradient: a39
   xsph: false
+  refine_gradient: conservative
   xsph_eps: 1.0
   xsph_weights: shepard
   xsph_continuity: drift
-  av_mm:
-    alpha0: 0.1
-    alpha_max: 1.0
-    c: 0.2
-  monaghan97:
-    k: 1.0
-    beta: 1.0
-  eos_damping:
-    k: 2000.0
-    r: 1000.0
-    number_density: particles
   asph:
     n_p: 40.0
     h_max: 0.1
@@ -38,6 +27,17 @@ physics:
     alpha: 1.0
     beta: 2.0
     xi_frac: 0.01
+  monaghan97:
+    k: 1.0
+    beta: 1.0
+  av_mm:
+    alpha0: 0.1
+    alpha_max: 1.0
+    c: 0.2
+  eos_damping:
+    k: 2000.0
+    r: 1000.0
+    number_density: particles
   q_min: 0.001
   curl: false
   viscosity:
