@@ -64,8 +64,7 @@ selections:
   # reproduction (docs/pipeline.md): the compact kernels, the gamma = 5/3 case and the Werf `av`
   # cases. Left to the paper profile: the damped-EoS cases (inviscid and viscous; their time step,
   # set by close Werf pairs and the damped signal speed, is 1e-6 - 2e-5), Werf + XSPH, and the
-  # refined Werf gamma = 1.01 case (its t_end of 30 costs hours here, and its disc, like the gamma = 1.1
-  # refined one's, is not judgeable while A.39 creates the energy it holds: docs/physics.md).
+  # refined Werf gamma = 1.01 case (its t_end of 30 costs ~4 h of one core here).
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
