@@ -13,7 +13,7 @@ from lmcb.engine.scheme import Physics, Scheme
 
 from conftest import make_particles
 
-OUTPUTS = ("acc", "deint", "divv", "curlv", "drho", "xsph_dv")
+OUTPUTS = ("acc", "deint", "divv", "curlv", "drho", "xsph_dv", "shep")
 
 
 def _cloud(n_side=9, seed=2, jitter=0.35):
@@ -86,14 +86,15 @@ def test_pair_once_equals_the_gather_form(case):
 def test_pair_once_on_some_rows_writes_those_rows_as_the_full_evaluation(case):
     """Block steps evaluate some rows: each of them gets all its pairs (also those with rows not
     evaluated, which get nothing), the others keep what they held. (div v and curl v are inputs of
-    the next evaluation's switches, so they are left in place and compared, not blanked; XSPH's drift
+    the next evaluation's switches, and S_i of the conservative refinement's force on a neighbour,
+    so they are left in place and compared, not blanked; XSPH's drift
     continuity reads the neighbours' correction, so the Werf case is the one with A.9 as written.)"""
     ph, scheme, p = _evaluated(case, "once")
     n = p.n
     full = {name: getattr(p, name)[:n].copy() for name in OUTPUTS + ("vsig", "hdt")}
     rows = np.sort(np.random.default_rng(4).choice(n, n // 3, replace=False)).astype(np.int64)
     others = np.setdiff1d(np.arange(n), rows)
-    blanked = [name for name in full if name not in ("divv", "curlv")]
+    blanked = [name for name in full if name not in ("divv", "curlv", "shep")]
     for name in blanked:
         getattr(p, name)[:n] = np.nan
     scheme.rows = rows
