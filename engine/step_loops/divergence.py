@@ -45,12 +45,11 @@ def velocity_divergence(pos, vel, mass, h, rho, shep, nbr, nnb, rows, box, qmin,
             vr = (vxi - vel[j, 0]) * dx + (vyi - vel[j, 1]) * dy + (vzi - vel[j, 2]) * dz
             if REFINE:
                 vj = mass[j] / rho[j]
-                if REFINE_CONSERVATIVE:
-                    pass
-                elif PAIR_KERNEL == KERNEL_MEAN:
-                    ssum += vj * wij
-                else:
-                    ssum += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
+                if not REFINE_CONSERVATIVE:  # (its S_i came before, in ``shep``)
+                    if PAIR_KERNEL == KERNEL_MEAN:
+                        ssum += vj * wij
+                    else:
+                        ssum += vj * KERNEL_NORM * kernel_f(q) * hinv**DIM
                 dvol += vj * vr * dwdr_r
             else:
                 dv += mass[j] * vr * dwdr_r

@@ -165,8 +165,10 @@ def forces(pos, vel, mass, h, rho, cs, prho2, exrho2, dcoef, tau, vheat, eps, ka
         exi = exrho2[i] if DISSIPATION == EOS_DAMPING else 0.0
         pgi = fgradh[i] * pri if GRAD_H else 0.0  # f_i p_i / rho_i^2
         ax = ay = az = de = dv = cx = cy = cz = gx = gy = gz = dvol = sx = sy = sz = 0.0
-        ssum = _self_weight(mass[i], rhoi, hi) if REFINE and not REFINE_CONSERVATIVE else 0.0  # S_i, j = i (A.37)
-        ssum = shep[i] if REFINE_CONSERVATIVE else ssum  # known before the loop: j's S_j is needed too
+        if REFINE_CONSERVATIVE:
+            ssum = shep[i]  # known before the loop: j's S_j is needed too
+        else:
+            ssum = _self_weight(mass[i], rhoi, hi) if REFINE else 0.0  # S_i with its j = i term (A.37)
         psi = pri * rhoi * rhoi / ssum if REFINE_CONSERVATIVE else 0.0
         xw = _self_weight(mass[i], rhoi, hi) if XSPH_SHEPARD else 0.0  # the XSPH weights, the particle's own first
         rmin = hi
