@@ -44,6 +44,7 @@ import xarray as xr
 
 from lmcb.analysis.disc import disc_mask
 from lmcb.caseid import AXES
+from lmcb.engine import rundir
 from lmcb.engine.binary import Binary
 from lmcb.engine.snapshots import SnapshotError, list_snapshots, read_snapshot
 
@@ -60,6 +61,11 @@ KEPLER_R_MAX = 0.15          # C9: the inner disc where v should be Keplerian
 MIDPLANE_Z_OVER_R = 0.1      # C8: the disc particles near z = 0 that the S fit uses
 PERCENTILES = (10, 50, 90)
 CASE_AXES = AXES  # the grid's axes, the combined dataset's index
+
+
+#: The time series of a run's snapshots before it was parked (``reduce_partial``), kept in the run
+#: directory beside the checkpoint it resumes from.
+PARTIAL = rundir.PARTIAL
 
 
 class ReductionError(RuntimeError):
@@ -208,8 +214,8 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
     binary = binary_of_config(config)
     units = _units(record)
 
-    times, diags, radial, vertical, hh, nh = _snapshot_profiles(snaps, binary)
-    ds = _time_series(times, diags, radial, vertical, hh, nh, units)
+    ds = with_earlier_profiles(_time_series(*_snapshot_profiles(snaps, binary), units), run_dir)
+    times = ds["time"].values
     last = snaps[-1]["fields"]
     ds = _last_snapshot(ds, last, binary, units, config["physics"]["gamma"], config["physics"]["mu"])
     ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
@@ -225,6 +231,46 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
     if axes is not None:
         ds = ds.assign_coords({k: ((), v, AXIS_ATTRS.get(k, {})) for k, v in axes.items()})
     return ds
+
+
+def reduce_partial(run_dir) -> xr.Dataset:
+    """The time series (``time`` and its profiles) of an unfinished run's snapshots so far, with
+    those of an earlier ``PARTIAL`` of the run: what ``lmcb record park`` carries to another machine
+    in place of the snapshots."""
+    import yaml
+
+    run_dir = Path(run_dir)
+    scene_path = run_dir / "scene.yaml"
+    if not scene_path.is_file():
+        raise ReductionError(f"{run_dir}: no scene.yaml (not a run directory)")
+    config = yaml.safe_load(scene_path.read_text())
+    if not isinstance(config, dict) or "binary" not in config:
+        raise ReductionError(f"{run_dir}: the profile reduction is for binary scenes (no `binary` in scene.yaml)")
+    snaps, skipped = usable_snapshots(run_dir)
+    if not snaps:
+        partial = run_dir / PARTIAL
+        if partial.is_file():
+            return open_profiles(partial).load()
+        raise ReductionError(f"{run_dir}: no complete snapshot to reduce"
+                             + (f" (skipped: {', '.join(skipped)})" if skipped else ""))
+    ds = _time_series(*_snapshot_profiles(snaps, binary_of_config(config)), _units({"units": snaps[0]["units"]}))
+    return with_earlier_profiles(ds, run_dir)
+
+
+def with_earlier_profiles(ds: xr.Dataset, run_dir: Path) -> xr.Dataset:
+    """``ds`` (a time series of the snapshots in ``run_dir``) preceded by the times of the run's
+    ``PARTIAL`` that come before its first snapshot: a run resumed from a parked checkpoint has
+    only the snapshots written since (``lmcb.study.record.unpark``)."""
+    path = Path(run_dir) / PARTIAL
+    if not path.is_file():
+        return ds
+    with open_profiles(path) as partial:
+        earlier = partial.sel(time=partial["time"] < float(ds["time"].values[0])).load()
+    if earlier.sizes["time"] == 0:
+        return ds
+    timed = [name for name in ds.data_vars if "time" in ds[name].dims]
+    return xr.concat([earlier[timed], ds[timed]], dim="time", data_vars="all", coords="minimal",
+                     combine_attrs="override").assign_attrs(ds.attrs)
 
 
 def _binary_record(run_dir: Path) -> dict:

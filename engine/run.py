@@ -207,7 +207,8 @@ class Run:
         """A fresh start must not mix with files of an earlier run in the same directory."""
         for path in list_snapshots(self.out):
             path.unlink()
-        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_RECORD, LAST_STATUS):
+        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_RECORD, LAST_STATUS,
+                     rundir.PARTIAL):
             (self.out / name).unlink(missing_ok=True)
 
     # -- set-up -----------------------------------------------------------------------------

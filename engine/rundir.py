@@ -29,7 +29,11 @@ from pathlib import Path
 LOCK = ".lmcb.lock"
 RECORDS = ("record.json", ".last_record.json", ".last_status.json")
 #: Names a run writes in its directory (besides temporaries).
-RUN_FILES = frozenset({"scene.yaml", "rates.csv", "checkpoint.h5", "checkpoint.prev.h5", "snapshots", LOCK, *RECORDS})
+#: ``profiles.partial.nc``: the time series of the snapshots before a parked run was resumed here
+#: (``lmcb.study.parking``).
+PARTIAL = "profiles.partial.nc"
+RUN_FILES = frozenset({"scene.yaml", "rates.csv", "checkpoint.h5", "checkpoint.prev.h5", "snapshots", PARTIAL, LOCK,
+                       *RECORDS})
 SNAPSHOT = re.compile(r"^snap_\d{5}\.h5$")
 
 

@@ -288,3 +288,63 @@ def test_a_checkpoint_from_before_a_defaulted_key_resumes():
                   "physics": {k: v for k, v in base["physics"].items() if k not in ("xsph_weights", "xsph_continuity")}})
     assert "step_length" not in older and resumable_changes(older, dump(base)) == []
     assert resumable_changes(older.replace("dimension: 3", "dimension: 7"), dump(base)) is None
+
+
+def test_a_parked_run_resumes_in_another_directory_and_reduces_as_the_whole_run(tmp_path):
+    """``lmcb record park`` carries a checkpoint and the time series of the snapshots so far, not the
+    snapshots: resumed in a new directory, the run goes on bit for bit (rates, later snapshots), and
+    its profile dataset has every time of the uninterrupted run's, with the same values."""
+    from lmcb.analysis.reduce import reduce_run
+    from lmcb.study import parking
+    from lmcb.study.record import RecordError
+
+    whole = run_scene(SCENES / "lmcb.yaml", tmp_path / "whole", overrides=BINARY_BLOCKS)
+    first = run_scene(SCENES / "lmcb.yaml", tmp_path / "here", overrides=BINARY_BLOCKS,
+                      stop_after_steps=whole["steps"] // 2)
+    assert first["status"] == "interrupted"
+    root = tmp_path / "results-in-progress"
+    entry = parking.park(tmp_path / "here", "smoke/case", root)
+    assert 0 < entry["t"] < 3.3 and set(entry["files"]) == {"checkpoint.h5", "scene.yaml", "profiles.partial.nc"}
+    there = tmp_path / "there"
+    assert parking.unpark("smoke/case", there, root) == entry["t"]
+    assert not list_snapshots(there)
+    second = run_scene(SCENES / "lmcb.yaml", there, overrides=BINARY_BLOCKS, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    assert (there / "rates.csv").read_text() == (tmp_path / "whole" / "rates.csv").read_text()
+    later = [p.name for p in list_snapshots(there)]
+    assert later and later == [p.name for p in list_snapshots(tmp_path / "whole")][-len(later):]
+    a, b = reduce_run(tmp_path / "whole"), reduce_run(there)
+    assert b.sizes["time"] == a.sizes["time"] == len(list_snapshots(tmp_path / "whole"))
+    for name in [v for v in a.data_vars if "time" in a[v].dims]:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+    # Unparking over a run that is further on is refused; parking a completed run is refused.
+    with pytest.raises(RecordError, match="not behind the parked one"):
+        parking.unpark("smoke/case", there, root)
+    with pytest.raises(RecordError, match="has completed"):
+        parking.park(there, "smoke/case", root)
+    assert parking.remove("smoke/case", root) and not (root / "smoke" / "case").exists()
+
+
+def test_the_workflow_job_goes_on_from_a_parking_of_its_scene_only(tmp_path, monkeypatch):
+    """``lmcb run-job --parked NAME`` (the rule run_case) unparks into a run directory without a
+    checkpoint when the parking ran the job's scene, and says so in the job's log; a parking of
+    another scene is left alone."""
+    import yaml
+
+    from lmcb.study import jobs, parking
+
+    over = [("injection.delta", 0.01), ("injection.h", 0.01), ("time.block_levels", 3), ("time.t_end", 1.1),
+            ("output.dt_snapshot", 0.55), ("output.dt_rates", 0.55), ("injection.opening_measure", "full")]
+    first = run_scene(SCENES / "lmcb.yaml", tmp_path / "here", overrides=over, stop_after_steps=40)
+    assert first["status"] == "interrupted"
+    monkeypatch.chdir(tmp_path)
+    parking.park(tmp_path / "here", "smoke/case")
+    scene_yaml = (tmp_path / "here" / "scene.yaml").read_text()
+    other = yaml.safe_load(scene_yaml)
+    other["time"]["c_cfl"] = 0.2
+    said = jobs._unpark_if_same("smoke/case", yaml.safe_dump(other), tmp_path / "a")
+    assert said.startswith("results-in-progress/smoke/case: parked with another scene")
+    assert not (tmp_path / "a" / "checkpoint.h5").exists()
+    assert jobs.run_scene_job(scene_yaml, tmp_path / "b", tmp_path / "b.log", parked="smoke/case") == 0
+    assert "resumed from its parked checkpoint at t = " in (tmp_path / "b.log").read_text()
+    assert json.loads((tmp_path / "b" / "record.json").read_text())["resumed_from"] == "checkpoint.h5"

@@ -4,7 +4,8 @@
     lmcb stability run|list [--suite FILE] ...                                   (lmcb.study.stability)
     lmcb calibration runs|scene|table [--calibration FILE] ...                   (lmcb.study.calibration)
     lmcb record add|check|list|restore [--root results-of-record] ...             (lmcb.study.record)
-    lmcb run-job --scene-yaml TEXT --out DIR --log FILE [--threads N]          (lmcb.study.jobs)
+    lmcb record park|unpark|parked [--parked-root results-in-progress] ...       (lmcb.study.parking)
+    lmcb run-job --scene-yaml TEXT --out DIR --log FILE [--threads N] [--parked NAME]  (lmcb.study.jobs)
     lmcb job-resources CASE_ID --profile P [--resources FILE]                 (lmcb.study.jobs)
 """
 from __future__ import annotations
@@ -16,7 +17,7 @@ import sys
 from lmcb import experiments
 from lmcb.study import accuracy_cost as ac
 from lmcb.study import jobs
-from lmcb.study import record
+from lmcb.study import parking, record
 from lmcb.study import stability
 
 # lmcb.study.calibration is imported by its commands: every `lmcb` process builds this parser, and
@@ -186,10 +187,10 @@ def _cmd_calibration_table(args) -> int:
 
 # --- lmcb record --------------------------------------------------------------------------------------------
 def add_record_parser(sub) -> None:
-    """Add ``record`` (subcommands ``add``, ``check``, ``list``, ``restore``) to the ``lmcb`` ``add_subparsers()``."""
+    """Add ``record`` (subcommands ``add``, ``check``, ``list``, ``restore``, ``park``, ``unpark``, ``parked``) to the ``lmcb`` ``add_subparsers()``."""
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--root", default="results-of-record", help="the record's folder (default: results-of-record)")
-    p = sub.add_parser("record", help="the results of record shipped in the repository (add, check, list, restore)")
+    p = sub.add_parser("record", help="the results of record shipped in the repository (add, check, list, restore), and runs in progress (park, unpark, parked)")
     s = p.add_subparsers(dest="record_cmd", required=True)
     a = s.add_parser("add", parents=[common], help="copy a completed, reduced run into the record")
     a.add_argument("run_dir")
@@ -203,12 +204,50 @@ def add_record_parser(sub) -> None:
     r.add_argument("name")
     r.add_argument("--out", required=True)
     r.set_defaults(func=_cmd_record_restore)
+    parked = argparse.ArgumentParser(add_help=False)
+    parked.add_argument("--parked-root", default=parking.ROOT,
+                        help=f"the folder of runs in progress (default: {parking.ROOT})")
+    pk = s.add_parser("park", parents=[parked], help="keep an unfinished run's checkpoint and time series so far "
+                                                     "in the repository, to resume on another machine")
+    pk.add_argument("run_dir")
+    pk.add_argument("--as", dest="name", required=True, help="its name, e.g. paper/<case_id>")
+    pk.set_defaults(func=_cmd_record_park)
+    up = s.add_parser("unpark", parents=[parked], help="copy a parked run into a run directory to resume it")
+    up.add_argument("name")
+    up.add_argument("--out", required=True, help="the run directory (then `lmcb run --resume`)")
+    up.set_defaults(func=_cmd_record_unpark)
+    pl = s.add_parser("parked", parents=[parked], help="the parked runs and the time each has reached")
+    pl.set_defaults(func=_cmd_record_parked)
+    a.add_argument("--parked-root", default=parking.ROOT,
+                   help=f"a parking of the same name there is removed (default: {parking.ROOT})")
 
 
 def _cmd_record_add(args) -> int:
     entry = record.add(args.run_dir, args.name, args.root)
     size = sum(f["bytes"] for f in entry["files"].values())
     print(f"{args.root}/{args.name}: {entry['case_id']} at {entry['code_version']}, {size / 1e6:.2f} MB")
+    if parking.remove(args.name, args.parked_root):
+        print(f"{args.parked_root}/{args.name}: its parking removed (the run is recorded)")
+    return 0
+
+
+def _cmd_record_park(args) -> int:
+    entry = parking.park(args.run_dir, args.name, args.parked_root)
+    size = sum(f["bytes"] for f in entry["files"].values())
+    print(f"{args.parked_root}/{args.name}: parked at t = {entry['t']:.6g}, {size / 1e6:.2f} MB")
+    return 0
+
+
+def _cmd_record_unpark(args) -> int:
+    t = parking.unpark(args.name, args.out, args.parked_root)
+    print(f"{args.out}: {args.name} from t = {t:.6g}; resume it with `lmcb run {args.out}/scene.yaml --out {args.out} --resume`")
+    return 0
+
+
+def _cmd_record_parked(args) -> int:
+    for name, e in parking.read_manifest(args.parked_root)["runs"].items():
+        size = sum(f["bytes"] for f in e["files"].values())
+        print(f"{name:70s} t = {e['t']:<10.6g} parked {e['parked']}  {size / 1e6:.1f} MB")
     return 0
 
 
@@ -243,6 +282,8 @@ def add_job_parsers(sub) -> None:
     p.add_argument("--out", required=True, help="the run's directory")
     p.add_argument("--log", required=True, help="the job's log (emptied; DIR/history.log is appended to)")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the run")
+    p.add_argument("--parked", metavar="NAME", help="a run in progress (`lmcb record parked`) to go on from when "
+                                                   "the run directory has no checkpoint, e.g. paper/<case_id>")
     p.set_defaults(func=_cmd_run_job)
     r = sub.add_parser("job-resources", help="threads, mem_mb and runtime of one case's run (workflow/resources.yaml)")
     r.add_argument("case_id")
@@ -252,7 +293,7 @@ def add_job_parsers(sub) -> None:
 
 
 def _cmd_run_job(args) -> int:
-    status = jobs.run_scene_job(args.scene_yaml, args.out, args.log, args.threads)
+    status = jobs.run_scene_job(args.scene_yaml, args.out, args.log, args.threads, parked=args.parked)
     if status != 0:
         print(f"lmcb run-job: lmcb run exited {status} (see {args.log})", file=sys.stderr)
     return status

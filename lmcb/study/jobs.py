@@ -104,10 +104,28 @@ def job_resources(spec: dict, case: str, profile: str, threads: int | None = Non
                                spec.get("profile_max_runtime", {}).get(profile, spec["max_runtime"])))}
 
 
-def run_scene_job(scene_yaml: str, run_dir, log_path, threads: int = 1) -> int:
+def _unpark_if_same(name: str, scene_yaml: str, run_dir: Path) -> str | None:
+    """Copy the parking ``name`` into ``run_dir`` when it has no checkpoint and the parking ran
+    ``scene_yaml``; the sentence for the job's log when it did."""
+    from lmcb.engine import checkpoint
+    from lmcb.study import parking, record
+
+    if checkpoint.exists(run_dir) or name not in parking.read_manifest(parking.ROOT)["runs"]:
+        return None
+    if not record.ran_scene(parking.ROOT, name, scene_yaml):
+        return f"{parking.ROOT}/{name}: parked with another scene, not resumed (the run starts from t = 0)"
+    t = parking.unpark(name, run_dir)
+    return f"{parking.ROOT}/{name}: resumed from its parked checkpoint at t = {t:.6g}"
+
+
+def run_scene_job(scene_yaml: str, run_dir, log_path, threads: int = 1, parked: str | None = None) -> int:
     """``lmcb run`` of a resolved scene in ``run_dir`` (its case.yaml), resuming a checkpoint of the
     same scene; a health failure is a result (record.json says failed), an interrupt or a bad scene
     is not. Returns the run's exit status.
+
+    ``parked`` names a run in progress (``lmcb.study.parking``, e.g. ``paper/<case_id>``): when
+    ``run_dir`` has no checkpoint of its own and the parking ran this scene, the run goes on from
+    the parked checkpoint instead of from the start.
 
     SIGTERM and SIGINT (a SLURM time limit, a cancel, Ctrl-C) are passed on to the run, which
     writes a checkpoint and stops at the end of its step, and this process keeps copying its output
@@ -117,12 +135,16 @@ def run_scene_job(scene_yaml: str, run_dir, log_path, threads: int = 1) -> int:
     run_dir.mkdir(parents=True, exist_ok=True)
     scene_file = run_dir / "case.yaml"
     scene_file.write_text(scene_yaml)
+    resumed = _unpark_if_same(parked, scene_yaml, run_dir) if parked else None
     cmd = [sys.executable, "-m", "lmcb.cli", "run", str(scene_file), "--out", str(run_dir), "--resume-if-same",
            "--failure-ok"]
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
     with open(log_path, "w") as log, open(run_dir / "history.log", "a") as history:
         history.write(f"=== {time.strftime('%Y-%m-%d %H:%M:%S')} lmcb run {scene_file} --out {run_dir} "
                       f"--resume-if-same --failure-ok\n")
+        if resumed is not None:
+            history.write(resumed + "\n")
+            log.write(resumed + "\n")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
 
         def forward(signum, frame):

@@ -21,6 +21,7 @@ rule run_case:
         runtime=case_resource("runtime"),
     shell:
         "lmcb run-job --scene-yaml {params.scene:q} --out {params.dir:q} --log {log:q} --threads {threads}"
+        " --parked {wildcards.profile}/{wildcards.case}"
 
 
 rule restore_case:
