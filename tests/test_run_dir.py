@@ -57,22 +57,28 @@ def no_temporaries(out: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def kill_reference(tmp_path_factory) -> Path:
+def kill_reference(tmp_path_factory) -> tuple[Path, float]:
+    """The uninterrupted run, and the wall time of the same command (start-up included): the kills
+    come at moments drawn within it, however fast the machine and however warm the cache."""
     out = tmp_path_factory.mktemp("whole") / "run"
-    assert run_scene(SEDOV, out, overrides=KILL_SCENE)["status"] == "completed"
-    return out
+    assert run_scene(SEDOV, out, overrides=KILL_SCENE)["status"] == "completed"  # compiles, when the cache is cold
+    timed = tmp_path_factory.mktemp("timed") / "run"
+    start = time.perf_counter()
+    subprocess.run(lmcb_args(SEDOV, timed, KILL_SCENE), cwd=ROOT, check=True, capture_output=True, timeout=600)
+    return out, time.perf_counter() - start
 
 
-def _kill_loop(reference: Path, out: Path, kills: int, seed: int) -> int:
+def _kill_loop(reference: tuple[Path, float], out: Path, kills: int, seed: int) -> int:
     """Start ``lmcb run --resume`` and kill -9 it at a random moment, ``kills`` times (or until a leg
     completes), then let it finish; returns how many legs were killed."""
+    reference, wall = reference
     rng = random.Random(seed)
     killed = 0
     for _ in range(kills):
         proc = subprocess.Popen(lmcb_args(SEDOV, out, KILL_SCENE, "--resume"), cwd=ROOT,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
-            proc.wait(timeout=rng.uniform(0.5, 5.0))
+            proc.wait(timeout=rng.uniform(0.1, 0.9) * wall)
         except subprocess.TimeoutExpired:
             proc.kill()  # SIGKILL: no handler, no checkpoint, no record, the lock dropped by the kernel
             killed += 1
@@ -93,7 +99,7 @@ def _kill_loop(reference: Path, out: Path, kills: int, seed: int) -> int:
 
 def test_kill_9_at_random_moments_then_resume_is_bit_identical(kill_reference, tmp_path):
     killed = _kill_loop(kill_reference, tmp_path / "run", kills=4, seed=26)
-    assert killed >= 2  # the loop did interrupt the run (a leg lasts ~5 s, kills come within 0.5-5 s)
+    assert killed >= 2  # the loop did interrupt the run (each kill comes within 10-90 % of a whole run's time)
 
 
 @pytest.mark.slow
