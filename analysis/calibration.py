@@ -48,8 +48,28 @@ def _rates_ordered(ds, versus=None):
     return float(values[0] > values[1] > values[2])
 
 
+def _radius_ratio(ds, versus):
+    """disc_radius of ``ds`` over that of ``versus`` at the last time both reached (claim C4's measure)."""
+    if not (ds.time.size and versus.time.size):
+        return math.nan
+    t = min(float(ds.time[-1]), float(versus.time[-1]))
+    d = float(versus["disc_radius"].sel(time=t, method="nearest"))
+    return float(ds["disc_radius"].sel(time=t, method="nearest")) / d if d else math.nan
+
+
+def _torus_peak_range(ds, versus=None):
+    """The torus peak's range (max - min) over the last third of the run, over its median there:
+    0 for a torus that keeps its radius (claim C4's second measure)."""
+    t, peak = ds["time"].values, ds["torus_peak"].values
+    if not t.size:
+        return math.nan
+    last = (t >= t[-1] * 2 / 3) & np.isfinite(peak)
+    return float((peak[last].max() - peak[last].min()) / np.median(peak[last])) if last.any() else math.nan
+
+
 #: Quantities derived from one case (and the case named by ``versus``).
-METRICS = {"disc_n_ratio": _disc_n_ratio, "rates_ordered": _rates_ordered}
+METRICS = {"disc_n_ratio": _disc_n_ratio, "rates_ordered": _rates_ordered, "radius_ratio": _radius_ratio,
+           "torus_peak_range": _torus_peak_range}
 
 
 def measure(target: dict, datasets: dict) -> float:

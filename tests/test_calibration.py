@@ -149,3 +149,31 @@ def test_disc_n_ratio_compares_two_runs_at_the_last_time_both_reached():
     assert table.measure(target, {"a": stopped, "b": grows}) == pytest.approx(0.5)
     assert table.measure(target, {"a": grows, "b": stopped}) == pytest.approx(2.0)
     assert math.isnan(table.measure(target, {"a": grows}))
+
+
+def test_the_damped_eos_study_runs_each_reading_of_n_beside_its_av_partner():
+    """experiments/calibration_eos_damping.yaml: a second study, named by its file (its results and
+    records go to <name>/), each reading of B.41's n a scene of the damped case at the quick profile."""
+    path = ROOT / "experiments" / "calibration_eos_damping.yaml"
+    assert calibration.study_name(path) == "calibration_eos_damping" and calibration.study_name(SPEC_FILE) == "calibration"
+    study, grid = calibration.load(path), Grid.load(GRID_FILE)
+    damped = "cubic-const-eos_damping-g1.1-inviscid"
+    scenes = {r: calibration.reading_scene(grid, study, r, damped) for r in study["readings"]}
+    assert {r: (s["physics"]["eos_damping"]["number_density"], s["physics"]["eos_damping"]["k"]) for r, s in scenes.items()} \
+        == {"particles": ("particles", 2e3), "molecules": ("molecules", 2e3), "particles_k1e-5": ("particles", 1e-5)}
+    # SPEC's reading is the grid's case as the quick profile runs it.
+    quick = grid.scene(damped, "quick")
+    assert {k: v for k, v in scenes["particles"].items() if k != "description"} == \
+        {k: v for k, v in quick.items() if k != "description"}
+
+
+def test_radius_ratio_and_torus_peak_range():
+    """C4's two measures as calibration metrics: radius over the partner's at the last time both
+    reached; the torus peak's (max - min) / median over the last third (t >= 2/3 t_end)."""
+    t = np.arange(10.0)
+    small = xr.Dataset({"disc_radius": ("time", np.full(10, 0.2)),
+                        "torus_peak": ("time", [0.3] * 6 + [0.1, 0.11, 0.1, 0.12])}, coords={"time": t})
+    big = xr.Dataset({"disc_radius": ("time", np.full(10, 0.4))}, coords={"time": t})
+    assert table.measure({"metric": "radius_ratio", "case": "a", "versus": "b"}, {"a": small, "b": big}) == 0.5
+    # the last third is t >= 6: peaks 0.1, 0.11, 0.1, 0.12 -> (0.12 - 0.1) / 0.105
+    assert table.measure({"metric": "torus_peak_range", "case": "a"}, {"a": small}) == pytest.approx(0.02 / 0.105)

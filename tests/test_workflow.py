@@ -72,6 +72,15 @@ def test_calibration_restores_recorded_runs_and_runs_the_others():
     made = _producers(_snakemake("calibration", "--config", "from_record=false"))
     for reading, case in calibration.runs(spec):
         assert made[f"results/calibration/{reading}/{case}/record.json"] == "calibration_run"
+    # Another study is named by its file: its own results folder and records.
+    other = ROOT / "experiments" / "calibration_eos_damping.yaml"
+    made = _producers(_snakemake("calibration", "--config", f"calibration={other.relative_to(ROOT)}"))
+    assert made["results/calibration_eos_damping/calibration.md"] == "calibration"
+    recorded = set(record.recorded(ROOT / "results-of-record", "calibration_eos_damping"))
+    for reading, case in calibration.runs(calibration.load(other)):
+        name = f"{reading}/{case}"
+        expected = "calibration_restore" if name in recorded else "calibration_run"
+        assert made[f"results/calibration_eos_damping/{name}/record.json"] == expected, name
 
 
 def test_reproduce_hyphen_all_is_the_same_target_and_lint_is_clean():

@@ -48,6 +48,12 @@ class CalibrationError(ValueError):
     """A calibration file that cannot be used, naming the key."""
 
 
+def study_name(path) -> str:
+    """A calibration file's study name, its file name without suffix: the folder of its results
+    (``results/<name>/``) and of its recorded runs (``results-of-record/<name>/``)."""
+    return Path(path).stem
+
+
 def runs(spec: dict) -> list[tuple[str, str]]:
     """Every (reading, case) pair the calibration runs."""
     return [(r, c) for r in spec["readings"] for c in table.cases_of(spec, r)]

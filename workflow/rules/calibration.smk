@@ -4,6 +4,8 @@
 #
 #   snakemake calibration --cores 2                          results/calibration/calibration.md
 #   snakemake calibration --cores 2 --config from_record=false
+#   snakemake calibration --cores 2 --config calibration=experiments/calibration_eos_damping.yaml
+#                                      another study: results/calibration_eos_damping/ (its file's name)
 
 
 rule calibration_run:
@@ -43,7 +45,7 @@ rule calibration_reduce:
 rule calibration_restore:
     localrule: True
     input:
-        lambda w: [f"{RECORD}/calibration/{w.run}/{f}" for f in record_mod.FILES],
+        lambda w: [f"{RECORD}/{CALIB_NAME}/{w.run}/{f}" for f in record_mod.FILES],
     output:
         record=f"{CALIB_OUT}/{{run}}/record.json",
         profiles=f"{CALIB_OUT}/{{run}}/profiles.nc",
@@ -58,7 +60,7 @@ rule calibration_restore:
     conda:
         ENV
     shell:
-        "lmcb record restore calibration/{wildcards.run} --root {params.root:q} --out {params.out:q} > {log:q} 2>&1"
+        f"lmcb record restore {CALIB_NAME}/{{wildcards.run}} --root {{params.root:q}} --out {{params.out:q}} > {{log:q}} 2>&1"
 
 
 ruleorder: calibration_restore > calibration_run

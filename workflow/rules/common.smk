@@ -54,7 +54,10 @@ AC_OUT = f"{OUT}/accuracy_cost"
 AC_JOBS = ac_jobs(AC_STUDY, PROFILE)
 
 CALIBRATION = calibration_mod.load(config["calibration"])
-CALIB_OUT = f"{RESULTS}/calibration"
+# A calibration study is named by its file (experiments/calibration.yaml: "calibration"): its runs go
+# to results/<name>/ and are recorded as results-of-record/<name>/<reading>/<case>.
+CALIB_NAME = calibration_mod.study_name(config["calibration"])
+CALIB_OUT = f"{RESULTS}/{CALIB_NAME}"
 CALIB_RUNS = [f"{r}/{c}" for r, c in calibration_mod.runs(CALIBRATION)]
 
 if code_version().endswith(".dirty"):
@@ -100,7 +103,7 @@ def _calibration_scene_of(name):
 
 RECORDED_CASES = _current_records(PROFILE, lambda case: GRID.scene_yaml(case, PROFILE)) \
     if from_record(PROFILE) else []
-CALIB_RECORDED = [n for n in _current_records("calibration", _calibration_scene_of) if n in CALIB_RUNS] \
+CALIB_RECORDED = [n for n in _current_records(CALIB_NAME, _calibration_scene_of) if n in CALIB_RUNS] \
     if from_record("calibration") else []
 
 
