@@ -347,3 +347,15 @@ def test_a_set_of_widely_varying_h_is_gathered_from_the_larger_h_side(pair_h_max
     if nl.margin:
         assert cand == set(brute(pos, h, n, 2.0 + nl.margin, False, np.zeros(3)))
     assert all(np.all(np.diff(nl.nbr[i, : nl.nnb[i]]) > 0) for i in range(n))
+    # A block-step tick's rows searched afresh (no candidates) on cells of the typical h, the cells
+    # their pairs cannot reach skipped: each row is its brute-force row, ascending.
+    rows = np.sort(rng.choice(n, 200, replace=False))
+    rows = np.union1d(rows, np.argsort(h)[-20:])  # the halo's largest h among them
+    nl._have_list = False
+    nl.nnb[:n] = 0
+    searches = nl.row_searches
+    nl._update_rows(pos, h, n, rows, float(h.max()))
+    assert nl.row_searches == searches + 1 and nl.row_searches_by_h == 1
+    expected = {i: sorted({b if a == i else a for a, b in ref if i in (a, b)}) for i in rows}
+    for i in rows:
+        assert list(nl.nbr[i, : nl.nnb[i]]) == expected[i], i

@@ -382,11 +382,14 @@ def test_fast_flow_falls_back_to_a_fresh_exact_list():
     assert nl.margin == Physics().skin
 
 
-def test_asph_binary_gathered_by_h_equals_the_uniform_cells_bit_for_bit(monkeypatch):
+@pytest.mark.parametrize("levels", [0, 3])
+def test_asph_binary_gathered_by_h_equals_the_uniform_cells_bit_for_bit(monkeypatch, levels):
     """The ASPH binary's builds gather from the larger-h side (``gather_half_by_h``: h spans the
-    stream's 0.01 to the cap); with that path switched off (ratio infinite) the run is the same to
-    the last bit: the list is the same list, in the same order."""
+    stream's 0.01 to the cap), and under block steps its ticks search their rows on the same small
+    cells (``_search_rows_by_h``); with that path switched off (ratio infinite) the run is the same
+    to the last bit: the list is the same list, in the same order."""
     path, overrides, _ = SCENE_RUNS["binary_asph"]
+    overrides = overrides + [("time.block_levels", levels)]
     runs = {}
     for label, ratio in (("by_h", nbmod.VARIABLE_H_RATIO), ("uniform", np.inf)):
         with monkeypatch.context() as m:
@@ -395,6 +398,7 @@ def test_asph_binary_gathered_by_h_equals_the_uniform_cells_bit_for_bit(monkeypa
             sim.advance_to(1.5)
     a, b = runs["by_h"], runs["uniform"]
     assert a.scheme.neighbours.builds_by_h > 0 and b.scheme.neighbours.builds_by_h == 0
+    assert (a.scheme.neighbours.row_searches_by_h > 0) == (levels > 0) and b.scheme.neighbours.row_searches_by_h == 0
     assert a.step_count == b.step_count and a.t == b.t and a.p.n == b.p.n and a.p.n > 100
     for name in a.p.fields:
         assert np.array_equal(getattr(a.p, name)[: a.p.n], getattr(b.p, name)[: b.p.n]), name

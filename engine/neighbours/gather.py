@@ -19,6 +19,7 @@ from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
 
+from .by_h import axis_gap, cell_reachable, pair_reach
 from .grid import _axis_cell
 from .pairs import _pairs
 
@@ -142,7 +143,7 @@ def gather_half(ssoa, n, support, lo, cell_size, ncell, periodic, box, cell_star
 
 
 @njit(cache=True, **PRANGE)
-def gather_half_by_h(ssoa, n, support, lo, cell_size, ncell, cell_start, order, nbr, nnb):
+def gather_half_by_h(ssoa, n, support, lo, cell_size, ncell, cell_start, order, hcell, nbr, nnb):
     """``gather_half`` for a set whose h varies: each pair in the row of its larger-h particle.
 
     With cells sized for the largest h, a small-h particle beside a few large-h ones tests every
@@ -150,40 +151,65 @@ def gather_half_by_h(ssoa, n, support, lo, cell_size, ncell, cell_start, order, 
     where the pair loops took ~10 ms). Here the cells may be smaller than the search radius: slot
     s tests the cells within support * h_s of it and keeps the partners t with h_t < h_s (ties:
     t after s), whose pair radius (support h_st, h_st <= h_s; or support max(h_s, h_t) = support h_s
-    with PAIR_H_MAX) is within that reach. Every pair is in exactly one row, found with the
-    gather's pair test, so ``complete_rows`` gives the same list. Open grids (dense) only.
+    with PAIR_H_MAX) is within that reach. A cell whose nearest point lies beyond the pair radius
+    with the largest h it holds (``hcell``: ``by_h.slot_hmax``, capped at h_s) is skipped whole
+    (``by_h``). Every pair is in exactly one row, found with the gather's pair test, so
+    ``complete_rows`` gives the same list. Open grids (dense) only.
     """
     half_support = 0.5 * support
-    inv = 1.0 / cell_size
     sx, sy, sz, sh = ssoa[0], ssoa[1], ssoa[2], ssoa[3]
-    nx, ny, nz = ncell[0], ncell[1], ncell[2]
     cap = nbr.shape[1]
-    last = cap - 1
     total = 0
     largest = 0
     for s in prange(n):
         i = order[s]
-        xi, yi, zi, hi = sx[s], sy[s], sz[s], sh[s]
-        reach = int(math.ceil(support * hi * inv))
-        cx = _axis_cell(xi, lo[0], inv, nx)
-        cy = _axis_cell(yi, lo[1], inv, ny)
-        cz = _axis_cell(zi, lo[2], inv, nz)
-        z0 = max(cz - reach, 0)
-        z1 = min(cz + reach, nz - 1)
-        row = nbr[i]
-        count = 0
-        for gx in range(max(cx - reach, 0), min(cx + reach, nx - 1) + 1):
-            for gy in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
-                col = (gx * ny + gy) * nz
-                for t in range(cell_start[col + z0], cell_start[col + z1 + 1]):
-                    ht = sh[t]
-                    mine = ht < hi or (ht == hi and t > s)
-                    row[min(count, last)] = order[t]  # branch-free: always store, advance for a partner
-                    count += mine and _pairs(xi, yi, zi, hi, sx, sy, sz, sh, t, half_support)
+        count = _larger_h_row(s, sx, sy, sz, sh, half_support, support, lo, cell_size, ncell, cell_start, order,
+                              hcell, nbr[i])
         nnb[i] = min(count, cap)
         total += count
         largest = max(largest, count)
     return total, largest
+
+
+@njit(cache=True)
+def _larger_h_row(s, sx, sy, sz, sh, half_support, support, lo, cell_size, ncell, cell_start, order, hcell, row):
+    """The partners of slot s whose h is below h_s (ties: after s) in ``gather_half_by_h``'s order,
+    reachable cells only; returns the count (beyond ``row``'s length the last entry is overwritten)."""
+    inv = 1.0 / cell_size
+    nx, ny, nz = ncell[0], ncell[1], ncell[2]
+    last = row.shape[0] - 1
+    xi, yi, zi, hi = sx[s], sy[s], sz[s], sh[s]
+    widest = pair_reach(half_support, hi, hi)
+    reach = int(math.ceil(support * hi * inv))
+    cx = _axis_cell(xi, lo[0], inv, nx)
+    cy = _axis_cell(yi, lo[1], inv, ny)
+    cz = _axis_cell(zi, lo[2], inv, nz)
+    z0 = max(cz - reach, 0)
+    z1 = min(cz + reach, nz - 1)
+    count = 0
+    for gx in range(max(cx - reach, 0), min(cx + reach, nx - 1) + 1):
+        ddx = axis_gap(xi, lo[0], cell_size, gx, nx)
+        if not cell_reachable(ddx * ddx, widest):
+            continue
+        for gy in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+            ddy = axis_gap(yi, lo[1], cell_size, gy, ny)
+            dxy = ddx * ddx + ddy * ddy
+            if not cell_reachable(dxy, widest):
+                continue
+            col = (gx * ny + gy) * nz
+            for gz in range(z0, z1 + 1):
+                g = col + gz
+                if cell_start[g] == cell_start[g + 1]:
+                    continue
+                ddz = axis_gap(zi, lo[2], cell_size, gz, nz)
+                if not cell_reachable(dxy + ddz * ddz, pair_reach(half_support, hi, min(hcell[g], hi))):
+                    continue
+                for t in range(cell_start[g], cell_start[g + 1]):
+                    ht = sh[t]
+                    mine = ht < hi or (ht == hi and t > s)
+                    row[min(count, last)] = order[t]  # branch-free: always store, advance for a partner
+                    count += mine and _pairs(xi, yi, zi, hi, sx, sy, sz, sh, t, half_support)
+    return count
 
 
 #: The columns (dx, dy) a sparse half row searches, in ``_half_row``'s order: the cell's own and

@@ -35,6 +35,7 @@ import numpy as np
 from .blocks import block_disorder, block_starts, plan_blocks, sort_by_blocks
 from .compact import compact_build_state, compact_rows, compact_rows_of
 from .filtering import exact_rows, filter_neighbours, filter_rows
+from .by_h import cell_hmax, exact_rows_by_h, slot_hmax
 from .gather import FORWARD_COLUMNS, column_runs, gather_half, gather_half_by_h, sorted_copies
 from .grid import MAX_CELLS_PER_PARTICLE, bin_occupied, bin_particles, near_particles, plan_grid
 from .rows import append_reverse, complete_rows
@@ -151,6 +152,9 @@ class NeighbourList:
         self._cell_key = np.zeros(0, dtype=np.int64)
         self._slot_cell = np.zeros(0, dtype=np.int64)
         self._runs = np.zeros((0, len(FORWARD_COLUMNS), 2), dtype=np.int64)
+        self._hcell = np.zeros(0)         # the largest h of each cell (searches on cells of the typical h)
+        self._h_typical = 0.0             # the median h of the last build that searched so (0: none did)
+        self.row_searches_by_h = 0        # of the row searches, those on cells of the typical h
 
     def ensure_capacity(self, capacity, keep_exact=False):
         """Buffers for ``capacity`` particles, grown by a quarter at least (a growing set
@@ -432,13 +436,17 @@ class NeighbourList:
                 self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
             bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         sorted_copies(pos, h, n, self.order, self._ssoa)
+        if by_h:
+            self._h_typical = h_typical
+            self._hcell = self._cell_buffer(g.ntot)
+            slot_hmax(self._ssoa[3], self._list_start, g.ntot, self._hcell)
         while True:
             # The exact list is the scratch of a skin list's search, and the reverse.
             scratch, count = (self.nbr, self.nnb) if margin > 0.0 else (self.cand, self.ncand)
             out, out_count = (self.cand, self.ncand) if margin > 0.0 else (self.nbr, self.nnb)
             if by_h:
                 total, largest = gather_half_by_h(self._ssoa, n, support, g.lo, g.cell_size, g.ncell,
-                                                  self._list_start, self.order, scratch, count)
+                                                  self._list_start, self.order, self._hcell, scratch, count)
             else:
                 total, largest = gather_half(self._ssoa, n, support, g.lo, g.cell_size, g.ncell, g.periodic, g.box,
                                              self._list_start, self.order, self._slot_cell,
@@ -493,12 +501,50 @@ class NeighbourList:
             self.row_filters += 1
             return
         self.row_searches += 1
+        if (not self.periodic and self._h_typical > 0.0 and hmax > VARIABLE_H_RATIO * self._h_typical
+                and self._search_rows_by_h(pos, h, n, rows, hmax)):
+            return
         g, nocc = self._bin_near(pos, n, rows, hmax)
         while True:
             largest = exact_rows(pos, h, rows, nrows, self.support, g.periodic, g.box, g.lo, g.cell_size, g.ncell,
                                  self._list_start, self.order, self._cell_key, nocc, self.nbr, self.nnb)
             if largest < self.nbr.shape[1]:
                 return
+            self._grow(largest)        # both lists: the candidates are gone
+            self._have_list = False
+
+    def _cell_buffer(self, ncells):
+        if self._hcell.shape[0] < ncells:
+            self._hcell = np.zeros(int(1.25 * ncells) + 8)
+        return self._hcell
+
+    def _search_rows_by_h(self, pos, h, n, rows, hmax):
+        """``_update_rows``'s fresh search where h varies widely: the particles around the rows
+        binned on cells of the last build's typical h, each row searching the cells its pairs can
+        reach (``exact_rows_by_h``); on cells of support * max(h) a tick's row tested every
+        particle within a few of the largest h. False when a row's position is not finite (the
+        general search then refuses it, naming it)."""
+        nrows = rows.shape[0]
+        if self._near.shape[0] < n:
+            self._near = np.zeros(max(n, self._capacity), dtype=np.int64)
+        m = near_particles(pos, n, rows, nrows, self.support * hmax, MAX_CELLS_PER_PARTICLE * n + 27, self._near)
+        if m < 0:
+            return False
+        self.row_searches_by_h += 1
+        near = self._near[:m]
+        sub = np.ascontiguousarray(pos[near])
+        g = plan_grid(sub, m, self.dim, self.support * self._h_typical, False, self.box_lo, self.box_hi)
+        if self._list_start.shape[0] < g.ntot + 1:
+            self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
+        bin_particles(sub, m, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
+        self.order[:m] = near[self.order[:m]]
+        hcell = self._cell_buffer(g.ntot)
+        cell_hmax(h, self.order, self._list_start, g.ntot, hcell)
+        while True:
+            largest = exact_rows_by_h(pos, h, rows, nrows, self.support, hmax, g.lo, g.cell_size, g.ncell,
+                                      self._list_start, self.order, hcell, self.nbr, self.nnb)
+            if largest < self.nbr.shape[1]:
+                return True
             self._grow(largest)        # both lists: the candidates are gone
             self._have_list = False
 
