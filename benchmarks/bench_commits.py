@@ -11,7 +11,10 @@ must keep them equal).
 
     python benchmarks/bench_commits.py --base HEAD~1 [--head REV] \
         [--case wendland_c2-const-av-g1.1-inviscid] [--profile quick] [--t-end 6] [--repeats 2] \
-        [--set time.block_levels=4 ...]
+        [--set time.block_levels=4 ...] [--publish docs/design.md:BLOCK]
+
+``--publish FILE:BLOCK`` writes the table, with the date, code version, host and command, to
+``benchmarks/results/BLOCK.md`` and into FILE's ``<!-- generated: BLOCK -->`` block.
 """
 from __future__ import annotations
 
@@ -108,6 +111,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override a scene value (YAML), e.g. --set time.block_levels=4")
+    ap.add_argument("--publish", default=None, metavar="FILE:BLOCK",
+                    help="also write the table to benchmarks/results/BLOCK.md and FILE's generated block BLOCK")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
@@ -146,6 +151,21 @@ def main(argv=None) -> int:
     print(f"  head/base: wall {best['head']['wall_s'] / best['base']['wall_s']:.3f}, "
           f"cpu {best['head']['cpu_s'] / best['base']['cpu_s']:.3f}; final snapshots "
           f"{'bit-identical' if same else 'DIFFER'}")
+    if args.publish:
+        from publishing import publish
+
+        head = args.head or "this checkout"
+        lines = [f"{args.case} at {args.profile}, t_end {args.t_end}{', ' + ' '.join(args.set) if args.set else ''}: "
+                 f"base `{args.base}`, head `{head}`", "",
+                 "| revision | wall s | CPU s | steps | particle-steps |", "|---|---:|---:|---:|---:|"]
+        lines += [f"| {k} | {best[k]['wall_s']:.1f} | {best[k]['cpu_s']:.1f} | {runs[k][0]['steps']} | "
+                  f"{runs[k][0]['particle_steps']:.3g} |" for k in roots]
+        lines += ["", f"head/base: wall {best['head']['wall_s'] / best['base']['wall_s']:.3f}, CPU "
+                      f"{best['head']['cpu_s'] / best['base']['cpu_s']:.3f}; final snapshots "
+                      f"{'bit-identical' if same else 'differ'}."]
+        publish(args.publish, lines, "bench_commits.py", argv if argv is not None else sys.argv[1:],
+                f"best of {args.repeats} alternating runs each, one process at a time (CPU time is the steadier "
+                "measure on a shared machine)")
     return 0 if same else 1
 
 
