@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from lmcb.analysis.reduce import torus_peak
 from lmcb.analysis.tables import mean_rates, write_table
 
 # -- metrics ------------------------------------------------------------------------------------
@@ -60,7 +61,7 @@ def _radius_ratio(ds, versus):
 def _torus_peak_range(ds, versus=None):
     """The torus peak's range (max - min) over the last third of the run, over its median there:
     0 for a torus that keeps its radius (claim C4's second measure)."""
-    t, peak = ds["time"].values, ds["torus_peak"].values
+    t, peak = ds["time"].values, torus_peak(ds)
     if not t.size:
         return math.nan
     last = (t >= t[-1] * 2 / 3) & np.isfinite(peak)

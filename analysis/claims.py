@@ -29,6 +29,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from lmcb.analysis.reduce import torus_peak
+
 log = logging.getLogger("lmcb.claims")
 
 MIN_DISC_N = 100        # fewer disc particles than this: percentiles and fits are noise
@@ -439,7 +441,7 @@ def eos_damping(data, claim) -> Verdict:
         for damp, av in pairs:
             ratios[f"{damp} / {av}"] = data.value(damp, "disc_radius") / data.value(av, "disc_radius")
             ds = data.dataset(damp)
-            t, peak = ds["time"].values, ds["torus_peak"].values
+            t, peak = ds["time"].values, torus_peak(ds)
             last = (t >= t[-1] * 2 / 3) & np.isfinite(peak)
             drifts[damp] = float((peak[last].max() - peak[last].min()) / np.nanmedian(peak[last])) if last.any() else math.nan
     worst = max(ratios.values()) if ratios else math.nan

@@ -8,7 +8,7 @@ attribute, never used) and returns an ``xarray.Dataset`` with
 - ``time``: disc diagnostics per snapshot (SPEC §8 [decision] definitions, ``lmcb.analysis.disc``):
   ``n_total``, ``disc_n``, ``disc_mass``, ``disc_radius`` (95th percentile of r_xy),
   ``disc_thickness`` (90th percentile of |z|/r_xy), ``torus_peak`` (r_xy of the maximum of the
-  binned mean density), ``kepler_deviation`` (median |v/v_K − 1| for r_xy < 0.15),
+  binned mean density inside ``TORUS_R_MAX``, short of the stream's entry), ``kepler_deviation`` (median |v/v_K − 1| for r_xy < 0.15),
   ``s_fit`` (least-squares S of ε = S r_xy^−3/2, disc particles with |z| < 0.1 r_xy),
   ``nn_median`` (median neighbour count of disc particles);
 - ``(time, r_bin)`` and ``(time, z_bin)``: radial and vertical distributions of ρ, ε and the
@@ -58,6 +58,10 @@ V_LOS_EDGES = np.linspace(-4.0, 4.0, 161)
 VIEWS = {"-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0),
          "x+y": (1.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0), 0.0)}
 KEPLER_R_MAX = 0.15          # C9: the inner disc where v should be Keplerian
+#: C4's torus is looked for inside this r_xy: beyond it the stream enters the lobe (L1 at 0.5) as
+#: dense as ρ_inj, which outweighs a damped or young disc's own peak (the quick damped Werf disc's
+#: densest bin was the stream's, r = 0.485, at every time).
+TORUS_R_MAX = 0.4
 MIDPLANE_Z_OVER_R = 0.1      # C8: the disc particles near z = 0 that the S fit uses
 PERCENTILES = (10, 50, 90)
 CASE_AXES = AXES  # the grid's axes, the combined dataset's index
@@ -122,6 +126,20 @@ def _binned_stats(x, values: dict, edges) -> dict:
     return out
 
 
+def _peak_radius(rho_mean, count, r_centres):
+    """r_xy of the densest radial bin (mean rho, bins of at least 3 particles) inside TORUS_R_MAX."""
+    ok = (count >= 3) & (r_centres < TORUS_R_MAX) & np.isfinite(rho_mean)
+    return r_centres[np.flatnonzero(ok)[np.argmax(rho_mean[ok])]] if ok.any() else math.nan
+
+
+def torus_peak(ds: xr.Dataset) -> np.ndarray:
+    """The torus peak at each time from the dataset's radial profile (``radial_rho_mean``,
+    ``radial_count``): ``torus_peak`` as this version reduces it, also for a dataset reduced before
+    the peak was held inside TORUS_R_MAX (claim C4 and the damped EoS's calibration read this)."""
+    r = ds["r_bin"].values
+    return np.array([_peak_radius(m, c, r) for m, c in zip(ds["radial_rho_mean"].values, ds["radial_count"].values)])
+
+
 def inertial_velocity(pos, vel, omega):
     """Velocity relative to the primary in the inertial frame: v_rot + Omega z-hat x r."""
     v = vel.copy()
@@ -144,10 +162,7 @@ def disc_diagnostics(pos, vel, rho, eint, nnb, mass, binary: Binary) -> dict:
     out["disc_radius"] = float(np.percentile(r_xy, 95))
     out["disc_thickness"] = float(np.percentile(np.abs(p[:, 2]) / np.maximum(r_xy, 1e-12), 90))
     stats = _binned_stats(r_xy, {"rho": rho[mask]}, R_EDGES)
-    mean = np.where(stats["count"] >= 3, stats["rho_mean"], np.nan)
-    if np.isfinite(mean).any():
-        k = int(np.nanargmax(mean))
-        out["torus_peak"] = float(0.5 * (R_EDGES[k] + R_EDGES[k + 1]))
+    out["torus_peak"] = float(_peak_radius(stats["rho_mean"], stats["count"], _bin_centres(R_EDGES)))
     inner = r_xy < KEPLER_R_MAX
     if inner.any():
         v_k = np.sqrt(binary.m1 / np.maximum(r_xy[inner], 1e-12))
@@ -400,7 +415,7 @@ DIAG_LONG_NAMES = {
     "n_total": "number of particles", "disc_n": "number of disc particles", "disc_mass": "mass of the disc",
     "disc_radius": "disc radius (95th percentile of r_xy of disc particles)",
     "disc_thickness": "disc angular thickness (90th percentile of |z|/r_xy)",
-    "torus_peak": "r_xy of the maximum of the binned mean density", "kepler_deviation":
+    "torus_peak": "r_xy of the maximum of the binned mean density (r_xy < 0.4)", "kepler_deviation":
         "median |v/v_K - 1| of disc particles with r_xy < 0.15",
     "s_fit": "least-squares S of eps = S r_xy^-3/2 (disc particles near the midplane)",
     "nn_median": "median neighbour count of disc particles"}

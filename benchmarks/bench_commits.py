@@ -11,7 +11,10 @@ must keep them equal).
 
     python benchmarks/bench_commits.py --base HEAD~1 [--head REV] \
         [--case wendland_c2-const-av-g1.1-inviscid] [--profile quick] [--t-end 6] [--repeats 2] \
-        [--set time.block_levels=4 ...] [--publish docs/design.md:BLOCK]
+        [--set time.block_levels=4 ...] [--from RUN_DIR --span T] [--publish docs/design.md:BLOCK]
+
+``--from RUN_DIR --span T``: each run goes on from the checkpoint of a run of the case for T time
+units (a mature disc, where a case spends its time, without its start-up).
 
 ``--publish FILE:BLOCK`` writes the table, with the date, code version, host and command, to
 ``benchmarks/results/BLOCK.md`` and into FILE's ``<!-- generated: BLOCK -->`` block.
@@ -29,8 +32,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> dict:
-    """Run the case with the engine of ``root`` (this process imports it); JSON-able summary."""
+def worker(root: Path, case: str, profile: str, t_end: float, overrides=(), start=None, span=None) -> dict:
+    """Run the case with the engine of ``root`` (this process imports it); JSON-able summary. With
+    ``start`` (a run directory of the case) the run goes on from its checkpoint for ``span``."""
     import hashlib
     import time
 
@@ -47,8 +51,10 @@ def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> d
         scene.setdefault(section, {})[name] = scene_mod.load_yaml(value)
     scene = scene_mod.validate(scene)
     with tempfile.TemporaryDirectory() as out:
+        if start is not None:
+            _continue(root, start, scene, span, Path(out))
         wall0, cpu0 = time.perf_counter(), time.process_time()
-        record = Run(scene, Path(out), force=True).execute()
+        record = Run(scene, Path(out), resume=start is not None, force=start is None).execute()
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         fields = read_snapshot(list_snapshots(Path(out))[-1])["fields"]
     digest = hashlib.sha1()
@@ -56,6 +62,23 @@ def worker(root: Path, case: str, profile: str, t_end: float, overrides=()) -> d
         digest.update(np.ascontiguousarray(fields[name]).tobytes())
     return {"status": record["status"], "wall_s": wall, "cpu_s": cpu, "steps": record["steps"],
             "particle_steps": record["particle_steps"], "digest": digest.hexdigest()}
+
+
+def _continue(root: Path, run_dir, scene: dict, span: float, out: Path) -> None:
+    """``out`` holds ``run_dir``'s checkpoint, re-stamped for ``scene`` ending ``span`` after it
+    (with the checkpoint module of the revision under test)."""
+    import importlib
+    import shutil
+
+    import h5py
+
+    checkpoint = importlib.import_module("lmcb.engine.checkpoint")
+    scene_mod = importlib.import_module("lmcb.engine.scene")
+    shutil.copy(Path(run_dir) / "checkpoint.h5", out / "checkpoint.h5")
+    with h5py.File(out / "checkpoint.h5", "r+") as f:
+        scene["time"]["t_end"] = float(f["clock"].attrs["t"]) + span
+        f.attrs["scene_yaml"] = scene_mod.dump(scene_mod.validate(scene))
+    checkpoint.restamp(out / "checkpoint.h5")
 
 
 def _import_engine(root: Path):
@@ -89,6 +112,8 @@ def run_in(root: Path, cache: Path, args) -> dict:
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(root), "--case", args.case,
            "--profile", args.profile, "--t-end", str(args.t_end), *[f"--set={x}" for x in args.set]]
+    if args.start:
+        cmd += ["--from", str(Path(args.start).resolve()), "--span", str(args.span)]
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if proc.returncode:
         raise SystemExit(f"the run in {root} failed:\n{proc.stderr[-3000:]}")
@@ -111,12 +136,16 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="override a scene value (YAML), e.g. --set time.block_levels=4")
+    ap.add_argument("--from", dest="start", default=None, metavar="RUN_DIR",
+                    help="go on from this run's checkpoint (a run of --case) for --span instead of from t = 0")
+    ap.add_argument("--span", type=float, default=1.0, help="with --from: the time units run")
     ap.add_argument("--publish", default=None, metavar="FILE:BLOCK",
                     help="also write the table to benchmarks/results/BLOCK.md and FILE's generated block BLOCK")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        print(json.dumps(worker(Path(args.worker), args.case, args.profile, args.t_end, args.set)))
+        print(json.dumps(worker(Path(args.worker), args.case, args.profile, args.t_end, args.set, args.start,
+                                args.span)))
         return 0
     if not args.base:
         ap.error("--base is required: the git revision to compare against")
@@ -143,7 +172,8 @@ def main(argv=None) -> int:
                                    capture_output=True)
     best = {k: {m: min(x[m] for x in v) for m in ("wall_s", "cpu_s")} for k, v in runs.items()}
     same = len({x["digest"] for v in runs.values() for x in v}) == 1
-    print(f"\n{args.case} ({args.profile}, t_end {args.t_end}{', ' + ' '.join(args.set) if args.set else ''}), "
+    span = f"from {args.start}, {args.span} time units" if args.start else f"t_end {args.t_end}"
+    print(f"\n{args.case} ({args.profile}, {span}{', ' + ' '.join(args.set) if args.set else ''}), "
           f"best of {args.repeats}:")
     for k in roots:
         print(f"  {k:5s} wall {best[k]['wall_s']:8.2f} s   cpu {best[k]['cpu_s']:8.2f} s   "
@@ -155,7 +185,7 @@ def main(argv=None) -> int:
         from publishing import publish
 
         head = args.head or "this checkout"
-        lines = [f"{args.case} at {args.profile}, t_end {args.t_end}{', ' + ' '.join(args.set) if args.set else ''}: "
+        lines = [f"{args.case} at {args.profile}, {span}{', ' + ' '.join(args.set) if args.set else ''}: "
                  f"base `{args.base}`, head `{head}`", "",
                  "| revision | wall s | CPU s | steps | particle-steps |", "|---|---:|---:|---:|---:|"]
         lines += [f"| {k} | {best[k]['wall_s']:.1f} | {best[k]['cpu_s']:.1f} | {runs[k][0]['steps']} | "

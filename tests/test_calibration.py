@@ -169,11 +169,17 @@ def test_the_damped_eos_study_runs_each_reading_of_n_beside_its_av_partner():
 
 def test_radius_ratio_and_torus_peak_range():
     """C4's two measures as calibration metrics: radius over the partner's at the last time both
-    reached; the torus peak's (max - min) / median over the last third (t >= 2/3 t_end)."""
+    reached; the torus peak's (max - min) / median over the last third (t >= 2/3 t_end), the peak
+    read from the radial profile inside r_xy < 0.4, where the stream's denser bins at L1 do not count."""
+    from lmcb.analysis.reduce import R_EDGES
+
     t = np.arange(10.0)
-    small = xr.Dataset({"disc_radius": ("time", np.full(10, 0.2)),
-                        "torus_peak": ("time", [0.3] * 6 + [0.1, 0.11, 0.1, 0.12])}, coords={"time": t})
+    r = 0.5 * (R_EDGES[1:] + R_EDGES[:-1])
+    peaks = [0.295] * 6 + [0.105, 0.115, 0.105, 0.125]
+    rho = np.array([1.0 + np.exp(-((r - p) / 0.01) ** 2) + 5.0 * (np.abs(r - 0.485) < 0.006) for p in peaks])
+    small = xr.Dataset({"disc_radius": ("time", np.full(10, 0.2)), "radial_rho_mean": (("time", "r_bin"), rho),
+                        "radial_count": (("time", "r_bin"), np.full(rho.shape, 10.0))}, coords={"time": t, "r_bin": r})
     big = xr.Dataset({"disc_radius": ("time", np.full(10, 0.4))}, coords={"time": t})
     assert table.measure({"metric": "radius_ratio", "case": "a", "versus": "b"}, {"a": small, "b": big}) == 0.5
-    # the last third is t >= 6: peaks 0.1, 0.11, 0.1, 0.12 -> (0.12 - 0.1) / 0.105
-    assert table.measure({"metric": "torus_peak_range", "case": "a"}, {"a": small}) == pytest.approx(0.02 / 0.105)
+    # the last third is t >= 6: peaks 0.105, 0.115, 0.105, 0.125 -> (0.125 - 0.105) / 0.11
+    assert table.measure({"metric": "torus_peak_range", "case": "a"}, {"a": small}) == pytest.approx(0.02 / 0.11)
