@@ -24,6 +24,7 @@ rule calibration_run:
         runtime=calibration_resource("runtime"),
     shell:
         "lmcb run-job --scene-yaml {params.scene:q} --out {params.dir:q} --log {log:q} --threads {threads}"
+        f" --parked {CALIB_NAME}/{{wildcards.reading}}/{{wildcards.case}}"
 
 
 rule calibration_reduce:
