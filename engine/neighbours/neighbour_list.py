@@ -436,8 +436,8 @@ class NeighbourList:
                 self._list_start = np.zeros(g.ntot + 1, dtype=np.int64)
             bin_particles(pos, n, g.lo, g.cell_size, g.ncell, self.cell_of, self._list_start, self.order)
         sorted_copies(pos, h, n, self.order, self._ssoa)
+        self._h_typical = h_typical if by_h else 0.0  # the ticks' row searches follow the last build
         if by_h:
-            self._h_typical = h_typical
             self._hcell = self._cell_buffer(g.ntot)
             slot_hmax(self._ssoa[3], self._list_start, g.ntot, self._hcell)
         while True:
