@@ -62,10 +62,10 @@ selections:
   full_t_end: 100
   # The quick profile's cases: every paper case whose cost at that profile fits the default
   # reproduction (docs/pipeline.md): the compact kernels, the gamma = 5/3 case, the Werf `av` cases
-  # and the inviscid damped-EoS gamma = 1.1 case (32 min of one core with block steps). Left to the
-  # paper profile: the other damped-EoS cases (gamma = 1.01 and the viscous ones, whose time step,
-  # set by the damped signal speed and the viscous terms, is 1e-6 - 2e-5), Werf + XSPH, and the
-  # refined Werf gamma = 1.01 case (its t_end of 30 costs hours of one core here).
+  # and the inviscid damped-EoS cases (32 and 49 min of one core with block steps). Left to the
+  # paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
+  # and the viscous terms, is 1e-6 - 2e-5), Werf + XSPH, and the refined Werf gamma = 1.01 case (its
+  # t_end of 30 costs hours of one core here).
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -74,6 +74,7 @@ selections:
     - erf-const-av-g1.1-inviscid
     - erf-const-av-refine-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.1-inviscid
+    - erf-const-eos_damping-refine-g1.01-inviscid
     - cubic-const-av-g1.667-inviscid
     - cubic-const-av-g1.01-inviscid
     - cubic-asph-av-g1.01-inviscid
