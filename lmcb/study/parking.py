@@ -102,10 +102,9 @@ def unpark(name: str, out, root=ROOT) -> float:
                               f"(t = {entry['t']:.6g}); resume it as it is")
     out.mkdir(parents=True, exist_ok=True)
     for f in entry["files"]:
-        target = out / ("checkpoint.h5" if f == "checkpoint.h5" else f)
         tmp = out / (f + ".tmp")
         shutil.copy2(root / name / f, tmp)
-        tmp.replace(target)
+        tmp.replace(out / f)
     return float(entry["t"])
 
 
