@@ -60,6 +60,8 @@ def park(run_dir, name: str, root=ROOT) -> dict:
     run_dir, root, name = Path(run_dir), Path(root), _safe_name(name)
     if not (run_dir / checkpoint.CURRENT).is_file():
         raise RecordError(f"{run_dir}: no {checkpoint.CURRENT} to park (has the run written a checkpoint?)")
+    if not (run_dir / "scene.yaml").is_file():
+        raise RecordError(f"{run_dir}: no scene.yaml beside its checkpoint (not a run directory of `lmcb run`)")
     if (run_dir / "record.json").is_file() and json.loads((run_dir / "record.json").read_text()).get("status") == "completed":
         raise RecordError(f"{run_dir}: the run has completed; record it (`lmcb record add`) instead of parking it")
     dest = root / name
