@@ -68,13 +68,17 @@ def park(run_dir, name: str, root=ROOT) -> dict:
     tmp = dest.with_name(dest.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    # The checkpoint first: the time series written after it may run ahead of it (snapshots past its
-    # time are written again on resume, and the reduction then takes the snapshots' values).
-    shutil.copy2(run_dir / checkpoint.CURRENT, tmp / "checkpoint.h5")
-    shutil.copy2(run_dir / "scene.yaml", tmp / "scene.yaml")
-    if (run_dir / "history.log").is_file():
-        shutil.copy2(run_dir / "history.log", tmp / "history.log")
-    write_dataset(reduce_partial(run_dir), tmp / PARTIAL)
+    try:
+        # The checkpoint first: the time series written after it may run ahead of it (snapshots past
+        # its time are written again on resume, and the reduction then takes the snapshots' values).
+        shutil.copy2(run_dir / checkpoint.CURRENT, tmp / "checkpoint.h5")
+        shutil.copy2(run_dir / "scene.yaml", tmp / "scene.yaml")
+        if (run_dir / "history.log").is_file():
+            shutil.copy2(run_dir / "history.log", tmp / "history.log")
+        write_dataset(reduce_partial(run_dir), tmp / PARTIAL)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)  # an earlier parking of the run stays as it was
+        raise
     t = _checkpoint_time(tmp / "checkpoint.h5")
     shutil.rmtree(dest, ignore_errors=True)
     tmp.replace(dest)
