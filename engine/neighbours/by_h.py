@@ -6,9 +6,8 @@ can hold a partner of i only if its nearest point lies within support (h_i + h_m
 i, h_max,cell the largest h in the cell (``cell_hmax``). Cells beyond that are skipped whole
 (``cell_reachable``): an ASPH disc's halo particles at h_max then test the cells their pairs can
 reach instead of a cube around them (a cube holding 13x their partners in the quick W3 ASPH disc).
-Skipping a cell
-changes no row: the cells that remain are visited in the same order, each pair passes the same
-test, so every list is the one the unskipped search gives (tests/test_neighbours.py).
+Skipping a cell changes no row: the cells that remain are visited in the same order, each pair
+passes the same test, so every list is the one the unskipped search gives (tests/test_neighbours.py).
 """
 from __future__ import annotations
 
