@@ -160,7 +160,7 @@ def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.Da
             f"**{best}** ({summary.set_index('reading').loc[best, 'targets_met']} of {len(spec['targets'])} "
             f"targets met).")
     write_table(rows, out_dir / "calibration.csv", out_dir / "calibration.md",
-                "The L1 stream's calibration against the paper's numbers", note)
+                spec.get("title", "The L1 stream's calibration against the paper's numbers"), note)
     write_table(summary, out_dir / "calibration_summary.csv", out_dir / "calibration_summary.md",
                 "Calibration readings", note)
     return rows, summary

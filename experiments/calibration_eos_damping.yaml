@@ -11,6 +11,7 @@
 # Output: results/calibration_eos_damping/calibration.{md,csv}; the runs of record are in
 # results-of-record/calibration_eos_damping/<reading>/<case>. docs/calibration.md quotes the table.
 
+title: "The damped EoS's readings of B.41 against the paper's damped-EoS discs"
 profile: quick
 scene: {}
 

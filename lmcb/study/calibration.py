@@ -24,6 +24,7 @@ SCHEMA = {
     "type": "object", "additionalProperties": False,
     "required": ["profile", "cases", "readings", "targets"],
     "properties": {
+        "title": {"type": "string"},
         "profile": {"type": "string"},
         "scene": {"type": "object"},
         "cases": {"type": "array", "minItems": 1, "items": {"type": "string"}},
