@@ -30,14 +30,18 @@ def _final(ds: xr.Dataset, name: str) -> float:
     return float(v[-1]) if v.size else math.nan
 
 
-def _disc_n_ratio(ds, versus):
-    """disc_n of ``ds`` over that of ``versus`` at the last time both reached (a run stopped early is
+def _final_ratio(ds, versus, name):
+    """``name`` of ``ds`` over that of ``versus`` at the last time both reached (a run stopped early is
     compared with the other at its own end)."""
     if not (ds.time.size and versus.time.size):
         return math.nan
     t = min(float(ds.time[-1]), float(versus.time[-1]))
-    d = float(versus["disc_n"].sel(time=t, method="nearest"))
-    return float(ds["disc_n"].sel(time=t, method="nearest")) / d if d else math.nan
+    d = float(versus[name].sel(time=t, method="nearest"))
+    return float(ds[name].sel(time=t, method="nearest")) / d if d else math.nan
+
+
+def _disc_n_ratio(ds, versus):
+    return _final_ratio(ds, versus, "disc_n")
 
 
 def _rates_ordered(ds, versus=None):
@@ -50,12 +54,8 @@ def _rates_ordered(ds, versus=None):
 
 
 def _radius_ratio(ds, versus):
-    """disc_radius of ``ds`` over that of ``versus`` at the last time both reached (claim C4's measure)."""
-    if not (ds.time.size and versus.time.size):
-        return math.nan
-    t = min(float(ds.time[-1]), float(versus.time[-1]))
-    d = float(versus["disc_radius"].sel(time=t, method="nearest"))
-    return float(ds["disc_radius"].sel(time=t, method="nearest")) / d if d else math.nan
+    """disc_radius over the partner's (claim C4's measure)."""
+    return _final_ratio(ds, versus, "disc_radius")
 
 
 def _torus_peak_range(ds, versus=None):

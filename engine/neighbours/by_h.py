@@ -18,8 +18,9 @@ from numba import njit, prange
 
 from lmcb.engine.jitopts import PRANGE
 
+from .filtering import _insert_within
 from .grid import _cell_index
-from .pairs import PAIR_H_MAX, _within
+from .pairs import PAIR_H_MAX
 
 #: Relative head-room of a skip test: a cell is skipped only when its nearest point lies farther than
 #: its reach by more than round-off in the cell bounds (the pair test itself is exact).
@@ -117,25 +118,6 @@ def _row_by_h(pos, h, i, half_support, hmax, lo, cell_size, ncell, cell_start, o
                     continue
                 ddz = axis_gap(zi, lo[2], cell_size, gz, nz)
                 if cell_reachable(dxy + ddz * ddz, pair_reach(half_support, hi, hcell[g])):
-                    count = _insert(pos, h, i, xi, yi, zi, hi, cell_start[g], cell_start[g + 1], order,
-                                    half_support, nobox, cand, count)
-    return count
-
-
-@njit(cache=True, inline="always")
-def _insert(pos, h, i, xi, yi, zi, hi, first, end, order, half_support, nobox, cand, count):
-    """``filtering._insert_within`` on an open grid (the filter's pair test, ascending insertion)."""
-    cap = cand.shape[1]
-    for t in range(first, end):
-        j = order[t]
-        if j == i:
-            continue
-        if _within(pos, h, xi, yi, zi, hi, j, half_support, False, nobox, 0.0, 0.0, 0.0):
-            if count < cap:
-                k = count
-                while k > 0 and cand[i, k - 1] > j:
-                    cand[i, k] = cand[i, k - 1]
-                    k -= 1
-                cand[i, k] = j
-            count += 1
+                    count = _insert_within(pos, h, i, xi, yi, zi, hi, cell_start[g], cell_start[g + 1], order,
+                                           half_support, False, nobox, 0.0, 0.0, 0.0, cand, count)
     return count

@@ -28,22 +28,11 @@ import time
 from pathlib import Path
 
 from lmcb.engine import checkpoint
-from lmcb.engine.atomic import write_text_atomic
-from lmcb.study.record import MANIFEST, RecordError, _safe_name, sha256
+from lmcb.study.record import RecordError, _safe_name, _write_manifest, read_manifest, sha256
 
 ROOT = "results-in-progress"
 #: What a parking holds (``profiles.partial.nc`` is written, the others copied).
 FILES = ("checkpoint.h5", "scene.yaml", "profiles.partial.nc", "history.log")
-
-
-def read_manifest(root) -> dict:
-    path = Path(root) / MANIFEST
-    return json.loads(path.read_text()) if path.is_file() else {"runs": {}}
-
-
-def _write_manifest(root: Path, manifest: dict) -> None:
-    manifest["runs"] = dict(sorted(manifest["runs"].items()))
-    write_text_atomic(root / MANIFEST, json.dumps(manifest, indent=1) + "\n")
 
 
 def _checkpoint_time(path: Path) -> float:
