@@ -1,14 +1,15 @@
 """Individual (block) time steps against the global step on a grid case: cost and accuracy side by side.
 
-Runs one case of the grid (default: the quick W3 binary, gamma = 1.1, constant h) to its end once
-with the global step and once per ``--configs`` entry ``L:s`` (``time.block_levels`` = L, Courant
-and force factors scaled by s; L = 0 is the global step). Reported per run: the loop's wall time
+Runs cases of the grid (default: the quick W3 binary, gamma = 1.1, constant h) to their end once per
+``--configs`` entry ``L:s`` (``time.block_levels`` = L, Courant and force factors scaled by s; L = 0
+is the global step); with several ``--case`` values one table holds them all, each case's ratios
+taken to its own first configuration. Reported per run: the loop's wall time
 and particle-steps (evaluations: the work measure that machine noise does not touch), the energy
 budget error of record.json, and the disc at t_end (particles, radius, angular thickness, median
 neighbours: lmcb.analysis.reduce.disc_diagnostics), with ratios to the first configuration. Runs are
 sequential, so wall-time ratios carry the machine's noise; particle-step ratios do not.
 
-    python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid] [--profile quick]
+    python benchmarks/bench_block_steps.py [--case cubic-const-av-g1.1-inviscid ...] [--profile quick]
         [--configs 0:1 3:1 3:0.5 2:0.5 3:1:step_length=pair,c_force=0.125] [--t-end T]
         [--publish docs/physics.md:asph-step-budget]
 
@@ -107,7 +108,7 @@ def run_config(case, profile, levels, scale, t_end, out, run_dir=None, span=None
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--case", default="cubic-const-av-g1.1-inviscid")
+    ap.add_argument("--case", nargs="+", default=["cubic-const-av-g1.1-inviscid"])
     ap.add_argument("--profile", default="quick")
     ap.add_argument("--configs", nargs="+", default=["0:1", "3:1", "3:0.5", "2:0.5"],
                     help="L:s, block levels and time-step factor scale (0:1 is the global step as configured)")
@@ -128,22 +129,27 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         if args.reference:
             reference.append(_reference_rate(Path(tmp)))
-        for k, spec in enumerate(args.configs):
-            levels, scale, *keys = spec.split(":", 2)
-            row = run_config(args.case, args.profile, int(levels), float(scale), args.t_end, Path(tmp) / str(k),
-                             args.run_dir, args.span, _time_keys(keys[0]) if keys else None)
-            rows.append((spec, row))
-            print(f"{spec}: {row}", flush=True)
+        for case in args.case:
+            for k, spec in enumerate(args.configs):
+                levels, scale, *keys = spec.split(":", 2)
+                row = run_config(case, args.profile, int(levels), float(scale), args.t_end,
+                                 Path(tmp) / f"{case}.{k}", args.run_dir, args.span,
+                                 _time_keys(keys[0]) if keys else None)
+                rows.append((case, spec, row))
+                print(f"{case} {spec}: {row}", flush=True)
         if args.reference:
             reference.append(_reference_rate(Path(tmp)))
-    base = rows[0][1]
-    where = f"{args.run_dir} + {args.span}" if args.run_dir else f"{args.case} at {args.profile}"
+    several = len(args.case) > 1
+    where = (f"{args.run_dir} + {args.span}" if args.run_dir
+             else f"{', '.join(args.case) if not several else 'the cases below'} at {args.profile}")
     lines = [f"{where}" + (f", t_end = {args.t_end}" if args.t_end else ""), "",
-             "| L:s[:time keys] | wall s (loop) | particle-steps | vs first | energy error | disc N | radius | "
-             "thickness | median neighbours |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    for spec, r in rows:
-        lines.append(f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
+             ("| case " if several else "") + "| L:s[:time keys] | wall s (loop) | particle-steps | vs first | "
+             "energy error | disc N | radius | thickness | median neighbours |",
+             ("|---" if several else "") + "|---|---|---|---|---|---|---|---|---|"]
+    for case, spec, r in rows:
+        base = next(row for c, _, row in rows if c == case)
+        lines.append((f"| {case} " if several else "") +
+                     f"| {spec} | {r['wall_s']:.1f} ({r['wall_s'] / base['wall_s']:.2f}) | {r['particle_steps']:.3g} | "
                      f"{r['particle_steps'] / base['particle_steps']:.2f} | {r['energy_error']:.2g} | "
                      f"{r['disc_n']:.0f} | {r['disc_radius']:.3f} | {r['disc_thickness']:.3f} | {r['nn_median']:.0f} |")
     print("\n" + "\n".join(lines))
@@ -152,8 +158,8 @@ def main(argv=None) -> int:
     if reference and None not in reference:
         rate = sum(reference) / len(reference)
         print(f"\nC reference (N = 1e5, 2 threads): {reference[0]:.3g} particle-steps/s before, {reference[1]:.3g} after")
-        for spec, r in rows:
-            print(f"{spec}: {r['wall_s']:.1f} s = the time of {r['wall_s'] * rate:.3g} C-reference particle-steps")
+        for case, spec, r in rows:
+            print(f"{case} {spec}: {r['wall_s']:.1f} s = the time of {r['wall_s'] * rate:.3g} C-reference particle-steps")
     elif args.reference:
         print("\nC reference not available (needs gcc and ../shared/bench/sph_ref.c)")
     return 0

@@ -41,7 +41,7 @@ def physics_from_scene(scene: dict) -> Physics:
     return Physics(dim=dim, kernel=ph["kernel"], adaptive=ph["adaptive"],
                    density=None if ph["density"] == "auto" else ph["density"], dissipation=ph["dissipation"],
                    gamma=ph["gamma"], mu=ph["mu"], q_min=ph["q_min"], c_cfl=t["c_cfl"], c_force=t["c_force"],
-                   step_length=t["step_length"],
+                   c_orbit=t["c_orbit"], step_length=t["step_length"],
                    dt_min=t["dt_min"], block_levels=t["block_levels"],
                    periodic=b["periodic"], box_lo=tuple(lo), box_hi=tuple(hi), curl=ph["curl"], binary=binary,
                    refine=ph["refine"], refine_gradient=ph["refine_gradient"], xsph=ph["xsph"], xsph_eps=ph["xsph_eps"],

@@ -73,6 +73,9 @@ class CorePhysics:
         Floor of r/h in W and grad W for kernels without a finite self term (Werf, SPEC §2).
     c_cfl, c_force : float
         Courant and force time-step factors.
+    c_orbit : float or None
+        Factor of the orbital limit C_orb / Omega_K(r) (``lmcb.engine.physics.external.orbital_timestep``);
+        None takes c_force.
     periodic : bool
         Periodic box ``[box_lo, box_hi)`` in the used dimensions.
     curl : bool
@@ -142,6 +145,7 @@ class CorePhysics:
     q_min: float = 1e-3
     c_cfl: float = 0.3
     c_force: float = 0.25
+    c_orbit: float | None = None
     dt_min: float = 1e-10
     periodic: bool = False
     box_lo: tuple = (0.0, 0.0, 0.0)
@@ -238,6 +242,7 @@ class CorePhysics:
         _require(self.mu > 0.0, "mu", self.mu, "> 0")
         _require(0.0 < self.c_cfl <= 1.0, "c_cfl", self.c_cfl, "in (0, 1]")
         _require(0.0 < self.c_force <= 1.0, "c_force", self.c_force, "in (0, 1]")
+        _require(self.c_orbit is None or 0.0 < self.c_orbit <= 1.0, "c_orbit", self.c_orbit, "in (0, 1] or None")
         _require(0.0 <= self.q_min < 0.5, "q_min", self.q_min, "in [0, 0.5)")
         _require(self.skin >= 0.0, "skin", self.skin, ">= 0")
         _require(self.pair_loop in PAIR_LOOPS, "pair_loop", self.pair_loop, ", ".join(PAIR_LOOPS))
@@ -247,6 +252,11 @@ class CorePhysics:
             for key, allowed in BLOCK_STEP_OPTIONS.items():
                 _require(getattr(self, key) in allowed, f"physics.{key} (with time.block_levels > 0)",
                          getattr(self, key), ", ".join(allowed))
+
+    @property
+    def orbit_factor(self) -> float:
+        """C_orb of the orbital limit: ``c_orbit``, or ``c_force`` when unset."""
+        return self.c_force if self.c_orbit is None else self.c_orbit
 
     @property
     def term(self) -> terms.Dissipation:

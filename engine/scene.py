@@ -160,6 +160,9 @@ SCHEMA = {
                           "description": "Courant factor."},
                 "c_force": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
                             "description": "Force time-step factor."},
+                "c_orbit": {"type": ["number", "null"], "exclusiveMinimum": 0.0, "maximum": 1.0, "default": None,
+                            "description": "Orbital time-step factor C_orb of dt <= C_orb / Omega_K(r) about each "
+                                           "star or point mass; null: the force factor c_force."},
                 "step_length": {"enum": ["own", "pair"], "default": "own",
                                 "description": "Length of the Courant and force steps: the particle's own h "
                                                 "(own), or the smallest h_ij it interacts on (pair; variable h: "

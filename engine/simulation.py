@@ -131,7 +131,7 @@ class Simulation:
         if self.binary is not None or ph.point_mass is not None:
             b = self.binary
             m1, m2, a = (b.m1, b.m2, b.separation) if b is not None else (ph.point_mass, 0.0, 0.0)
-            orbital_timesteps(p.pos, rows, m1, m2, a, ph.c_force, dt)
+            orbital_timesteps(p.pos, rows, m1, m2, a, ph.orbit_factor, dt)
         return dt
 
     def _orbital_dt(self) -> float:
@@ -139,9 +139,9 @@ class Simulation:
         ph = self.physics
         if self.binary is not None:
             b = self.binary
-            return orbital_timestep(self.p.pos, self.p.n, b.m1, b.m2, b.separation, ph.c_force)
+            return orbital_timestep(self.p.pos, self.p.n, b.m1, b.m2, b.separation, ph.orbit_factor)
         if ph.point_mass is not None:
-            return orbital_timestep(self.p.pos, self.p.n, ph.point_mass, 0.0, 0.0, ph.c_force)
+            return orbital_timestep(self.p.pos, self.p.n, ph.point_mass, 0.0, 0.0, ph.orbit_factor)
         return np.inf
 
     def step(self, dt: float | None = None) -> float:

@@ -62,3 +62,33 @@ def test_pair_step_length_is_the_smallest_pair_h(length):
     expected = pair_h if length == "pair" else h
     assert np.allclose(p.hdt[:n], expected, rtol=1e-14)
     assert (pair_h < h).sum() > n // 4
+
+
+@pytest.mark.parametrize("c_orbit", [None, 0.03125])
+def test_orbital_factor_is_its_own_key_and_defaults_to_the_force_factor(c_orbit):
+    """time.c_orbit sets the orbital limit's factor alone (the force step keeps c_force); unset, the
+    limit takes c_force. A circular orbit at 1/8 the factor keeps its Jacobi constant at least 64x
+    better, the leapfrog's O((Omega dt)^2) (measured 1.7e-5 at 0.25 and 4e-13 at 1/32; the bounds are
+    ~10x 1.7e-5 and 10x 1.7e-5 / 64)."""
+    ph = Physics(kernel="cubic", dissipation="none", gamma=1.1, binary=(0.5, 0.5, 1.0), c_orbit=c_orbit)
+    assert ph.orbit_factor == (ph.c_force if c_orbit is None else c_orbit)
+    p = Particles(1, effects=ph.effects())
+    r = 0.012
+    p.add([[r, 0, 0]], [[0, np.sqrt(0.5 / r) - r, 0]], 1e-20, 0.1, 1e-15, 1e-6)
+    sim = Simulation(ph, p)
+    e0 = sim.totals()["energy"]
+    assert sim.next_dt() == pytest.approx(ph.orbit_factor * np.sqrt(r**3 / 0.5), rel=1e-12)
+    assert sim.dt_limiter == "orbital"
+    sim.advance_to(2 * np.pi / (np.sqrt(0.5 / r**3) - 1.0))
+    assert abs(sim.totals()["energy"] / e0 - 1) < (2e-4 if c_orbit is None else 3e-6)
+
+
+def test_orbital_factor_out_of_range_is_refused_with_its_key():
+    from lmcb.engine import scene as scene_mod
+
+    with pytest.raises(ValueError, match="c_orbit"):
+        Physics(c_orbit=0.0)
+    base = {"name": "x", "dimension": 3, "physics": {"kernel": "cubic"}, "time": {"t_end": 1.0, "c_orbit": 1.5},
+            "initial_conditions": {"type": "empty"}}
+    with pytest.raises(scene_mod.SceneError, match="time.c_orbit"):
+        scene_mod.validate(base)
