@@ -91,13 +91,17 @@ selections:
 # `block_levels` gives block steps to the cases whose physics they advance (every dissipation and
 # viscosity; conduction keeps the global step); `selection` is what the workflow runs by default.
 profiles:
+  # Six block levels and the orbital factor 1/32 close the energy budget to ~2 % where L = 3 with
+  # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"; Werf runs cheaper).
   paper:
     description: "the paper's resolution and run length"
     scale: 1.0
     t_end_factor: 1.0
     dt_snapshot: 1.0
     dt_rates: 0.1
-    block_levels: 3
+    block_levels: 6
+    scene:
+      time.c_orbit: 0.03125
   # Measured at the calibrated stream (docs/pipeline.md, benchmarks): the median neighbour count of
   # a constant-h W3 disc falls steeply with the scale (paper 9-10 by t = 15, 2x 7, 2.5x 2: at 2.5x the
   # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest

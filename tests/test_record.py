@@ -100,3 +100,25 @@ def test_a_record_restores_only_the_scene_it_ran(tmp_path):
     assert not record.ran_scene(root, f"quick/{case}", scene)
     (root / "quick" / case / "scene.yaml").write_text("not: [a scene\n")
     assert not record.ran_scene(root, f"quick/{case}", scene)
+
+
+def test_every_shipped_record_is_the_run_its_workflow_asks_for_today():
+    """Each run of record still ran the scene the workflow would run for it (the quick selection's
+    cases, every calibration study's readings): an edit of the grid, a profile, the base scene or a
+    schema default that turns records stale would make `make reproduce` rerun them for hours; it must
+    be deliberate (rerun and re-record, or pin the old keys, as experiments/calibration.yaml does)."""
+    from lmcb.engine import scene as scene_mod
+    from lmcb.study import calibration as cal
+    from lmcb.study.grid import Grid
+
+    root = ROOT / "results-of-record"
+    grid = Grid.load(ROOT / "experiments" / "grid.yaml")
+    wanted = {f"quick/{c}": grid.scene_yaml(c, "quick") for c in grid.cases("quick")}
+    for path in sorted((ROOT / "experiments").glob("calibration*.yaml")):
+        spec, name = cal.load(path), cal.study_name(path)
+        for reading, case in cal.runs(spec):
+            wanted[f"{name}/{reading}/{case}"] = scene_mod.dump(cal.reading_scene(grid, spec, reading, case))
+    shipped = set(record.read_manifest(root)["runs"])
+    stale = sorted(n for n, y in wanted.items() if n in shipped and not record.ran_scene(root, n, y))
+    assert not stale, f"records whose scene the workflow no longer runs: {stale}"
+    assert len(set(wanted) & shipped) >= 28  # 18 quick cases, 4 + 6 calibration runs
