@@ -79,7 +79,7 @@ def effects_from_scene(scene: dict, physics: Physics, accounting: Accounting) ->
             binary, inj["delta"], units.velocity_from_km_s(inj["v_km_s"]), units.density_from_cgs(inj["rho_g_cm3"]),
             units.eint_from_temperature(inj["temperature_k"], physics.gamma, physics.mu), h_inj,
             full_opening(inj["opening_rad"], inj["opening_measure"]), inj["height"], scene["dimension"], accounting,
-            velocity=inj["velocity"]))
+            velocity=inj["velocity"], placement=inj["placement"]))
     if "domain" in scene:
         effects.append(ShellBoundary(scene["domain"]["r_in"], scene["domain"]["r_out"], binary, accounting))
     return effects

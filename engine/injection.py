@@ -62,21 +62,23 @@ def native_sites(apex_x: float, delta: float, opening: float, height: float, dim
 
 
 @njit(cache=True)
-def free_sites(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid, free):
-    """free[s] = True when no particle lies within delta of site s.
+def site_gaps(sites, pos, n, radius, lo, cell_size, ncell, cell_start, use_grid, near2):
+    """near2[s] = the squared distance from site s to its nearest particle, or radius^2 when none
+    lies closer than ``radius``. A site is free when near2 >= delta^2 (``free_sites``).
 
     With ``use_grid`` the particles are sorted by the cells of the current neighbour grid
-    and only the cells within delta are searched; otherwise ``_free_sites_scan``.
+    and only the cells within radius are searched; otherwise ``_site_gaps_scan``.
     """
-    d2 = delta * delta
+    r2 = radius * radius
+    near2[:] = r2
     if not use_grid:
-        _free_sites_scan(sites, pos, n, d2, delta, free)
-        return free
+        _site_gaps_scan(sites, pos, n, radius, near2)
+        return near2
     nx, ny, nz = ncell[0], ncell[1], ncell[2]
-    span = int(math.ceil(delta / cell_size))
+    span = int(math.ceil(radius / cell_size))
     for s in range(sites.shape[0]):
         sx, sy, sz = sites[s, 0], sites[s, 1], sites[s, 2]
-        ok = True
+        best = r2
         cx = int((sx - lo[0]) / cell_size)
         cy = int((sy - lo[1]) / cell_size)
         cz = int((sz - lo[2]) / cell_size)
@@ -88,22 +90,20 @@ def free_sites(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid,
                         dx = pos[j, 0] - sx
                         dy = pos[j, 1] - sy
                         dz = pos[j, 2] - sz
-                        if dx * dx + dy * dy + dz * dz < d2:
-                            ok = False
-        free[s] = ok
-    return free
+                        best = min(best, dx * dx + dy * dy + dz * dz)
+        near2[s] = best
+    return near2
 
 
 @njit(cache=True)
-def _free_sites_scan(sites, pos, n, d2, delta, free):
-    """``free_sites`` without a grid: one pass over the particles, testing against the sites only
-    those inside the cone's bounding box widened by delta (the stream's head, a few hundred)."""
+def _site_gaps_scan(sites, pos, n, radius, near2):
+    """``site_gaps`` without a grid: one pass over the particles, testing against the sites only
+    those inside the cone's bounding box widened by radius (the stream's head, a few hundred)."""
     lo = np.empty(3)
     hi = np.empty(3)
     for d in range(3):
-        lo[d] = sites[:, d].min() - delta
-        hi[d] = sites[:, d].max() + delta
-    free[:] = True
+        lo[d] = sites[:, d].min() - radius
+        hi[d] = sites[:, d].max() + radius
     for j in range(n):
         x, y, z = pos[j, 0], pos[j, 1], pos[j, 2]
         if x < lo[0] or x > hi[0] or y < lo[1] or y > hi[1] or z < lo[2] or z > hi[2]:
@@ -112,8 +112,24 @@ def _free_sites_scan(sites, pos, n, d2, delta, free):
             dx = x - sites[s, 0]
             dy = y - sites[s, 1]
             dz = z - sites[s, 2]
-            if dx * dx + dy * dy + dz * dz < d2:
-                free[s] = False
+            near2[s] = min(near2[s], dx * dx + dy * dy + dz * dz)
+
+
+def free_sites(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid, free):
+    """free[s] = True when no particle lies within delta of site s (``site_gaps`` at radius delta)."""
+    near2 = np.empty(sites.shape[0])
+    site_gaps(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid, near2)
+    free[:] = near2 >= delta * delta
+    return free
+
+
+#: How injection places a particle at a free site (``L1Injector``'s ``placement``).
+PLACEMENTS = ("site", "continuous")
+#: ``continuous`` placement's sub-checks are at most this many delta / v_inj apart. The ballistic
+#: model of the half-angle cone at delta = 0.01 (delta / v_inj = 0.04) injects 1094 per unit time
+#: with checks every 0.0002, 1092 every 0.0008 (this spacing), 1060 every 0.002, 929 every 0.012
+#: (the cap of a block-step cycle, c_cfl delta / v_inj): +-0.5 % from the drawn steps.
+SUBCHECK = 0.02
 
 
 class L1Injector:
@@ -132,10 +148,16 @@ class L1Injector:
     accounting : lmcb.engine.domain.Accounting
     velocity : {"radial", "axial"}
         Direction of the new particles' velocity: from the apex through the site, or along -x.
+    placement : {"site", "continuous"}
+        Where a particle created at a free site starts: on the site (the rule applied at the checks'
+        cadence, so the stream thins as the checks grow apart: the steps, or block-step cycles), or
+        ``continuous``: the rule replayed at sub-checks over the step just taken, each particle
+        made at the sub-check its site became free and carried since along its direction (the rule
+        in the limit of checks at every instant, whatever the step; ``SUBCHECK``).
     """
 
     def __init__(self, binary, delta, v_inj, rho_inj, eint_inj, h, opening, height, dim, accounting,
-                 velocity="radial"):
+                 velocity="radial", placement="site"):
         self.binary = binary
         self.apex = np.array([binary.l1, 0.0, 0.0])
         self.delta = float(delta)
@@ -150,25 +172,28 @@ class L1Injector:
         self.v_inj, self.rho_inj, self.eint_inj, self.h = float(v_inj), float(rho_inj), float(eint_inj), float(h)
         self.mass = self.rho_inj * self.delta**3
         self.accounting = accounting
+        if placement not in PLACEMENTS:
+            raise ValueError(f"injection.placement: {placement!r} is not one of {', '.join(map(repr, PLACEMENTS))}")
+        self.placement = placement
+        self._near2 = np.zeros(len(self.sites))
+        # the sites' bounding box widened by delta: particles outside it cannot block a site
+        self._box_lo = self.sites.min(axis=0) - self.delta
+        self._box_hi = self.sites.max(axis=0) + self.delta
         self._free = np.zeros(len(self.sites), dtype=np.bool_)
         self._acc = np.zeros((len(self.sites), 3))
 
     def apply(self, sim) -> int:
         """Inject at every free site; returns how many particles were created."""
         p = sim.p
-        grid = sim.scheme.neighbours.grid if sim.scheme.grid_valid else None
-        if grid is not None and grid.periodic:
-            grid = None
-        if grid is None:
-            free_sites(self.sites, p.pos, p.n, self.delta, np.zeros(3), 1.0, np.ones(3, np.int64),
-                       np.zeros(2, np.int64), False, self._free)
+        if self.placement == "continuous":
+            new, age = self._freed_since_last_check(sim)
         else:
-            free_sites(self.sites, p.pos, p.n, self.delta, grid.lo, grid.cell_size, grid.ncell,
-                       sim.scheme.neighbours.cell_start, True, self._free)
-        new = np.flatnonzero(self._free)
+            new, age = self._free_now(sim), None
         if new.size == 0:
             return 0
         pos = self.sites[new]
+        if age is not None:
+            pos = pos + (self.v_inj * age)[:, None] * self.directions[new]
         vel = self.v_inj * self.directions[new]
         k = new.size
         first = p.n
@@ -190,6 +215,60 @@ class L1Injector:
         phi = np.array([roche_potential(*x, b.m1, b.m2, b.separation, b.omega) for x in pos])
         self.accounting.injected.add(np.full(k, self.mass), vel, np.full(k, self.eint_inj), phi)
         return k
+
+    def _free_now(self, sim):
+        """The sites free at the present positions (no particle within delta)."""
+        p = sim.p
+        grid = sim.scheme.neighbours.grid if sim.scheme.grid_valid else None
+        if grid is not None and grid.periodic:
+            grid = None
+        near2 = self._near2
+        if grid is None:
+            site_gaps(self.sites, p.pos, p.n, self.delta, np.zeros(3), 1.0, np.ones(3, np.int64),
+                      np.zeros(2, np.int64), False, near2)
+        else:
+            site_gaps(self.sites, p.pos, p.n, self.delta, grid.lo, grid.cell_size, grid.ncell,
+                      sim.scheme.neighbours.cell_start, True, near2)
+        return np.flatnonzero(near2 >= self.delta * self.delta)
+
+    def _freed_since_last_check(self, sim):
+        """``continuous`` placement: the free-site rule replayed at sub-checks no further apart than
+        SUBCHECK delta / v_inj over the step just taken (``sim.last_dt``), the particles near the
+        sites carried back along their velocities, each new one forward from its site and sub-check.
+        Returns the sites filled and the age at the present time of the particle each got (a site
+        may appear more than once)."""
+        p = sim.p
+        span = float(getattr(sim, "last_dt", 0.0) or 0.0)
+        checks = int(math.ceil(span * self.v_inj / (SUBCHECK * self.delta)))
+        if checks <= 1:
+            new = self._free_now(sim)
+            return new, np.zeros(new.size)
+        n = p.n
+        x, u = p.pos[:n], p.vel[:n]
+        back = x - u * span
+        inside = (np.all((x >= self._box_lo) & (x <= self._box_hi), axis=1)
+                  | np.all((back >= self._box_lo) & (back <= self._box_hi), axis=1))
+        x, u = x[inside], u[inside]
+        made, ages = [], []
+        made_pos = np.empty((0, 3))
+        d2 = self.delta * self.delta
+        near2 = self._near2
+        for k in range(1, checks + 1):
+            before = span * (checks - k) / checks  # this sub-check's time before the present
+            if made:
+                sites = np.concatenate(made)
+                travelled = (self.v_inj * (np.concatenate(ages) - before))[:, None]
+                made_pos = self.sites[sites] + travelled * self.directions[sites]
+            pts = np.ascontiguousarray(np.concatenate([x - u * before, made_pos]))
+            site_gaps(self.sites, pts, pts.shape[0], self.delta, np.zeros(3), 1.0, np.ones(3, np.int64),
+                      np.zeros(2, np.int64), False, near2)
+            free = np.flatnonzero(near2 >= d2)
+            if free.size:
+                made.append(free)
+                ages.append(np.full(free.size, before))
+        if not made:
+            return np.zeros(0, np.int64), np.zeros(0)
+        return np.concatenate(made), np.concatenate(ages)
 
 
 

@@ -250,6 +250,12 @@ SCHEMA = {
                              "description": "Direction of a new particle's velocity: `radial` from the apex "
                                             "through its site (the stream opens, SPEC §1), `axial` along the "
                                             "cone's axis, -x (a collimated stream)."},
+                "placement": {"enum": ["site", "continuous"], "default": "site",
+                              "description": "Where a particle made at a free site starts: on the site, at "
+                                             "the checks' cadence (steps or block-step cycles: the stream "
+                                             "thins as they grow apart), or `continuous`: one delta behind "
+                                             "the particle that freed the site, as if made the moment it "
+                                             "became free (the rule with checks at every instant)."},
                 "height": {"type": "number", "exclusiveMinimum": 0.0, "default": 0.03,
                            "description": "Height of the cone along -x from L1 [r0]."},
             },

@@ -14,7 +14,8 @@
 profile: paper               # the resolution the readings are judged at (experiments/grid.yaml)
 scene:                       # keys every reading shares
   time.block_levels: 3       # block steps: the W3 constant-h case in ~25 min at the SPEC stream
-  time.c_orbit: null         # the orbital limit of the runs of record (C_f), not the paper profile's 1/32
+  time.c_orbit: null         # the runs of record's orbital limit (C_f) and injection placement,
+  injection.placement: site  # not the paper profile's 1/32 and continuous
 
 cases:
   - cubic-const-av-g1.1-inviscid

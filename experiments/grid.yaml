@@ -92,7 +92,9 @@ selections:
 # viscosity; conduction keeps the global step); `selection` is what the workflow runs by default.
 profiles:
   # Six block levels and the orbital factor 1/32 close the energy budget to ~2 % where L = 3 with
-  # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"; Werf runs cheaper).
+  # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"; Werf runs cheaper);
+  # continuous placement keeps the stream's rate independent of the cycles' length (a cycle of up to
+  # 0.3 delta / v_inj thinned it by up to 14 %: docs/physics.md, "Injection").
   paper:
     description: "the paper's resolution and run length"
     scale: 1.0
@@ -102,6 +104,7 @@ profiles:
     block_levels: 6
     scene:
       time.c_orbit: 0.03125
+      injection.placement: continuous
   # Measured at the calibrated stream (docs/pipeline.md, benchmarks): the median neighbour count of
   # a constant-h W3 disc falls steeply with the scale (paper 9-10 by t = 15, 2x 7, 2.5x 2: at 2.5x the
   # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest

@@ -113,6 +113,28 @@ def test_each_stream_reading_injects_at_the_rate_its_geometry_sets(tmp_path, mea
     assert rate > (1000 if measure == "half" else 150)  # 1029 and ~220 measured: the half cone's wider base
 
 
+def _stream_rate(tmp_path, placement, dt_rates):
+    """Injected particles per unit time over t = 0.2-1 of the bare stream (delta = h = 0.01)."""
+    out = tmp_path / f"{placement}-{dt_rates}"
+    res = run_scene(SCENES / "lmcb.yaml", out, overrides=[
+        ("injection.delta", 0.01), ("injection.h", 0.01), ("injection.placement", placement), ("time.t_end", 1.0),
+        ("output.dt_snapshot", 1.0), ("output.dt_rates", dt_rates)])
+    assert res["status"] == "completed"
+    rows = [r for r in csv.DictReader((out / "rates.csv").open()) if float(r["time"]) >= 0.2]
+    return np.polyfit([float(r["time"]) for r in rows], [int(r["injected"]) for r in rows], 1)[0]
+
+
+def test_continuous_placement_keeps_the_stream_rate_whatever_the_step(tmp_path):
+    """The free-site rule checked at a coarse cadence thins the stream: a site freed between two
+    checks waits for the next. Steps held below 0.02 delta / v_inj by output.dt_rates give the rule's
+    limit (1090 per unit time measured; the ballistic model 1088-1094); the run's own steps (mean
+    5e-4, the longest ~0.01) give 1029 with `site` placement (-6 %) and 1107 with `continuous`
+    (+1.3 %), whose sub-checks replay the rule within each step. Bounds: 4 % and 2.5 %."""
+    fine = _stream_rate(tmp_path, "continuous", 0.0008)
+    assert _stream_rate(tmp_path, "continuous", 0.05) == pytest.approx(fine, rel=0.025)
+    assert _stream_rate(tmp_path, "site", 0.05) < 0.96 * fine
+
+
 def test_half_angle_reading_is_refused_beyond_a_right_angle(tmp_path):
     from lmcb.engine.scene import SceneError, load_scene
 
