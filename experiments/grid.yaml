@@ -61,11 +61,12 @@ selections:
   # `full` is the factorial over `axes` minus `exclude`; its cases run to this t_end.
   full_t_end: 100
   # The quick profile's cases: every paper case whose cost at that profile fits the default
-  # reproduction (docs/pipeline.md): the compact kernels, the gamma = 5/3 case, the Werf `av` cases
-  # and the inviscid damped-EoS cases (32 and 49 min of one core with block steps). Left to the
-  # paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
-  # and the viscous terms, is 1e-6 - 2e-5), Werf + XSPH, and the refined Werf gamma = 1.01 case (its
-  # t_end of 30 costs hours of one core here).
+  # reproduction (docs/pipeline.md) or that is shipped in results-of-record/quick/: the compact
+  # kernels, the gamma = 5/3 case, the Werf `av` cases, the inviscid damped-EoS cases (32 and 49 min
+  # of one core with block steps) and the refined Werf gamma = 1.01 case (its t_end of 30: ~5 h of
+  # one core, restored from its record). Left to the paper profile: the viscous damped-EoS cases
+  # (whose time step, set by the damped signal speed and the viscous terms, is 1e-6 - 2e-5) and
+  # Werf + XSPH.
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -85,6 +86,7 @@ selections:
     - wendland_c2-asph-av_balsara-g1.01-inviscid
     - wendland_c2-asph-av_mm-g1.01-inviscid
     - erf-const-av-g1.01-inviscid
+    - erf-const-av-refine-g1.01-inviscid
 
 # Resolution profiles (SPEC §7). `scale` multiplies h and the injection spacing delta (the
 # particle mass rho_inj delta^3 follows); `t_end_factor` multiplies each case's t_end;
