@@ -93,8 +93,9 @@ selections:
 # `block_levels` gives block steps to the cases whose physics they advance (every dissipation and
 # viscosity; conduction keeps the global step); `selection` is what the workflow runs by default.
 profiles:
-  # Six block levels and the orbital factor 1/32 close the energy budget to ~2 % where L = 3 with
-  # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"; Werf runs cheaper);
+  # Four block levels and the orbital factor 1/32 close the energy budget to ~0.3 % where L = 3 with
+  # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"); six are cheaper but
+  # the W2 constant-h case fails at t = 1.4 with them (eps < 0 after a step);
   # continuous placement keeps the stream's rate independent of the cycles' length (a cycle of up to
   # 0.3 delta / v_inj thinned it by up to 14 %: docs/physics.md, "Injection").
   paper:
@@ -103,7 +104,7 @@ profiles:
     t_end_factor: 1.0
     dt_snapshot: 1.0
     dt_rates: 0.1
-    block_levels: 6
+    block_levels: 4
     scene:
       time.c_orbit: 0.03125
       injection.placement: continuous
