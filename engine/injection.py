@@ -64,7 +64,7 @@ def native_sites(apex_x: float, delta: float, opening: float, height: float, dim
 @njit(cache=True)
 def site_gaps(sites, pos, n, radius, lo, cell_size, ncell, cell_start, use_grid, near2):
     """near2[s] = the squared distance from site s to its nearest particle, or radius^2 when none
-    lies closer than ``radius``. A site is free when near2 >= delta^2 (``free_sites``).
+    lies closer than ``radius``. A site is free when near2 >= delta^2 (no particle within delta).
 
     With ``use_grid`` the particles are sorted by the cells of the current neighbour grid
     and only the cells within radius are searched; otherwise ``_site_gaps_scan``.
@@ -113,14 +113,6 @@ def _site_gaps_scan(sites, pos, n, radius, near2):
             dy = y - sites[s, 1]
             dz = z - sites[s, 2]
             near2[s] = min(near2[s], dx * dx + dy * dy + dz * dz)
-
-
-def free_sites(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid, free):
-    """free[s] = True when no particle lies within delta of site s (``site_gaps`` at radius delta)."""
-    near2 = np.empty(sites.shape[0])
-    site_gaps(sites, pos, n, delta, lo, cell_size, ncell, cell_start, use_grid, near2)
-    free[:] = near2 >= delta * delta
-    return free
 
 
 #: How injection places a particle at a free site (``L1Injector``'s ``placement``).
@@ -179,7 +171,6 @@ class L1Injector:
         # the sites' bounding box widened by delta: particles outside it cannot block a site
         self._box_lo = self.sites.min(axis=0) - self.delta
         self._box_hi = self.sites.max(axis=0) + self.delta
-        self._free = np.zeros(len(self.sites), dtype=np.bool_)
         self._acc = np.zeros((len(self.sites), 3))
 
     def apply(self, sim) -> int:

@@ -283,7 +283,7 @@ def test_memory_is_sorted_by_blocks_and_exposed_for_injection():
     assert nl.sorts == 1 and len(arrays.orders) == 1  # a random order is sorted at once
     disorder, g = _disorder(nl, arrays.pos, n)
     assert disorder == 0 and nl.grid is not None
-    # cell_start[b] is the first row of block b (what lmcb.engine.injection.free_sites relies on).
+    # cell_start[b] is the first row of block b (what lmcb.engine.injection.site_gaps relies on).
     grid = nl.grid
     for b in range(int(np.prod(grid.ncell))):
         rows = arrays.pos[nl.cell_start[b]: nl.cell_start[b + 1]]
