@@ -30,6 +30,10 @@ import pandas as pd
 import xarray as xr
 
 from lmcb.analysis.reduce import torus_peak
+# Above this energy-budget error a case is not judged: the run made or lost more energy than it was
+# given, and said so itself (time-step errors stay well below it, the quick records 0.005-0.5; the
+# refinements' non-conservative pair forces do not: docs/physics.md, 2.7 on the quick refined disc).
+from lmcb.engine.health import ENERGY_BUDGET_MAX
 
 log = logging.getLogger("lmcb.claims")
 
@@ -61,11 +65,6 @@ WERF_MIN_NEIGHBOURS = _werf_min_neighbours()
 #: the compact count. Kept at 6 on purpose: lowering it would judge the paper's claims about its
 #: discs on discs three times sparser than the paper's.
 COMPACT_MIN_NEIGHBOURS = 6.0
-#: Energy-budget error (|E_now + E_left - E_in| / |E_in|, record.json's ``health.energy_error``) above
-#: which a case is not a solution of the equations it integrates: the run made or lost more energy than
-#: it was given [decision]. Time-step errors stay well below it (the quick records: 0.005-0.5); the
-#: refinements' non-conservative pair forces do not (docs/physics.md: 2.7 on the quick refined disc).
-ENERGY_BUDGET_MAX = 1.0
 #: The maturity check's earlier look, as a fraction of each run (the last quarter being the span over
 #: which ``settling`` reports the discs' change): a verdict that is the other one there is not settled.
 SETTLED_AT = 0.75

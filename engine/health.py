@@ -7,6 +7,12 @@ import math
 
 from numba import njit
 
+#: Energy-budget error (|E_now + E_left - E_in| / |E_in|, record.json's ``health.energy_error``) above
+#: which a run is not a solution of the equations it integrates: it made or lost more energy than it
+#: was given [decision]. A run that crosses it goes on (its state is finite and positive) but says so
+#: once in its log and in record.json (``energy_budget_exceeded``); the claims do not judge it.
+ENERGY_BUDGET_MAX = 1.0
+
 #: Codes returned by ``first_violation``, with the quantity they name.
 VIOLATIONS = {
     0: None,

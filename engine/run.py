@@ -40,7 +40,7 @@ from lmcb.engine.assemble import (effects_from_scene, particles_from_scene, phys
                                   units_of_scene)
 from lmcb.engine.atomic import describe_io_error, jsonable, write_text_atomic
 from lmcb.engine.domain import Accounting
-from lmcb.engine.health import HealthError
+from lmcb.engine.health import ENERGY_BUDGET_MAX, HealthError
 from lmcb.engine.injection import L1Injector
 from lmcb.engine.particles import Particles
 from lmcb.engine.physics.external import roche_potential_array
@@ -465,6 +465,7 @@ class Run:
                     self._write_rates(rates)
                 if next_snap < len(snap_times) and abs(t_event - snap_times[next_snap]) <= 1e-12 * max(1, abs(t_event)):
                     self.write_snapshot(sim, next_snap)
+                    self._check_energy_budget(sim)
                     next_snap += 1
                     self.save_checkpoint(sim, next_snap, rates)
         finally:
@@ -474,6 +475,18 @@ class Run:
         lines = ["time,n_domain,injected,accreted,lost"]
         lines += [f"{r[0]:.10g},{int(r[1])},{int(r[2])},{int(r[3])},{int(r[4])}" for r in rows]
         write_text_atomic(self.out / "rates.csv", "\n".join(lines) + "\n")
+
+    def _check_energy_budget(self, sim: Simulation) -> None:
+        """Say once, in the log and in record.json, when the energy budget's error first exceeds
+        ``ENERGY_BUDGET_MAX`` (the run goes on: its state is finite and positive)."""
+        if "energy_budget_exceeded" in self.record:
+            return
+        error = self._health(sim)["energy_error"]
+        if error is not None and error > ENERGY_BUDGET_MAX:
+            self.record["energy_budget_exceeded"] = {"t": float(sim.t), "energy_error": float(error)}
+            log.warning("%s: the energy budget is off by %.3g x the energy given at t = %.6g (> %g): the run "
+                        "made or lost more energy than it was given; its claims will not be judged",
+                        self.case_id, error, sim.t, ENERGY_BUDGET_MAX)
 
     def _health(self, sim: Simulation) -> dict:
         p = sim.p

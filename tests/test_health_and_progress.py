@@ -85,3 +85,31 @@ def test_collapsing_time_step_stops_with_a_clear_error(tmp_path):
     assert record["status"] == "failed"
     assert "time.dt_min" in record["error"] and "step" in record["error"]
     assert record["health_error"]["quantity"] == "dt"
+
+
+def test_a_run_whose_energy_budget_breaks_says_so_once(tmp_path, caplog, monkeypatch):
+    """Past ENERGY_BUDGET_MAX a run goes on (its particles are finite and positive) but warns once, at
+    the first snapshot after the crossing, and record.json keeps when and how far; the claims then do
+    not judge the case. The budget is forced here (Run._health's energy_error); the W2 constant-h binary
+    with eight block levels reaches 7.9 by itself (docs/physics.md, "Open problems")."""
+    import logging
+
+    from lmcb.engine import run as run_mod
+    from lmcb.engine.health import ENERGY_BUDGET_MAX
+
+    real = run_mod.Run._health
+
+    def broken(self, sim):
+        health = real(self, sim)
+        health["energy_error"] = 0.0 if sim.t < 0.05 else 2.5 * ENERGY_BUDGET_MAX
+        return health
+
+    monkeypatch.setattr(run_mod.Run, "_health", broken)
+    with caplog.at_level(logging.WARNING, logger="lmcb.run"):
+        record = run_mod.run_scene(SCENES / "sod.yaml", tmp_path, overrides=[
+            ("time.t_end", 0.1), ("output.dt_snapshot", 0.025)])
+    assert record["status"] == "completed"
+    warned = [r for r in caplog.records if "energy budget" in r.getMessage()]
+    assert len(warned) == 1 and "2.5 x" in warned[0].getMessage()
+    exceeded = json.loads((tmp_path / "record.json").read_text())["energy_budget_exceeded"]
+    assert exceeded["energy_error"] == 2.5 * ENERGY_BUDGET_MAX and 0.05 <= exceeded["t"] <= 0.075 + 1e-12
