@@ -95,7 +95,7 @@ selections:
 profiles:
   # Four block levels and the orbital factor 1/32 close the energy budget to ~0.3 % where L = 3 with
   # C_orb = C_f left it open by up to 50 % (docs/physics.md, "The orbital factor"); six are cheaper but
-  # the W2 constant-h case fails at t = 1.4 with them (eps < 0 after a step);
+  # the W1 constant-h case fails at t = 1.4 with them (docs/physics.md, "Open problems");
   # continuous placement keeps the stream's rate independent of the cycles' length (a cycle of up to
   # 0.3 delta / v_inj thinned it by up to 14 %: docs/physics.md, "Injection").
   paper:

@@ -144,7 +144,7 @@ def test_a_case_that_made_its_energy_judges_nothing_but_shows_its_value(tmp_path
 
 
 def test_claims_on_compact_discs_of_a_few_neighbours_are_inconclusive(tmp_path):
-    # C2 compares Werf's disc thickness with W3's and W2's: it stands with compact discs at the
+    # C2 compares Werf's disc thickness with W3's and W1's: it stands with compact discs at the
     # paper's tens of neighbours, not with one that has under half its 12
     for g in ("g1.1", "g1.01"):
         for k in ("cubic", "wendland_c2"):

@@ -90,7 +90,7 @@ def test_collapsing_time_step_stops_with_a_clear_error(tmp_path):
 def test_a_run_whose_energy_budget_breaks_says_so_once(tmp_path, caplog, monkeypatch):
     """Past ENERGY_BUDGET_MAX a run goes on (its particles are finite and positive) but warns once, at
     the first snapshot after the crossing, and record.json keeps when and how far; the claims then do
-    not judge the case. The budget is forced here (Run._health's energy_error); the W2 constant-h binary
+    not judge the case. The budget is forced here (Run._health's energy_error); the W1 constant-h binary
     with eight block levels reaches 7.9 by itself (docs/physics.md, "Open problems")."""
     import logging
 
