@@ -9,6 +9,7 @@ reading is named even when none meets every target.
 """
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -68,6 +69,20 @@ def _torus_peak_range(ds, versus=None):
     return float((peak[last].max() - peak[last].min()) / np.median(peak[last])) if last.any() else math.nan
 
 
+#: Quantities of the run itself, from the record.json beside the reduced dataset (``table`` puts
+#: them in the dataset's attributes): the absolute energy budget over the injected energy.
+RECORD_METRICS = {"energy_error": ("health", "energy_error")}
+
+
+def _with_record(ds: xr.Dataset, record_path: Path) -> xr.Dataset:
+    """``ds`` with the RECORD_METRICS of ``record_path`` as attributes (NaN where it has none)."""
+    record = json.loads(record_path.read_text()) if record_path.is_file() else {}
+    for name, (section, key) in RECORD_METRICS.items():
+        value = (record.get(section) or {}).get(key)
+        ds.attrs[name] = math.nan if value is None else float(value)
+    return ds
+
+
 #: Quantities derived from one case (and the case named by ``versus``).
 METRICS = {"disc_n_ratio": _disc_n_ratio, "rates_ordered": _rates_ordered, "radius_ratio": _radius_ratio,
            "torus_peak_range": _torus_peak_range}
@@ -81,6 +96,8 @@ def measure(target: dict, datasets: dict) -> float:
         return math.nan
     if target["metric"] in METRICS:
         return METRICS[target["metric"]](ds, versus)
+    if target["metric"] in RECORD_METRICS:
+        return float(ds.attrs.get(target["metric"], math.nan))
     return _final(ds, target["metric"])
 
 
@@ -106,7 +123,7 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
             path = dataset_paths.get((reading, case))
             if path is not None and Path(path).is_file():
                 with xr.open_dataset(path) as ds:
-                    datasets[case] = ds.load()
+                    datasets[case] = _with_record(ds.load(), Path(path).parent / "record.json")
         met, far = 0, 0.0
         for t in spec["targets"]:
             value = measure(t, datasets)
@@ -121,10 +138,12 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
         first = datasets.get(spec["cases"][0])
         rate = mean_rates(first)["injected_per_t"] if first is not None else math.nan
         t_reached = {c: float(ds.attrs.get("t_reached", math.nan)) for c, ds in datasets.items()}
+        wall = {c: float(ds.attrs.get("wall_s", math.nan)) / 60.0 for c, ds in datasets.items()}
         stops = spec["readings"][reading].get("stop", {})
         summary.append({"reading": reading, "description": spec["readings"][reading]["description"],
                         "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
                         "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items()),
+                        "wall_min": ", ".join(f"{c}: {w:.1f}" for c, w in wall.items()),
                         "stopped": "\n".join(f"{c} at t = {s['t_end']:g}: {s['reason']}" for c, s in stops.items())})
     return pd.DataFrame(rows), pd.DataFrame(summary)
 

@@ -92,7 +92,7 @@ def load(path) -> dict:
             if case not in table.cases_of(spec, reading):
                 raise CalibrationError(f"calibration file: readings.{reading}.stop: case {case!r} is not one the "
                                        f"reading runs ({', '.join(table.cases_of(spec, reading))})")
-    known = sorted(set(table.METRICS) | set(table.DIAGNOSTICS))
+    known = sorted(set(table.METRICS) | set(table.RECORD_METRICS) | set(table.DIAGNOSTICS))
     for t in spec["targets"]:
         if t["metric"] not in known:
             raise CalibrationError(f"calibration file: targets: metric {t['metric']!r} is not one of {', '.join(known)}")
