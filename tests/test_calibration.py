@@ -183,3 +183,34 @@ def test_radius_ratio_and_torus_peak_range():
     assert table.measure({"metric": "radius_ratio", "case": "a", "versus": "b"}, {"a": small, "b": big}) == 0.5
     # the last third is t >= 6: peaks 0.105, 0.115, 0.105, 0.125 -> (0.125 - 0.105) / 0.11
     assert table.measure({"metric": "torus_peak_range", "case": "a"}, {"a": small}) == pytest.approx(0.02 / 0.11)
+
+
+def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
+    """experiments/calibration_numerics.yaml: C1's cases under two integrations, judged by C1's ratio
+    and by the energy budget of each run, which the table reads from the record.json beside the
+    reduced dataset (health.energy_error); a run without one is 'no run' for that target."""
+    import json
+
+    study = calibration.load(ROOT / "experiments" / "calibration_numerics.yaml")
+    assert calibration.runs(study) == [(r, c) for r in ("recorded", "closed") for c in study["cases"]]
+    paths = {}
+    for reading, error in (("recorded", 0.3), ("closed", 0.004)):
+        for case in study["cases"]:
+            run = tmp_path / reading / case
+            run.mkdir(parents=True)
+            asph = "-asph-" in case
+            paths[(reading, case)] = _dataset(run / "profiles.nc", case, nn=40 if asph else 8, n_total=5000,
+                                              disc_n=3000 if asph else 4000, radius=0.35)
+            if not (reading == "closed" and case.startswith("wendland_c2-asph")):
+                (run / "record.json").write_text(json.dumps({"health": {"energy_error": error if asph else 0.01}}))
+    rows, summary = table.table(study, paths)
+    budget = rows[rows.metric == "energy_error"].set_index(["reading", "case"])
+    assert budget.loc[("recorded", "cubic-asph-av-g1.1-inviscid"), "value"] == 0.3
+    assert budget.loc[("recorded", "cubic-asph-av-g1.1-inviscid"), "meets"] == "no"
+    assert budget.loc[("closed", "cubic-asph-av-g1.1-inviscid"), "meets"] == "yes"
+    assert budget.loc[("closed", "wendland_c2-asph-av-g1.1-inviscid"), "meets"] == "no run"
+    assert budget.loc[("closed", "cubic-const-av-g1.1-inviscid"), "meets"] == "yes"
+    c1 = rows[rows.metric == "disc_n_ratio"]
+    assert set(c1["value"]) == {0.75} and set(c1["meets"]) == {"no"}
+    s = summary.set_index("reading")
+    assert s.loc["recorded", "targets_met"] == 2 and s.loc["closed", "targets_met"] == 3
