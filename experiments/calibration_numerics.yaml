@@ -1,26 +1,44 @@
-# The quick profile's claim C1 under the two time integrations: does the energy budget decide it?
+# The quick selection under two time integrations: what closing the energy budget costs and changes.
 #
 # The quick profile's runs of record step with L = 3 block levels and the orbital limit at C_f,
 # which leaves the compact kernels' energy budgets open by 0.5-50 % of the injected energy (the
 # ASPH cases the worst, a gain); the paper profile's L = 4, C_orb = 1/32 and continuous placement
-# close them to 0.2-0.6 % (docs/physics.md, "The orbital factor"). C1 (gamma = 1.1: ASPH forms no
-# bound disc, constant h does) compares ASPH discs with constant-h ones, so it is the claim an energy
-# gain could bias. Each reading runs C1's four cases at the quick profile:
+# close them to 0.2-0.6 % at 1.3-3.4x the wall time (docs/physics.md, "The orbital factor"). Each
+# reading runs the quick selection: `recorded` is the quick profile as its runs of record ran it (so
+# those records serve it: results-of-record/calibration_numerics/recorded/ holds the same files as
+# results-of-record/quick/), `closed` the integration the quick profile is to take. The table puts
+# claim C1 (gamma = 1.1: ASPH forms no bound disc, constant h does; an energy gain could bias it)
+# and every run's budget and wall time side by side:
 #
 #   snakemake calibration --cores 2 --config calibration=experiments/calibration_numerics.yaml
 #
-# Output: results/calibration_numerics/calibration.{md,csv}, with each run's energy budget and wall
-# time; the runs of record are in results-of-record/calibration_numerics/<reading>/<case>.
+# Output: results/calibration_numerics/calibration.{md,csv}; the runs of record are in
+# results-of-record/calibration_numerics/<reading>/<case>.
 
-title: "Claim C1 at the quick profile under the recorded and the energy-closing time integration"
+title: "The quick selection under the recorded and the energy-closing time integration"
 profile: quick
 scene: {}
 
 cases:
-  - cubic-asph-av-g1.1-inviscid
   - cubic-const-av-g1.1-inviscid
-  - wendland_c2-asph-av-g1.1-inviscid
+  - cubic-asph-av-g1.1-inviscid
   - wendland_c2-const-av-g1.1-inviscid
+  - wendland_c2-asph-av-g1.1-inviscid
+  - erf-const-av-g1.1-inviscid
+  - erf-const-av-refine-g1.1-inviscid
+  - erf-const-eos_damping-refine-g1.1-inviscid
+  - erf-const-eos_damping-refine-g1.01-inviscid
+  - cubic-const-av-g1.667-inviscid
+  - cubic-const-av-g1.01-inviscid
+  - cubic-asph-av-g1.01-inviscid
+  - wendland_c2-const-av-g1.01-inviscid
+  - wendland_c2-asph-av-g1.01-inviscid
+  - cubic-asph-av_balsara-g1.01-inviscid
+  - cubic-asph-av_mm-g1.01-inviscid
+  - wendland_c2-asph-av_balsara-g1.01-inviscid
+  - wendland_c2-asph-av_mm-g1.01-inviscid
+  - erf-const-av-g1.01-inviscid
+  - erf-const-av-refine-g1.01-inviscid
 
 readings:
   recorded:
@@ -30,7 +48,8 @@ readings:
     description: "the paper profile's integration: L = 4, C_orb = 1/32, continuous placement (budgets closed to < 1 %)"
     scene: {time.block_levels: 4, time.c_orbit: 0.03125, injection.placement: continuous}
 
-# C1's measure (experiments/claims.yaml) and the budget the runs close, issue-stated.
+# C1's measure (experiments/claims.yaml), then each run's absolute energy budget over the injected
+# energy (record.json health.energy_error) against the 2 % the project asks of every case.
 targets:
   - metric: disc_n_ratio
     case: cubic-asph-av-g1.1-inviscid
@@ -43,18 +62,78 @@ targets:
     range: [0, 0.25]
     source: "§3.1 (Fig. 1), claim C1: the same for W1"
   - metric: energy_error
-    case: cubic-asph-av-g1.1-inviscid
-    range: [0, 0.02]
-    source: "the run's absolute energy budget over the injected energy (record.json health.energy_error); 2 % is the bound the project asks of every ASPH case"
-  - metric: energy_error
-    case: wendland_c2-asph-av-g1.1-inviscid
-    range: [0, 0.02]
-    source: "the same for W1"
-  - metric: energy_error
     case: cubic-const-av-g1.1-inviscid
     range: [0, 0.02]
-    source: "the same for the constant-h W3 partner"
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-asph-av-g1.1-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
   - metric: energy_error
     case: wendland_c2-const-av-g1.1-inviscid
     range: [0, 0.02]
-    source: "the same for the constant-h W1 partner"
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: wendland_c2-asph-av-g1.1-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-av-g1.1-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-av-refine-g1.1-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-eos_damping-refine-g1.1-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-eos_damping-refine-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-const-av-g1.667-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-const-av-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-asph-av-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: wendland_c2-const-av-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: wendland_c2-asph-av-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-asph-av_balsara-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: cubic-asph-av_mm-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: wendland_c2-asph-av_balsara-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: wendland_c2-asph-av_mm-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-av-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"
+  - metric: energy_error
+    case: erf-const-av-refine-g1.01-inviscid
+    range: [0, 0.02]
+    source: "energy budget |E + E_out - (E_0 + E_in)| / |E_0 + E_in| (2 % asked of every case)"

@@ -186,16 +186,27 @@ def test_radius_ratio_and_torus_peak_range():
 
 
 def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
-    """experiments/calibration_numerics.yaml: C1's cases under two integrations, judged by C1's ratio
-    and by the energy budget of each run, which the table reads from the record.json beside the
-    reduced dataset (health.energy_error); a run without one is 'no run' for that target."""
+    """experiments/calibration_numerics.yaml: the quick selection under two integrations, judged by C1's
+    ratio and by each run's energy budget, which the table reads from the record.json beside the
+    reduced dataset (health.energy_error); a run without one is 'no run' for that target. Its
+    `recorded` reading is the quick profile as its records ran it, so those records serve it."""
     import json
 
     study = calibration.load(ROOT / "experiments" / "calibration_numerics.yaml")
-    assert calibration.runs(study) == [(r, c) for r in ("recorded", "closed") for c in study["cases"]]
+    grid = Grid.load(GRID_FILE)
+    assert study["cases"] == grid.cases("quick")
+    for case in study["cases"]:
+        recorded = calibration.reading_scene(grid, study, "recorded", case)
+        quick = grid.scene(case, "quick")
+        assert {k: v for k, v in recorded.items() if k != "description"} == \
+            {k: v for k, v in quick.items() if k != "description"}
+    c1 = ["cubic-asph-av-g1.1-inviscid", "cubic-const-av-g1.1-inviscid", "wendland_c2-asph-av-g1.1-inviscid",
+          "wendland_c2-const-av-g1.1-inviscid"]
+    study = {**study, "cases": c1, "targets": [t for t in study["targets"] if t["case"] in c1]}
+    assert len(study["targets"]) == 6  # C1's two ratios, four budgets
     paths = {}
     for reading, error in (("recorded", 0.3), ("closed", 0.004)):
-        for case in study["cases"]:
+        for case in c1:
             run = tmp_path / reading / case
             run.mkdir(parents=True)
             asph = "-asph-" in case
@@ -210,7 +221,7 @@ def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
     assert budget.loc[("closed", "cubic-asph-av-g1.1-inviscid"), "meets"] == "yes"
     assert budget.loc[("closed", "wendland_c2-asph-av-g1.1-inviscid"), "meets"] == "no run"
     assert budget.loc[("closed", "cubic-const-av-g1.1-inviscid"), "meets"] == "yes"
-    c1 = rows[rows.metric == "disc_n_ratio"]
-    assert set(c1["value"]) == {0.75} and set(c1["meets"]) == {"no"}
+    ratios = rows[rows.metric == "disc_n_ratio"]
+    assert set(ratios["value"]) == {0.75} and set(ratios["meets"]) == {"no"}
     s = summary.set_index("reading")
     assert s.loc["recorded", "targets_met"] == 2 and s.loc["closed", "targets_met"] == 3
