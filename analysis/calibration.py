@@ -138,14 +138,34 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
         first = datasets.get(spec["cases"][0])
         rate = mean_rates(first)["injected_per_t"] if first is not None else math.nan
         t_reached = {c: float(ds.attrs.get("t_reached", math.nan)) for c, ds in datasets.items()}
-        wall = {c: float(ds.attrs.get("wall_s", math.nan)) / 60.0 for c, ds in datasets.items()}
         stops = spec["readings"][reading].get("stop", {})
         summary.append({"reading": reading, "description": spec["readings"][reading]["description"],
                         "stream_per_t": rate, "targets_met": met, "targets": len(spec["targets"]),
                         "distance": far, "t_reached": ", ".join(f"{c}: {t:g}" for c, t in t_reached.items()),
-                        "wall_min": ", ".join(f"{c}: {w:.1f}" for c, w in wall.items()),
                         "stopped": "\n".join(f"{c} at t = {s['t_end']:g}: {s['reason']}" for c, s in stops.items())})
     return pd.DataFrame(rows), pd.DataFrame(summary)
+
+
+def run_table(spec: dict, dataset_paths: dict) -> pd.DataFrame:
+    """One row per case, the readings side by side: each run's t reached, wall time (minutes, start-up
+    and compilation included), energy budget (``RECORD_METRICS``) and disc N at its last snapshot, so
+    that what a reading costs stands beside what it changes. A run not given is NaN."""
+    cases = list(dict.fromkeys(c for r in spec["readings"] for c in cases_of(spec, r)))
+    rows = []
+    for case in cases:
+        row = {"case": case}
+        for reading in spec["readings"]:
+            path = dataset_paths.get((reading, case))
+            values = dict.fromkeys(("t", "wall min", "energy error", "disc N"), math.nan)
+            if case in cases_of(spec, reading) and path is not None and Path(path).is_file():
+                with xr.open_dataset(path) as ds:
+                    ds = _with_record(ds.load(), Path(path).parent / "record.json")
+                values = {"t": float(ds.attrs.get("t_reached", math.nan)),
+                          "wall min": float(ds.attrs.get("wall_s", math.nan)) / 60.0,
+                          "energy error": float(ds.attrs["energy_error"]), "disc N": _final(ds, "disc_n")}
+            row.update({f"{reading}: {k}": v for k, v in values.items()})
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def cases_of(spec: dict, reading: str) -> list[str]:
@@ -169,7 +189,8 @@ def closest(summary: pd.DataFrame, rows: pd.DataFrame | None = None) -> str:
 
 
 def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """calibration.{csv,md,html} (every row) and calibration_summary.{csv,md,html} (one row per reading)."""
+    """calibration.{csv,md,html} (every row), calibration_summary.{csv,md,html} (one row per reading)
+    and calibration_runs.{csv,md,html} (one row per case, ``run_table``)."""
     out_dir = Path(out_dir)
     rows, summary = table(spec, dataset_paths)
     best = closest(summary, rows)
@@ -182,4 +203,7 @@ def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.Da
                 spec.get("title", "The L1 stream's calibration against the paper's numbers"), note)
     write_table(summary, out_dir / "calibration_summary.csv", out_dir / "calibration_summary.md",
                 "Calibration readings", note)
+    write_table(run_table(spec, dataset_paths), out_dir / "calibration_runs.csv", out_dir / "calibration_runs.md",
+                "The runs of each reading", "Wall time in minutes (start-up and compilation included); energy error: "
+                "the run's absolute energy budget over the energy it was given (record.json).")
     return rows, summary

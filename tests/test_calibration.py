@@ -225,3 +225,10 @@ def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
     assert set(ratios["value"]) == {0.75} and set(ratios["meets"]) == {"no"}
     s = summary.set_index("reading")
     assert s.loc["recorded", "targets_met"] == 2 and s.loc["closed", "targets_met"] == 3
+    runs = table.run_table(study, paths).set_index("case")
+    assert list(runs.index) == c1
+    assert runs.loc["cubic-asph-av-g1.1-inviscid", "recorded: energy error"] == 0.3
+    assert runs.loc["cubic-asph-av-g1.1-inviscid", "closed: energy error"] == 0.004
+    assert math.isnan(runs.loc["wendland_c2-asph-av-g1.1-inviscid", "closed: energy error"])
+    assert runs.loc["wendland_c2-asph-av-g1.1-inviscid", "closed: disc N"] == 3000
+    assert runs.loc["cubic-const-av-g1.1-inviscid", "recorded: t"] == 10.0

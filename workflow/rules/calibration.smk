@@ -81,6 +81,7 @@ rule calibration:
         summary=f"{CALIB_OUT}/calibration_summary.md",
         summary_html=report(f"{CALIB_OUT}/calibration_summary.html", caption=f"{CAPTIONS}/calibration.rst",
                             category="Calibration", labels={"table": "calibration summary"}),
+        runs=f"{CALIB_OUT}/calibration_runs.md",
     params:
         datasets=" ".join(f"--dataset {run}={CALIB_OUT}/{run}/profiles.nc" for run in CALIB_RUNS),
         out=output_dir("csv"),
