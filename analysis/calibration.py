@@ -147,20 +147,22 @@ def table(spec: dict, dataset_paths: dict) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def run_table(spec: dict, dataset_paths: dict) -> pd.DataFrame:
-    """One row per case, the readings side by side: each run's t reached, wall time (minutes, start-up
-    and compilation included), energy budget (``RECORD_METRICS``) and disc N at its last snapshot, so
-    that what a reading costs stands beside what it changes. A run not given is NaN."""
+    """One row per case, the readings side by side: each run's t reached, particle-steps and wall time
+    (minutes, start-up and compilation included: runs of other code versions differ in it, not in
+    particle-steps), energy budget (``RECORD_METRICS``) and disc N at its last snapshot, so that what a
+    reading costs stands beside what it changes. A run not given is NaN."""
     cases = list(dict.fromkeys(c for r in spec["readings"] for c in cases_of(spec, r)))
     rows = []
     for case in cases:
         row = {"case": case}
         for reading in spec["readings"]:
             path = dataset_paths.get((reading, case))
-            values = dict.fromkeys(("t", "wall min", "energy error", "disc N"), math.nan)
+            values = dict.fromkeys(("t", "particle-steps", "wall min", "energy error", "disc N"), math.nan)
             if case in cases_of(spec, reading) and path is not None and Path(path).is_file():
                 with xr.open_dataset(path) as ds:
                     ds = _with_record(ds.load(), Path(path).parent / "record.json")
                 values = {"t": float(ds.attrs.get("t_reached", math.nan)),
+                          "particle-steps": float(ds.attrs.get("particle_steps", math.nan)),
                           "wall min": float(ds.attrs.get("wall_s", math.nan)) / 60.0,
                           "energy error": float(ds.attrs["energy_error"]), "disc N": _final(ds, "disc_n")}
             row.update({f"{reading}: {k}": v for k, v in values.items()})
@@ -204,6 +206,7 @@ def write(spec: dict, dataset_paths: dict, out_dir) -> tuple[pd.DataFrame, pd.Da
     write_table(summary, out_dir / "calibration_summary.csv", out_dir / "calibration_summary.md",
                 "Calibration readings", note)
     write_table(run_table(spec, dataset_paths), out_dir / "calibration_runs.csv", out_dir / "calibration_runs.md",
-                "The runs of each reading", "Wall time in minutes (start-up and compilation included); energy error: "
-                "the run's absolute energy budget over the energy it was given (record.json).")
+                "The runs of each reading", "Wall time in minutes (start-up and compilation included; runs recorded at "
+                "other code versions differ in it, not in particle-steps); energy error: the run's absolute energy "
+                "budget over the energy it was given (record.json).")
     return rows, summary
