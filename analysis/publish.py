@@ -118,6 +118,10 @@ def calibration_section(results, study: str = "calibration") -> str:
              for part in r["stopped"].split("\n")]
     summary = summary.drop(columns=["stopped"], errors="ignore")
     runs = out / "calibration_runs.csv"
+    if runs.is_file():
+        from lmcb.analysis.calibration import RECORD_METRICS
+
+        rows = rows[~rows["metric"].isin(list(RECORD_METRICS))]  # each run's own numbers: the runs table
     runs = ("Each run, the readings side by side (wall time in minutes, which runs recorded at other code versions "
             "differ in, not in particle-steps; energy error: the absolute budget over the energy given):\n\n" + pd.read_csv(runs).to_markdown(index=False, floatfmt=".4g") + "\n\n"
             if runs.is_file() else "")

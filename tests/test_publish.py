@@ -135,3 +135,19 @@ def test_calibration_block_lists_the_stopped_runs_under_the_table(tmp_path):
     text = publish.calibration_section(tmp_path)
     assert "- `spec`: a at t = 50: grows; would take 4 h\n- `half`: b at t = 40: falls\n- `half`: c at t = 8" in text
     assert "stopped" not in text.split("Runs stopped")[0] and "§3.1" not in text
+
+
+def test_calibration_block_gives_each_runs_numbers_once(tmp_path):
+    """With a runs table (calibration_runs.csv) the block shows it, and the per-run targets (the energy
+    budget) are left to it rather than repeated as rows."""
+    out = tmp_path / "calibration_numerics"
+    out.mkdir()
+    pd.DataFrame({"reading": ["closed"], "targets_met": [1]}).to_csv(out / "calibration_summary.csv", index=False)
+    pd.DataFrame({"reading": ["closed", "closed"], "metric": ["disc_n_ratio", "energy_error"], "value": [0.67, 0.0096],
+                  "source": ["C1", "budget"]}).to_csv(out / "calibration.csv", index=False)
+    text = publish.calibration_section(tmp_path, "calibration_numerics")
+    assert "disc_n_ratio" in text and "energy_error" in text  # both rows without a runs table
+    pd.DataFrame({"case": ["w1"], "closed: energy error": [0.0096]}).to_csv(out / "calibration_runs.csv", index=False)
+    text = publish.calibration_section(tmp_path, "calibration_numerics")
+    assert "closed: energy error" in text and "disc_n_ratio" in text and "energy_error" not in text
+    assert "--config calibration=experiments/calibration_numerics.yaml" in text
