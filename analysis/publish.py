@@ -122,6 +122,7 @@ def calibration_section(results, study: str = "calibration") -> str:
         from lmcb.analysis.calibration import RECORD_METRICS
 
         rows = rows[~rows["metric"].isin(list(RECORD_METRICS))]  # each run's own numbers: the runs table
+        summary = summary.drop(columns=["t_reached"], errors="ignore")
     runs = ("Each run, the readings side by side (wall time in minutes, which runs recorded at other code versions "
             "differ in, not in particle-steps; energy error: the absolute budget over the energy given):\n\n" + pd.read_csv(runs).to_markdown(index=False, floatfmt=".4g") + "\n\n"
             if runs.is_file() else "")

@@ -142,7 +142,8 @@ def test_calibration_block_gives_each_runs_numbers_once(tmp_path):
     budget) are left to it rather than repeated as rows."""
     out = tmp_path / "calibration_numerics"
     out.mkdir()
-    pd.DataFrame({"reading": ["closed"], "targets_met": [1]}).to_csv(out / "calibration_summary.csv", index=False)
+    pd.DataFrame({"reading": ["closed"], "targets_met": [1], "t_reached": ["w1: 20"]}).to_csv(
+        out / "calibration_summary.csv", index=False)
     pd.DataFrame({"reading": ["closed", "closed"], "metric": ["disc_n_ratio", "energy_error"], "value": [0.67, 0.0096],
                   "source": ["C1", "budget"]}).to_csv(out / "calibration.csv", index=False)
     text = publish.calibration_section(tmp_path, "calibration_numerics")
@@ -150,4 +151,5 @@ def test_calibration_block_gives_each_runs_numbers_once(tmp_path):
     pd.DataFrame({"case": ["w1"], "closed: energy error": [0.0096]}).to_csv(out / "calibration_runs.csv", index=False)
     text = publish.calibration_section(tmp_path, "calibration_numerics")
     assert "closed: energy error" in text and "disc_n_ratio" in text and "energy_error" not in text
+    assert "t_reached" not in text  # the runs table gives each run's t
     assert "--config calibration=experiments/calibration_numerics.yaml" in text
