@@ -45,7 +45,7 @@ readings:
     description: "the quick profile's integration as its runs of record ran it: L = 3, C_orb = C_f, injection at step ends"
     scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site}
   closed:
-    description: "the paper profile's integration: L = 4, C_orb = 1/32, continuous placement (budgets closed to < 1 %)"
+    description: "the paper profile's integration: L = 4, C_orb = 1/32, continuous placement"
     scene: {time.block_levels: 4, time.c_orbit: 0.03125, injection.placement: continuous}
 
 # C1's measure (experiments/claims.yaml), then each run's absolute energy budget over the injected
