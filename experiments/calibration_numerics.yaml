@@ -1,14 +1,14 @@
 # The quick selection under two time integrations: what closing the energy budget costs and changes.
 #
-# The quick profile's runs of record step with L = 3 block levels and the orbital limit at C_f,
-# which leaves the compact kernels' energy budgets open by 0.5-50 % of the injected energy (the
-# ASPH cases the worst, a gain); the paper profile's L = 4, C_orb = 1/32 and continuous placement
-# close them to 0.2-0.6 % at 1.3-3.4x the wall time (docs/physics.md, "The orbital factor"). Each
-# reading runs the quick selection: `recorded` is the quick profile as its runs of record ran it (so
-# those records serve it: results-of-record/calibration_numerics/recorded/ holds the same files as
-# results-of-record/quick/), `closed` the integration the quick profile is to take. The table puts
-# claim C1 (gamma = 1.1: ASPH forms no bound disc, constant h does; an energy gain could bias it)
-# and every run's budget and wall time side by side:
+# The quick profile's runs of record stepped with L = 3 block levels and the orbital limit at C_f
+# until this study, which left the compact kernels' energy budgets open by 0.5-50 % of the injected
+# energy (the ASPH cases the worst, a gain); the paper profile's L = 4, C_orb = 1/32 and continuous
+# placement close them (docs/physics.md, "The orbital factor"), and the quick profile now runs
+# them. Each reading runs the quick selection: `recorded` the former integration (its runs are the
+# former quick records, kept in results-of-record/calibration_numerics/recorded/), `closed` the
+# present one (its runs are the quick records: results-of-record/quick/ holds the same files). The
+# table puts claim C1 (gamma = 1.1: ASPH forms no bound disc, constant h does; an energy gain could
+# bias it) and every run's budget and wall time side by side:
 #
 #   snakemake calibration --cores 2 --config calibration=experiments/calibration_numerics.yaml
 #
@@ -42,10 +42,10 @@ cases:
 
 readings:
   recorded:
-    description: "the quick profile's integration as its runs of record ran it: L = 3, C_orb = C_f, injection at step ends"
+    description: "the quick profile's former integration: L = 3, C_orb = C_f, injection at step ends"
     scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site}
   closed:
-    description: "the paper profile's integration: L = 4, C_orb = 1/32, continuous placement"
+    description: "the paper and quick profiles' integration: L = 4, C_orb = 1/32, continuous placement"
     scene: {time.block_levels: 4, time.c_orbit: 0.03125, injection.placement: continuous}
 
 # C1's measure (experiments/claims.yaml), then each run's absolute energy budget over the injected

@@ -112,14 +112,20 @@ profiles:
   # a constant-h W3 disc falls steeply with the scale (paper 9-10 by t = 15, 2x 7, 2.5x 2: at 2.5x the
   # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest
   # scale whose compact discs keep the claims' guard of 6 neighbours; t = 20 is three orbits.
+  # Its time integration is the paper profile's (docs/calibration.md, "The quick profile under the
+  # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f left them
+  # open by up to 50 %, at 1.1-3.9x the particle-steps).
   quick:
-    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the damped-EoS and XSPH cases"
+    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS and XSPH cases"
     scale: 2.0
     t_end_factor: 0.2
     dt_snapshot: 1.0
     dt_rates: 0.1
-    block_levels: 3
+    block_levels: 4
     selection: quick
+    scene:
+      time.c_orbit: 0.03125
+      injection.placement: continuous
   # CI runs the plumbing, not the physics: SPEC's narrower cone keeps its streams 5x lighter.
   smoke:
     description: "seconds per case, for CI: the whole pipeline end to end (SPEC's narrower stream)"

@@ -189,16 +189,16 @@ def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
     """experiments/calibration_numerics.yaml: the quick selection under two integrations, judged by C1's
     ratio and by each run's energy budget, which the table reads from the record.json beside the
     reduced dataset (health.energy_error); a run without one is 'no run' for that target. Its
-    `recorded` reading is the quick profile as its records ran it, so those records serve it."""
+    `closed` reading is the quick profile as it runs today, so its runs are the quick records."""
     import json
 
     study = calibration.load(ROOT / "experiments" / "calibration_numerics.yaml")
     grid = Grid.load(GRID_FILE)
     assert study["cases"] == grid.cases("quick")
     for case in study["cases"]:
-        recorded = calibration.reading_scene(grid, study, "recorded", case)
+        closed = calibration.reading_scene(grid, study, "closed", case)
         quick = grid.scene(case, "quick")
-        assert {k: v for k, v in recorded.items() if k != "description"} == \
+        assert {k: v for k, v in closed.items() if k != "description"} == \
             {k: v for k, v in quick.items() if k != "description"}
     c1 = ["cubic-asph-av-g1.1-inviscid", "cubic-const-av-g1.1-inviscid", "wendland_c2-asph-av-g1.1-inviscid",
           "wendland_c2-const-av-g1.1-inviscid"]
