@@ -13,7 +13,8 @@
 
 title: "The damped EoS's readings of B.41 against the paper's damped-EoS discs"
 profile: quick
-scene: {}
+# The integration its runs of record ran (the quick profile's before it took the paper profile's).
+scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site}
 
 cases:
   - cubic-const-eos_damping-g1.1-inviscid
