@@ -13,8 +13,9 @@
 
 title: "The damped EoS's readings of B.41 against the paper's damped-EoS discs"
 profile: quick
-# The integration its runs of record ran (the quick profile's before it took the paper profile's).
-scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site}
+# The integration its runs of record ran (the quick profile's before it took the paper profile's,
+# and C_cfl = 0.3 before the damped EoS took 0.15: experiments/grid.yaml, `numerics`).
+scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site, time.c_cfl: 0.3}
 
 cases:
   - cubic-const-eos_damping-g1.1-inviscid

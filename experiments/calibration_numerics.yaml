@@ -42,10 +42,10 @@ cases:
 
 readings:
   recorded:
-    description: "the quick profile's former integration: L = 3, C_orb = C_f, injection at step ends"
-    scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site}
+    description: "the quick profile's former integration: L = 3, C_orb = C_f, injection at step ends, C_cfl = 0.3 for the damped EoS too"
+    scene: {time.block_levels: 3, time.c_orbit: null, injection.placement: site, time.c_cfl: 0.3}
   closed:
-    description: "the paper and quick profiles' integration: L = 4, C_orb = 1/32, continuous placement"
+    description: "the paper and quick profiles' integration: L = 4, C_orb = 1/32, continuous placement, C_cfl = 0.15 for the damped EoS"
     scene: {time.block_levels: 4, time.c_orbit: 0.03125, injection.placement: continuous}
 
 # C1's measure (experiments/claims.yaml), then each run's absolute energy budget over the injected

@@ -30,6 +30,16 @@ exclude:
   - when: {kernel: erf, adaptive: asph}
     reason: "Werf is used with constant h only (SPEC §5: ASPH is for compact kernels)"
 
+# Step factors a physics asks for at every profile (set after the profile's own scene keys).
+# The damped EoS's stiff excess pressure answers a compression within a step, which the lagged
+# Courant limit on c (1 - C x) follows only at a shorter step: at C_cfl = 0.3 the quick Werf
+# gamma = 1.1 case's energy budget opens to 5 % of the injected energy by t = 10, at 0.15 it stays
+# at 0.5 % for 1.8x the particle-steps (C_f does not touch it: docs/physics.md, "Time integration").
+numerics:
+  - when: {dissipation: eos_damping}
+    scene: {time.c_cfl: 0.15}
+    reason: "the damped EoS closes its energy budget only at half the Courant factor"
+
 # The paper's 25 runs (SPEC §7). t_end in code units (orbital period 2 pi); profiles scale it.
 selections:
   paper:

@@ -126,6 +126,33 @@ def test_profile_block_steps_go_only_where_the_physics_allows_them(grid):
         assert grid.scene(cid, "paper")["time"]["block_levels"] == grid.profile("paper").block_levels * allowed
 
 
+def test_numerics_rules_set_their_keys_on_the_cases_they_name_at_every_profile(grid):
+    """grid.yaml `numerics`: the damped EoS takes C_cfl = 0.15 (its energy budget), every other
+    case keeps the base scene's 0.3, at every profile."""
+    for profile in grid.profiles:
+        for cid in grid.cases("paper"):
+            scene = grid.scene(cid, profile)
+            damped = scene["physics"]["dissipation"] == "eos_damping"
+            assert scene["time"]["c_cfl"] == (0.15 if damped else 0.3), (cid, profile)
+
+
+def test_a_numerics_rule_off_the_grid_is_refused_on_load(grid, tmp_path):
+    text = (grid.base_scene_path.parent.parent / "grid.yaml").read_text()
+    text = text.replace("base_scene: scenes/lmcb.yaml", "base_scene: " + str(grid.base_scene_path))
+    bad = tmp_path / "grid.yaml"
+    bad.write_text(text.replace("  - when: {dissipation: eos_damping}\n    scene: {time.c_cfl: 0.15}",
+                                "  - when: {dissipation: eos_dampng}\n    scene: {time.c_cfl: 0.15}"))
+    with pytest.raises(GridError, match="numerics.0..when.dissipation: 'eos_dampng' is not on the grid; allowed: av"):
+        Grid.load(bad)
+    bad.write_text(text.replace("  - when: {dissipation: eos_damping}\n    scene: {time.c_cfl: 0.15}",
+                                "  - when: {dissipaton: eos_damping}\n    scene: {time.c_cfl: 0.15}"))
+    with pytest.raises(GridError, match="'dissipaton' is not an axis"):
+        Grid.load(bad)
+    bad.write_text(text.replace("scene: {time.c_cfl: 0.15}", "scene: {time.c_cfll: 0.15}"))
+    with pytest.raises(GridError, match="c_cfll"):
+        Grid.load(bad).scene("erf-const-eos_damping-refine-g1.1-inviscid", "quick")
+
+
 def test_a_profile_names_its_selection_and_a_listed_selection_is_a_subset_of_the_paper(grid, tmp_path):
     quick = grid.cases(grid.profile("quick").selection)
     assert set(quick) < set(grid.cases("paper"))

@@ -1,7 +1,7 @@
 """The model grid (SPEC §7, §10): case ids ↔ axes, selections, profiles, resolved scenes.
 
-``experiments/grid.yaml`` holds the data (axes, exclusion rules, the paper's selection with each
-case's t_end, the resolution profiles); this module validates it and turns a case id and a
+``experiments/grid.yaml`` holds the data (axes, exclusion rules, the step factors some physics
+asks for, the paper's selection with each case's t_end, the resolution profiles); this module validates it and turns a case id and a
 profile into the resolved scene ``lmcb run`` accepts:
 
     grid = Grid.load("experiments/grid.yaml")
@@ -50,6 +50,10 @@ GRID_SCHEMA = {
         "exclude": {"type": "array", "items": {
             "type": "object", "additionalProperties": False, "required": ["when", "reason"],
             "properties": {"when": {"type": "object", "minProperties": 1}, "reason": {"type": "string"}}}},
+        "numerics": {"type": "array", "items": {
+            "type": "object", "additionalProperties": False, "required": ["when", "scene", "reason"],
+            "properties": {"when": {"type": "object", "minProperties": 1},
+                           "scene": {"type": "object", "minProperties": 1}, "reason": {"type": "string"}}}},
         "selections": {"type": "object", "required": ["paper", "full_t_end"], "properties": {
             "paper": {"type": "object", "minProperties": 1, "additionalProperties": {
                 "type": "object", "required": ["t_end"], "additionalProperties": False,
@@ -106,6 +110,13 @@ class Grid:
             outside = [c for c in ids if c not in data["selections"]["paper"]]
             if outside:
                 raise GridError(f"grid file: selections.{name}: {', '.join(outside)} not in the paper selection")
+        for i, rule in enumerate(data.get("numerics", [])):
+            for axis, value in rule["when"].items():
+                if axis not in self.axes:
+                    raise GridError(f"grid file: numerics[{i}].when: {axis!r} is not an axis; allowed: {', '.join(AXES)}")
+                if not any(_same(v, value) for v in self.axes[axis]):
+                    raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
+                                    f"allowed: {', '.join(self.axes[axis])}")
         for prof in self.profiles.values():
             if prof.selection not in self.selection_names:
                 raise GridError(f"grid file: profiles.{prof.name}.selection: {prof.selection!r} does not exist; "
@@ -154,6 +165,16 @@ class Grid:
             if all(_same(values[k], v) for k, v in rule["when"].items()):
                 cond = ", ".join(f"{k} = {v}" for k, v in rule["when"].items())
                 raise GridError(f"case {axes.case_id!r}: the combination {cond} is excluded: {rule['reason']}")
+
+    def numerics(self, axes: CaseId) -> dict:
+        """The scene keys the grid's ``numerics`` rules set on a case (every rule whose ``when``
+        matches, later rules winning): step factors that a physics asks for at every profile."""
+        values = axes.as_dict()
+        keys: dict = {}
+        for rule in self.data.get("numerics", []):
+            if all(_same(values[k], v) for k, v in rule["when"].items()):
+                keys.update(rule["scene"])
+        return keys
 
     def cases(self, selection: str = "paper") -> list[str]:
         """Case ids of a selection: ``paper`` (SPEC §7), ``full`` (the factorial minus exclusions) or
@@ -212,6 +233,8 @@ class Grid:
             scene["time"]["block_levels"] = prof.block_levels
         scene.setdefault("output", {}).update(dt_snapshot=prof.dt_snapshot, dt_rates=prof.dt_rates)
         for key, value in (prof.scene or {}).items():
+            scene_mod.set_key(scene, key, value)
+        for key, value in self.numerics(axes).items():
             scene_mod.set_key(scene, key, value)
         try:
             resolved = scene_mod.validate(scene)
