@@ -8,6 +8,7 @@ import pytest
 import xarray as xr
 
 from lmcb.analysis import calibration as table
+from lmcb.engine import scene as scene_mod
 from lmcb.study import calibration
 from lmcb.study.grid import Grid
 
@@ -161,10 +162,14 @@ def test_the_damped_eos_study_runs_each_reading_of_n_beside_its_av_partner():
     scenes = {r: calibration.reading_scene(grid, study, r, damped) for r in study["readings"]}
     assert {r: (s["physics"]["eos_damping"]["number_density"], s["physics"]["eos_damping"]["k"]) for r, s in scenes.items()} \
         == {"particles": ("particles", 2e3), "molecules": ("molecules", 2e3), "particles_k1e-5": ("particles", 1e-5)}
-    # SPEC's reading is the grid's case as the quick profile runs it.
+    # SPEC's reading is the grid's case as the quick profile ran it when the study's records were
+    # made (the study pins that integration: L = 3, C_orb = C_f, site placement, C_cfl = 0.3).
     quick = grid.scene(damped, "quick")
+    for key, value in {"time.block_levels": 3, "time.c_orbit": None, "injection.placement": "site",
+                       "time.c_cfl": 0.3}.items():
+        scene_mod.set_key(quick, key, value)
     assert {k: v for k, v in scenes["particles"].items() if k != "description"} == \
-        {k: v for k, v in quick.items() if k != "description"}
+        {k: v for k, v in scene_mod.validate(quick).items() if k != "description"}
 
 
 def test_radius_ratio_and_torus_peak_range():
