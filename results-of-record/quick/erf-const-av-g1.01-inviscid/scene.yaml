@@ -2,7 +2,8 @@ name: erf-const-av-g1.01-inviscid
 description: 'Grid case erf-const-av-g1.01-inviscid at the ''quick'' profile (2x h
   and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default
   reproduction; its selection leaves out the damped-EoS and XSPH cases); base scene
-  lmcb.yaml.'
+  lmcb.yaml. Calibration reading ''closed'': the paper profile''s integration: L =
+  4, C_orb = 1/32, continuous placement.'
 dimension: 3
 physics:
   kernel: erf
@@ -13,18 +14,10 @@ physics:
   mu: 1.0
   refine: false
   xsph: false
+  refine_gradient: conservative
   xsph_eps: 1.0
-  av_mm:
-    alpha0: 0.1
-    alpha_max: 1.0
-    c: 0.2
-  monaghan97:
-    k: 1.0
-    beta: 1.0
-  eos_damping:
-    k: 2000.0
-    r: 1000.0
-    number_density: particles
+  xsph_weights: shepard
+  xsph_continuity: drift
   asph:
     n_p: 40.0
     h_max: 0.1
@@ -35,6 +28,17 @@ physics:
     alpha: 1.0
     beta: 2.0
     xi_frac: 0.01
+  monaghan97:
+    k: 1.0
+    beta: 1.0
+  av_mm:
+    alpha0: 0.1
+    alpha_max: 1.0
+    c: 0.2
+  eos_damping:
+    k: 2000.0
+    r: 1000.0
+    number_density: particles
   q_min: 0.001
   curl: false
   viscosity:
@@ -68,14 +72,17 @@ injection:
   opening_measure: half
   height: 0.03
   velocity: radial
+  placement: continuous
 initial_conditions:
   type: empty
 time:
   t_end: 20.0
   c_cfl: 0.3
   c_force: 0.25
-  block_levels: 3
+  block_levels: 4
   t_start: 0.0
+  c_orbit: 0.03125
+  step_length: own
   max_steps: 10000000
   dt_min: 1.0e-10
 output:
