@@ -123,8 +123,8 @@ profiles:
   # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest
   # scale whose compact discs keep the claims' guard of 6 neighbours; t = 20 is three orbits.
   # Its time integration is the paper profile's (docs/calibration.md, "The quick profile under the
-  # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f left them
-  # open by up to 50 %, at 1.1-3.9x the particle-steps).
+  # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f
+  # left them open by up to 50 %, at 1.1-3.9x the particle-steps).
   quick:
     description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS and XSPH cases"
     scale: 2.0

@@ -1,8 +1,8 @@
 """The model grid (SPEC §7, §10): case ids ↔ axes, selections, profiles, resolved scenes.
 
 ``experiments/grid.yaml`` holds the data (axes, exclusion rules, the step factors some physics
-asks for, the paper's selection with each case's t_end, the resolution profiles); this module validates it and turns a case id and a
-profile into the resolved scene ``lmcb run`` accepts:
+asks for, the paper's selection with each case's t_end, the resolution profiles); this module
+validates it and turns a case id and a profile into the resolved scene ``lmcb run`` accepts:
 
     grid = Grid.load("experiments/grid.yaml")
     grid.cases("paper")                         # the 25 case ids of SPEC §7
@@ -113,7 +113,8 @@ class Grid:
         for i, rule in enumerate(data.get("numerics", [])):
             for axis, value in rule["when"].items():
                 if axis not in self.axes:
-                    raise GridError(f"grid file: numerics[{i}].when: {axis!r} is not an axis; allowed: {', '.join(AXES)}")
+                    raise GridError(f"grid file: numerics[{i}].when: {axis!r} is not an axis; "
+                                    f"allowed: {', '.join(AXES)}")
                 if not any(_same(v, value) for v in self.axes[axis]):
                     raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
                                     f"allowed: {', '.join(self.axes[axis])}")
