@@ -1,8 +1,10 @@
 name: erf-const-eos_damping-refine-g1.01-inviscid
 description: 'Grid case erf-const-eos_damping-refine-g1.01-inviscid at the ''quick''
   profile (2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block
-  steps: the default reproduction; its selection leaves out the damped-EoS and XSPH
-  cases); base scene lmcb.yaml.'
+  steps: the default reproduction; its selection leaves out the viscous damped-EoS
+  and XSPH cases); base scene lmcb.yaml. Calibration reading ''closed'': the paper
+  and quick profiles'' integration: L = 4, C_orb = 1/32, continuous placement, C_cfl
+  = 0.15 for the damped EoS.'
 dimension: 3
 physics:
   kernel: erf
@@ -70,14 +72,16 @@ injection:
   opening_rad: 1.0
   opening_measure: half
   height: 0.03
+  placement: continuous
   velocity: radial
 initial_conditions:
   type: empty
 time:
   t_end: 20.0
-  c_cfl: 0.3
+  c_cfl: 0.15
   c_force: 0.25
-  block_levels: 3
+  block_levels: 4
+  c_orbit: 0.03125
   t_start: 0.0
   step_length: own
   max_steps: 10000000
