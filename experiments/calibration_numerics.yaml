@@ -4,7 +4,8 @@
 # until this study, which left the compact kernels' energy budgets open by 0.5-50 % of the injected
 # energy (the ASPH cases the worst, a gain); the paper profile's L = 4, C_orb = 1/32 and continuous
 # placement close them (docs/physics.md, "The orbital factor"), and the quick profile now runs
-# them. Each reading runs the quick selection: `recorded` the former integration (its runs are the
+# them. Each reading runs the quick selection as the former integration ran it (19 cases; Werf +
+# XSPH joined the selection after the switch): `recorded` the former integration (its runs are the
 # former quick records, kept in results-of-record/calibration_numerics/recorded/), `closed` the
 # present one (its runs are the quick records: results-of-record/quick/ holds the same files). The
 # table puts claim C1 (gamma = 1.1: ASPH forms no bound disc, constant h does; an energy gain could

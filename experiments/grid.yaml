@@ -72,11 +72,11 @@ selections:
   full_t_end: 100
   # The quick profile's cases: every paper case whose cost at that profile fits the default
   # reproduction (docs/pipeline.md) or that is shipped in results-of-record/quick/: the compact
-  # kernels, the gamma = 5/3 case, the Werf `av` cases, the inviscid damped-EoS cases (32 and 49 min
-  # of one core with block steps) and the refined Werf gamma = 1.01 case (its t_end of 30: ~5 h of
-  # one core, restored from its record). Left to the paper profile: the viscous damped-EoS cases
-  # (whose time step, set by the damped signal speed and the viscous terms, is 1e-6 - 2e-5) and
-  # Werf + XSPH.
+  # kernels, the gamma = 5/3 case, the Werf `av` cases, Werf + XSPH (52 min of one core), the
+  # inviscid damped-EoS cases (58 and 54 min of one core at C_cfl = 0.15) and the refined Werf
+  # gamma = 1.01 case (its t_end of 30: ~5 h of one core), each restored from its record. Left to
+  # the paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
+  # and the viscous terms, is 1e-6 - 2e-5) and the damped-EoS XSPH case.
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -84,6 +84,7 @@ selections:
     - wendland_c2-asph-av-g1.1-inviscid
     - erf-const-av-g1.1-inviscid
     - erf-const-av-refine-g1.1-inviscid
+    - erf-const-av-xsph-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.01-inviscid
     - cubic-const-av-g1.667-inviscid
@@ -126,7 +127,7 @@ profiles:
   # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f
   # left them open by up to 50 %, at 1.1-3.9x the particle-steps).
   quick:
-    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS and XSPH cases"
+    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS cases and the damped-EoS XSPH case"
     scale: 2.0
     t_end_factor: 0.2
     dt_snapshot: 1.0

@@ -199,7 +199,7 @@ def test_a_study_reads_each_runs_energy_budget_from_its_record(tmp_path):
 
     study = calibration.load(ROOT / "experiments" / "calibration_numerics.yaml")
     grid = Grid.load(GRID_FILE)
-    assert study["cases"] == grid.cases("quick")
+    assert set(study["cases"]) <= set(grid.cases("quick"))  # the selection the former integration ran
     for case in study["cases"]:
         closed = calibration.reading_scene(grid, study, "closed", case)
         quick = grid.scene(case, "quick")

@@ -2,7 +2,8 @@ name: erf-const-av-refine-g1.01-inviscid
 description: 'Grid case erf-const-av-refine-g1.01-inviscid at the ''quick'' profile
   (2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps:
   the default reproduction; its selection leaves out the damped-EoS and XSPH cases);
-  base scene lmcb.yaml.'
+  base scene lmcb.yaml. Calibration reading ''closed'': the paper profile''s integration:
+  L = 4, C_orb = 1/32, continuous placement.'
 dimension: 3
 physics:
   kernel: erf
@@ -71,14 +72,16 @@ injection:
   opening_measure: half
   height: 0.03
   velocity: radial
+  placement: continuous
 initial_conditions:
   type: empty
 time:
   t_end: 30.0
   c_cfl: 0.3
   c_force: 0.25
-  block_levels: 3
+  block_levels: 4
   t_start: 0.0
+  c_orbit: 0.03125
   step_length: own
   max_steps: 10000000
   dt_min: 1.0e-10
