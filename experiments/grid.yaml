@@ -30,6 +30,16 @@ exclude:
   - when: {kernel: erf, adaptive: asph}
     reason: "Werf is used with constant h only (SPEC §5: ASPH is for compact kernels)"
 
+# Step factors a physics asks for at every profile (set after the profile's own scene keys).
+# The damped EoS's stiff excess pressure answers a compression within a step, which the lagged
+# Courant limit on c (1 - C x) follows only at a shorter step: at C_cfl = 0.3 the quick Werf
+# gamma = 1.1 case's energy budget opens to 5 % of the injected energy by t = 10, at 0.15 it stays
+# at 0.5 % for 1.8x the particle-steps (C_f does not touch it: docs/physics.md, "Time integration").
+numerics:
+  - when: {dissipation: eos_damping}
+    scene: {time.c_cfl: 0.15}
+    reason: "the damped EoS closes its energy budget only at half the Courant factor"
+
 # The paper's 25 runs (SPEC §7). t_end in code units (orbital period 2 pi); profiles scale it.
 selections:
   paper:
@@ -62,11 +72,11 @@ selections:
   full_t_end: 100
   # The quick profile's cases: every paper case whose cost at that profile fits the default
   # reproduction (docs/pipeline.md) or that is shipped in results-of-record/quick/: the compact
-  # kernels, the gamma = 5/3 case, the Werf `av` cases, the inviscid damped-EoS cases (32 and 49 min
-  # of one core with block steps) and the refined Werf gamma = 1.01 case (its t_end of 30: ~5 h of
-  # one core, restored from its record). Left to the paper profile: the viscous damped-EoS cases
-  # (whose time step, set by the damped signal speed and the viscous terms, is 1e-6 - 2e-5) and
-  # Werf + XSPH.
+  # kernels, the gamma = 5/3 case, the Werf `av` cases, Werf + XSPH (52 min of one core), the
+  # inviscid damped-EoS cases (58 and 54 min of one core at C_cfl = 0.15) and the refined Werf
+  # gamma = 1.01 case (its t_end of 30: ~5 h of one core), each restored from its record. Left to
+  # the paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
+  # and the viscous terms, is 1e-6 - 2e-5) and the damped-EoS XSPH case.
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -74,6 +84,7 @@ selections:
     - wendland_c2-asph-av-g1.1-inviscid
     - erf-const-av-g1.1-inviscid
     - erf-const-av-refine-g1.1-inviscid
+    - erf-const-av-xsph-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.01-inviscid
     - cubic-const-av-g1.667-inviscid
@@ -112,14 +123,20 @@ profiles:
   # a constant-h W3 disc falls steeply with the scale (paper 9-10 by t = 15, 2x 7, 2.5x 2: at 2.5x the
   # 0.03-high cone holds two layers of sites, not three), so the default stays at 2x, the coarsest
   # scale whose compact discs keep the claims' guard of 6 neighbours; t = 20 is three orbits.
+  # Its time integration is the paper profile's (docs/calibration.md, "The quick profile under the
+  # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f
+  # left them open by up to 50 %, at 1.1-3.9x the particle-steps).
   quick:
-    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the damped-EoS and XSPH cases"
+    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS cases and the damped-EoS XSPH case"
     scale: 2.0
     t_end_factor: 0.2
     dt_snapshot: 1.0
     dt_rates: 0.1
-    block_levels: 3
+    block_levels: 4
     selection: quick
+    scene:
+      time.c_orbit: 0.03125
+      injection.placement: continuous
   # CI runs the plumbing, not the physics: SPEC's narrower cone keeps its streams 5x lighter.
   smoke:
     description: "seconds per case, for CI: the whole pipeline end to end (SPEC's narrower stream)"
