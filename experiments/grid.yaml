@@ -74,7 +74,7 @@ selections:
   # reproduction (docs/pipeline.md) or that is shipped in results-of-record/quick/: the compact
   # kernels, the gamma = 5/3 case, the Werf `av` cases, Werf + XSPH (52 min of one core), the
   # inviscid damped-EoS cases (58 and 54 min of one core at C_cfl = 0.15) and the refined Werf
-  # gamma = 1.01 case (its t_end of 30: ~5 h of one core), each restored from its record. Left to
+  # gamma = 1.01 case (its t_end of 30: ~4 h of one core), each restored from its record. Left to
   # the paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
   # and the viscous terms, is 1e-6 - 2e-5) and the damped-EoS XSPH case.
   quick:
