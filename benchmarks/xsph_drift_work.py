@@ -20,22 +20,14 @@ from pathlib import Path
 import numpy as np
 
 
-def _potential_gradient(pos, n, binary, step=1e-6):
-    """Central differences of the Roche potential (gravity and centrifugal; Coriolis does no work)."""
-    from lmcb.engine.physics.external import roche_potential_array
+def _potential_gradient(pos, n, binary):
+    """grad(Phi) of the Roche potential: minus the engine's gravity and centrifugal acceleration
+    (the Coriolis acceleration does no work)."""
+    from lmcb.engine.physics.external import roche_acceleration
 
-    def phi(x):
-        out = np.empty(n)
-        roche_potential_array(x, n, binary.m1, binary.m2, binary.separation, binary.omega, out)
-        return out
-
-    grad = np.empty((n, 3))
-    for k in range(3):
-        up, down = pos.copy(), pos.copy()
-        up[:n, k] += step
-        down[:n, k] -= step
-        grad[:, k] = (phi(up) - phi(down)) / (2 * step)
-    return grad
+    acc = np.zeros((n, 3))
+    roche_acceleration(pos, np.arange(n), binary.m1, binary.m2, binary.separation, binary.omega, acc)
+    return -acc
 
 
 def drift_work(run_dir) -> dict:
