@@ -73,10 +73,10 @@ selections:
   # The quick profile's cases: every paper case whose cost at that profile fits the default
   # reproduction (docs/pipeline.md) or that is shipped in results-of-record/quick/: the compact
   # kernels, the gamma = 5/3 case, the Werf `av` cases, Werf + XSPH (52 min of one core), the
-  # inviscid damped-EoS cases (58 and 54 min of one core at C_cfl = 0.15) and the refined Werf
-  # gamma = 1.01 case (its t_end of 30: ~4 h of one core), each restored from its record. Left to
-  # the paper profile: the viscous damped-EoS cases (whose time step, set by the damped signal speed
-  # and the viscous terms, is 1e-6 - 2e-5) and the damped-EoS XSPH case.
+  # inviscid damped-EoS cases with and without XSPH (~1 h of one core each at C_cfl = 0.15) and the
+  # refined Werf gamma = 1.01 case (its t_end of 30: ~4 h of one core), each restored from its
+  # record. Left out: the viscous damped-EoS cases, whose Courant step (~1e-4, a tenth of the
+  # inviscid damped cases') makes each ~12-15 h of one core; they join when recorded.
   quick:
     - cubic-const-av-g1.1-inviscid
     - cubic-asph-av-g1.1-inviscid
@@ -87,6 +87,7 @@ selections:
     - erf-const-av-xsph-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.1-inviscid
     - erf-const-eos_damping-refine-g1.01-inviscid
+    - erf-const-eos_damping-refine-xsph-g1.01-inviscid
     - cubic-const-av-g1.667-inviscid
     - cubic-const-av-g1.01-inviscid
     - cubic-asph-av-g1.01-inviscid
@@ -127,7 +128,7 @@ profiles:
   # energy-closing integration": every compact-kernel budget under 2 % where L = 3 with C_orb = C_f
   # left them open by up to 50 %, at 1.1-3.9x the particle-steps).
   quick:
-    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS cases and the damped-EoS XSPH case"
+    description: "2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block steps: the default reproduction; its selection leaves out the viscous damped-EoS cases"
     scale: 2.0
     t_end_factor: 0.2
     dt_snapshot: 1.0
