@@ -7,14 +7,12 @@ the run's mean budget rate (record.json: energy_error x |injected energy| / t):
 
     python benchmarks/xsph_drift_work.py RUN_DIR      # e.g. a run of erf-const-av-xsph-g1.1-inviscid
 
-The run directory is read, not changed (its checkpoint is copied to a temporary folder).
+The run directory is read, not changed.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -31,17 +29,12 @@ def _potential_gradient(pos, n, binary):
 
 
 def drift_work(run_dir) -> dict:
-    from lmcb.engine import scene as scene_mod
-    from lmcb.engine.run import Run
+    from lmcb.engine.run import load_checkpoint
 
     run_dir = Path(run_dir)
-    with tempfile.TemporaryDirectory() as tmp:
-        for name in ("checkpoint.h5", "scene.yaml"):
-            shutil.copy(run_dir / name, Path(tmp) / name)
-        scene = scene_mod.validate(scene_mod.load_yaml((run_dir / "scene.yaml").read_text()))
-        if not scene["physics"]["xsph"]:
-            raise SystemExit(f"{run_dir}: physics.xsph is off in its scene")
-        sim, _, _ = Run(scene, tmp, resume=True)._start()
+    sim = load_checkpoint(run_dir)
+    if not sim.physics.xsph:
+        raise SystemExit(f"{run_dir}: physics.xsph is off in its scene")
     p = sim.p
     p.vpred[:p.n], p.epred[:p.n], p.rhopred[:p.n] = p.vel[:p.n], p.eint[:p.n], p.rho[:p.n]
     sim.scheme.derivatives(p)  # fills xsph_dv for the state as it is

@@ -69,6 +69,17 @@ class Interrupted(RuntimeError):
     """SIGINT or SIGTERM arrived; the run stopped at the end of a step."""
 
 
+def load_checkpoint(run_dir):
+    """The ``Simulation`` as a run directory's newest valid checkpoint holds it, built with the physics
+    of its ``scene.yaml``: for analyses of a run's state (``benchmarks/xsph_drift_work.py``). Nothing
+    in ``run_dir`` is written."""
+    run_dir = Path(run_dir)
+    if not checkpoint.exists(run_dir):
+        raise FileNotFoundError(f"{run_dir}: no checkpoint to load (a run directory holds checkpoint.h5)")
+    sim, _, _ = Run(scene_mod.load_scene(run_dir / "scene.yaml"), run_dir, resume=True)._start()
+    return sim
+
+
 class Run:
     """One scene run into ``out``; ``execute()`` returns the record dict.
 

@@ -348,3 +348,25 @@ def test_the_workflow_job_goes_on_from_a_parking_of_its_scene_only(tmp_path, mon
     assert jobs.run_scene_job(scene_yaml, tmp_path / "b", tmp_path / "b.log", parked="smoke/case") == 0
     assert "resumed from its parked checkpoint at t = " in (tmp_path / "b.log").read_text()
     assert json.loads((tmp_path / "b" / "record.json").read_text())["resumed_from"] == "checkpoint.h5"
+
+
+def test_load_checkpoint_gives_the_state_a_resume_would_and_writes_nothing(tmp_path):
+    """``load_checkpoint`` (analyses of a run's state) reads the run's newest checkpoint: the same
+    particles, time and counters a resume starts from, and the run directory is left as it was."""
+    import h5py
+
+    from lmcb.engine.run import load_checkpoint
+
+    out = tmp_path / "run"
+    rec = run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=7)
+    assert rec["status"] == "interrupted"
+    before = {p.name: (p.stat().st_mtime_ns, p.stat().st_size) for p in out.iterdir()}
+    sim = load_checkpoint(out)
+    assert {p.name: (p.stat().st_mtime_ns, p.stat().st_size) for p in out.iterdir()} == before
+    with h5py.File(out / "checkpoint.h5", "r") as f:
+        assert sim.t == f["clock"].attrs["t"] and sim.step_count == f["clock"].attrs["step"] == 7
+        assert sim.p.n == f.attrs["n"]
+        assert np.array_equal(sim.p.pos[:sim.p.n], f["particles/pos"][()])
+        assert np.array_equal(sim.p.eint[:sim.p.n], f["particles/eint"][()])
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        load_checkpoint(tmp_path)

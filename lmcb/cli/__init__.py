@@ -246,8 +246,10 @@ def main(argv=None) -> int:
     if debug:
         argv = ["--debug"] + [a for a in argv if a != "--debug"]
     args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s",
+                        datefmt="%H:%M:%S")
+    if args.verbose:  # lmcb's own debug lines only: numba's compiler at DEBUG writes megabytes a second
+        logging.getLogger("lmcb").setLevel(logging.DEBUG)
     command = getattr(args, "command", "")
     try:
         return args.func(args)
