@@ -203,13 +203,19 @@ def _rates(fig_id, spec, datasets, out):
         t = ds["rate_time"].values
         for col, colour in (("injected_rate", "C0"), ("accreted_rate", "C1"), ("lost_rate", "C2")):
             ax.plot(t, ds[col].values, color=colour, lw=0.8, label=col.split("_")[0])
+        first = np.flatnonzero(np.isfinite(ds["injected_rate"].values))[:1]
+        if first.size and t[first[0]] <= 2 * np.diff(t).max(initial=0.0):
+            # Every L1 site is empty at t = 0 and fills at once: the first interval's injected rate
+            # holds one particle per site on top of the stream's (the rate tables' window omits it).
+            ax.plot(t[first], ds["injected_rate"].values[first], "o", mfc="none", color="C0", ms=5,
+                    label="first interval: the empty L1 sites fill")
         ax.set_ylabel("particles / time")
         if "g_per_s_per_rate" in ds.attrs:
             sec = ax.secondary_yaxis("right", functions=(lambda y, f=ds.attrs["g_per_s_per_rate"]: y * f,
                                                          lambda y, f=ds.attrs["g_per_s_per_rate"]: y / f))
             sec.set_ylabel("g/s", fontsize=7)
     axes[-1].set_xlabel("t")
-    axes[0].legend(fontsize=6, ncol=3)
+    axes[0].legend(fontsize=6, ncol=4)
     _save(fig, fig_id, spec, out)
 
 
