@@ -1,8 +1,9 @@
 """Which limit sets a run's time steps, and what deeper block levels could save.
 
 Reads a run's latest checkpoint and splits each particle's step into the limits of SPEC §3
-(``lmcb.engine.integrate._limits``): Courant C_cfl h/v_sig, density change C_cfl/|div v|,
-cooling C_cfl eps/|deps/dt|, viscous C_v h^2/nu and force C_f sqrt(h/|a|). It reports how many
+(``lmcb.engine.simulation.Simulation.particle_dt``): Courant C_cfl h/v_sig, density change
+C_cfl/|div v|, cooling C_cfl eps/|deps/dt|, viscous C_v h^2/nu, force C_f sqrt(h/|a|) and, in a
+binary or about a point mass, orbital C_orb/Omega_K about each mass. It reports how many
 particles each limit sets and the spread of their steps, then the work per unit time the per-particle
 steps imply with L block levels (each particle at its own step rounded down to a power of two of
 the shortest, capped at the cycle 2^L of it): the ratio between L and a deeper L bounds what more
@@ -22,42 +23,53 @@ from pathlib import Path
 
 import numpy as np
 
-LIMITS = ("courant", "div_v", "cooling", "viscous", "force")
+LIMITS = ("courant", "div_v", "cooling", "viscous", "force", "orbital")
+
+
+def _orbital(pos, m1, m2, separation, c_orb):
+    """C_orb / Omega_K about each mass (``lmcb.engine.physics.external._orbital_dt``), per particle."""
+    r = np.linalg.norm(pos, axis=1)
+    dt = c_orb * np.sqrt(r**3 / m1)
+    if m2 > 0.0:
+        s = np.linalg.norm(pos - np.array([separation, 0.0, 0.0]), axis=1)
+        dt = np.minimum(dt, c_orb * np.sqrt(s**3 / m2))
+    return dt
 
 
 def step_limits(run_dir) -> dict:
     import h5py
 
-    from lmcb.engine import scene as scene_mod
-    from lmcb.engine.integrate import particle_timesteps
+    from lmcb.engine.run import load_checkpoint
 
     run_dir = Path(run_dir)
-    scene = scene_mod.load_scene(run_dir / "scene.yaml")
-    c_cfl, c_force = scene["time"]["c_cfl"], scene["time"]["c_force"]
-    c_visc = scene["physics"]["viscosity"]["c_visc"]
+    sim = load_checkpoint(run_dir)  # the state a resume starts from, every field its physics derives
+    ph, q, n = sim.physics, sim.p, sim.p.n
+    c_cfl, c_force, c_visc = ph.c_cfl, ph.c_force, ph.c_visc
     with h5py.File(run_dir / "checkpoint.h5", "r") as f:
         t = float(f["clock"].attrs["t"])
-        # a checkpoint holds the fields its scene's physics uses: no nu without viscosity, h for hdt
-        # where no Werf neighbour shortens the step length
-        p = {k: f["particles"][k][()] for k in ("h", "hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "mixlen", "cs")
-             if k in f["particles"]}
         counters = f["loop/block_counters"][()] if "loop/block_counters" in f else np.zeros(0, np.int64)
-    h = p.get("hdt", p["h"])
-    n = h.shape[0]
+    p = {k: getattr(q, k)[:n] for k in ("hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "mixlen", "cs", "pos")
+         if getattr(q, k, None) is not None}
+    h = p["hdt"]
     nu = p.get("nu", np.zeros(0))
+    if sim.binary is not None:
+        orbital = _orbital(p["pos"], sim.binary.m1, sim.binary.m2, sim.binary.separation, ph.orbit_factor)
+    elif ph.point_mass is not None:
+        orbital = _orbital(p["pos"], ph.point_mass, 0.0, 0.0, ph.orbit_factor)
+    else:
+        orbital = np.full(n, np.inf)
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.vstack([
             np.where(p["vsig"] > 0, c_cfl * h / p["vsig"], np.inf),
             np.where(p["divv"] != 0, c_cfl / np.abs(p["divv"]), np.inf),
             np.where(p["deint"] < 0, -c_cfl * p["eint"] / p["deint"], np.inf),
-            np.where(nu > 0, c_visc * h * h / nu, np.inf) if nu.shape[0] else np.full(n, np.inf),
+            np.where(nu > 0, c_visc * h * h / nu, np.inf) if nu.shape[0] == n else np.full(n, np.inf),
             np.where(np.linalg.norm(p["acc"], axis=1) > 0, c_force * np.sqrt(h / np.linalg.norm(p["acc"], axis=1)), np.inf),
+            orbital,
         ])
     dt = terms.min(axis=0)
-    engine = np.empty(n)  # the engine's own reading of the same state: the split must agree with it
-    particle_timesteps(h, p["vsig"], p["acc"], p["divv"], p["eint"], p["deint"], nu, np.arange(n),
-                       c_cfl, c_force, c_visc, engine)
-    assert np.allclose(dt, engine, rtol=1e-12), "the split of the limits disagrees with integrate._limits"
+    # the engine's own reading of the same state (Simulation.particle_dt): the split must agree with it
+    assert np.allclose(dt, sim.particle_dt(np.arange(n)), rtol=1e-12), "the split of the limits disagrees with the engine's"
     setter = terms.argmin(axis=0)
     rows = []
     for k, name in enumerate(LIMITS):
@@ -80,7 +92,7 @@ def step_limits(run_dir) -> dict:
     by_depth = counters[4:]
     last = int(np.flatnonzero(by_depth)[-1]) + 1 if by_depth.any() else 0
     return {"run": str(run_dir), "t": t, "n": n, "c_cfl": c_cfl, "c_force": c_force, "c_visc": c_visc,
-            "block_levels": scene["time"]["block_levels"], "limits": rows, "dt_shortest": float(shortest),
+            "c_orbit": ph.orbit_factor if np.isfinite(orbital).any() else None, "block_levels": ph.block_levels, "limits": rows, "dt_shortest": float(shortest),
             "work": work, "viscous_medians": what_sets_nu, "evaluations_by_depth": by_depth[:last].tolist()}
 
 
@@ -88,7 +100,8 @@ def report(r, levels) -> list[str]:
     """The two tables and the run's work by depth, as Markdown lines."""
     fmt = (lambda x: "-" if x is None else f"{x:.3g}")
     lines = [f"`{r['run']}` at t = {r['t']:.4g}: N = {r['n']}, C_cfl = {r['c_cfl']}, C_f = {r['c_force']}, "
-             f"C_v = {r['c_visc']}, {r['block_levels']} block levels.", "",
+             f"C_v = {r['c_visc']}" + (f", C_orb = {r['c_orbit']:.4g}" if r["c_orbit"] else "")
+             + f", {r['block_levels']} block levels.", "",
              "| limit | particles it sets | their dt, 10th percentile | median |", "|---|---|---|---|"]
     lines += [f"| {row['limit']} | {row['particles']} | {fmt(row['dt_p10'])} | {fmt(row['dt_median'])} |"
               for row in r["limits"]]
