@@ -135,7 +135,10 @@ def main(argv=None) -> None:
     ap.add_argument("--publish", metavar="FILE:BLOCK",
                     help="write the tables to benchmarks/results/BLOCK.md and FILE's generated block BLOCK")
     a = ap.parse_args(argv)
-    r = step_limits(a.run_dir)
+    try:
+        r = step_limits(a.run_dir)
+    except FileNotFoundError as exc:
+        raise SystemExit(f"step_limits.py: {exc}") from None
     lines = report(r, a.levels)
     print("\n".join(lines))
     if a.json:

@@ -53,7 +53,10 @@ def drift_work(run_dir) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("run_dir")
-    r = drift_work(ap.parse_args(argv).run_dir)
+    try:
+        r = drift_work(ap.parse_args(argv).run_dir)
+    except FileNotFoundError as exc:
+        raise SystemExit(f"xsph_drift_work.py: {exc}") from None
     print(f"t = {r['t']:.4g}, N = {r['n']}: Sum m grad(Phi).eps dv = {r['drift_work_rate']:.3g} per unit time "
           f"({r['top_1pc_share']:.0%} from 1 % of the particles); budget {r['budget']:.3g}, its mean rate "
           f"{r['mean_budget_rate']:.3g} per unit time")
