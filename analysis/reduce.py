@@ -20,7 +20,11 @@ attribute, never used) and returns an ``xarray.Dataset`` with
   ``view`` is a numeric code (``flag_values`` 0-3, ``flag_meanings``) with the labels of
   ``VIEWS`` (``-z``, ``+x``, ``+y``, ``x+y``) as the auxiliary coordinate ``view_name``:
   ``emission_line(ds, "x+y")`` selects one;
-- ``rate_time``: the cumulative counts of ``rates.csv`` and the rates (their differences).
+- ``rate_time``: the cumulative counts of ``rates.csv`` and the rates (their differences);
+- ``energy_time``: the energy budget of ``energy.csv`` (``lmcb.engine.run.ENERGY_COLUMNS``): the
+  domain's kinetic, thermal and potential energy, what left and entered it, the signed budget error
+  and the cumulative rejected steps and particle-steps (a run resumed from a checkpoint older than
+  ``energy.csv`` has them from the resume on).
 
 The files follow CF-1.8 (``tests/test_cf.py`` runs ``cfchecks`` on one): every variable has a
 ``long_name`` and a ``units`` valid for UDUNITS-2; the values are dimensionless code units, and
@@ -99,7 +103,7 @@ def _units(record: dict) -> dict:
     v = length / time
     return {"r0": f"{length:.6g} cm", "t0": "1", "t0_s": time, "rho0": f"{mass / length**3:.6g} g cm-3",
             "v0": f"{v:.6g} cm s-1", "eps0": f"{v * v:.6g} erg g-1", "m0": f"{mass:.6g} g",
-            "rate0": f"{1.0 / time:.6g} s-1", "1": "1"}
+            "rate0": f"{1.0 / time:.6g} s-1", "e0": f"{mass * v * v:.6g} erg", "1": "1"}
 
 
 def _binned_stats(x, values: dict, edges) -> dict:
@@ -205,6 +209,11 @@ def read_rates(run_dir: Path) -> pd.DataFrame | None:
     return df
 
 
+def read_energy(run_dir: Path) -> pd.DataFrame | None:
+    path = run_dir / "energy.csv"
+    return pd.read_csv(path) if path.is_file() else None
+
+
 def usable_snapshots(run_dir: Path) -> tuple[list[dict], list[str]]:
     """The snapshots that read back complete, and the names of those skipped."""
     good, skipped = [], []
@@ -235,6 +244,7 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
     ds = _last_snapshot(ds, last, binary, units, config["physics"]["gamma"], config["physics"]["mu"])
     ds.attrs["scatter_time"] = float(snaps[-1]["header"]["Time"])
     ds = _rate_series(ds, read_rates(run_dir), last, record, units)
+    ds = _energy_series(ds, read_energy(run_dir), units)
 
     ds.attrs.update(case_id=record["case_id"], status=record["status"], error=record["error"] or "",
                     code_version=record["code_version"], t_end=float(record["t_end"]),
@@ -242,7 +252,7 @@ def reduce_run(run_dir, profile: str | None = None, axes: dict | None = None) ->
                     skipped_snapshots=",".join(skipped), wall_s=float(record["wall_s"]),
                     particle_steps=int(record["particle_steps"]), steps=int(record["steps"]),
                     Conventions="CF-1.8", title=f"Profile dataset of {record['case_id']}",
-                    source="lmcb.analysis.reduce from the run's snapshots, rates.csv and record.json")
+                    source="lmcb.analysis.reduce from the run's snapshots, rates.csv, energy.csv and record.json")
     if axes is not None:
         ds = ds.assign_coords({k: ((), v, AXIS_ATTRS.get(k, {})) for k, v in axes.items()})
     return ds
@@ -435,6 +445,31 @@ AXIS_ATTRS = {"kernel": {"long_name": "smoothing kernel"}, "adaptive": {"long_na
               "case_id": {"long_name": "case id (SPEC §10)"}}
 
 
+ENERGY_NAMES = {"kinetic": "kinetic energy of the domain's particles",
+                "thermal": "thermal energy of the domain's particles",
+                "potential": "Roche potential energy of the domain's particles (binary frame)",
+                "accreted": "energy carried out by accreted particles", "lost": "energy carried out by lost particles",
+                "initial": "energy of the initial particles", "injected": "energy brought in by injected particles"}
+
+
+def _energy_series(ds: xr.Dataset, energy, units: dict) -> xr.Dataset:
+    """``ds`` with energy.csv's budget on its own axis ``energy_time``."""
+    if energy is None or not len(energy):
+        return ds
+    t = energy["time"].to_numpy(dtype=float)
+    ds = ds.assign_coords(energy_time=("energy_time", t, {**_time_attrs(units["t0_s"]),
+                                                          "long_name": "time of the energy sample in units of t0"}))
+    for col, name in ENERGY_NAMES.items():
+        ds[f"energy_{col}"] = ("energy_time", energy[col].to_numpy(dtype=float), {"units": units["e0"], "long_name": name})
+    ds["budget_error"] = ("energy_time", energy["budget_error"].to_numpy(dtype=float),
+                          {"units": "1", "long_name": "signed energy budget error (E_domain + E_out - E_in) / |E_in|"})
+    ds["rejected_steps"] = ("energy_time", energy["rejected_steps"].to_numpy(dtype=np.int64),
+                            {"units": "1", "long_name": "cumulative rejected steps"})
+    ds["cumulative_particle_steps"] = ("energy_time", energy["particle_steps"].to_numpy(dtype=np.int64),
+                                       {"units": "1", "long_name": "cumulative particle-steps"})
+    return ds
+
+
 def _binned_long_name(prefix: str, key: str) -> str:
     where = "r_xy" if prefix == "radial" else "z"
     if key == "count":
@@ -486,16 +521,17 @@ def combine(paths) -> xr.Dataset:
     """One dataset across cases with the case axes as coordinates: ``ds.sel(kernel="erf", gamma=1.01)``.
 
     The time-resolved diagnostics and profiles are aligned on the union of the snapshot times
-    (NaN where a case has none, e.g. a run that failed early); the per-particle scatter and
-    the emission lines stay in the per-case files.
+    (NaN where a case has none, e.g. a run that failed early); the per-particle scatter, the
+    emission lines, the rates and the energy budget stay in the per-case files.
     """
     parts = []
     for path in paths:
         with open_profiles(path) as ds:
             keep = [v for v in ds.data_vars if "particle" not in ds[v].dims and "view" not in ds[v].dims
-                    and "rate_time" not in ds[v].dims]
+                    and "rate_time" not in ds[v].dims and "energy_time" not in ds[v].dims]
             part = ds[keep]
-            part = part.drop_vars([c for c in ("view", "view_name", "v_los", "rate_time", "rate_time_s", "time_s")
+            part = part.drop_vars([c for c in ("view", "view_name", "v_los", "rate_time", "rate_time_s", "energy_time",
+                                               "time_s")
                                    if c in part.coords]).load()
         axes = {a: part[a].item() for a in (*CASE_AXES, "case_id") if a in part.coords}
         part = part.drop_vars(list(axes)).expand_dims("case").assign_coords({a: ("case", [v]) for a, v in axes.items()})

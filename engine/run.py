@@ -1,10 +1,12 @@
-"""Run one scene to an output directory (SPEC §10): snapshots, rates.csv, record.json, checkpoints.
+"""Run one scene to an output directory (SPEC §10): snapshots, rates.csv, energy.csv, record.json, checkpoints.
 
 Layout of ``DIR``::
 
     scene.yaml             the resolved scene (what was run)
     snapshots/snap_NNNNN.h5
     rates.csv              time,n_domain,injected,accreted,lost (cumulative counts)
+    energy.csv             the energy budget at the same times (``ENERGY_COLUMNS``): where the budget
+                           error of record.json accrued, and beside which rejected steps
     record.json            status, timings, health counters
     .last_record.json      a copy of record.json that the pipeline does not own: Snakemake deletes
                            the output record.json of a job that failed or was interrupted, and this
@@ -54,6 +56,12 @@ from lmcb.engine.units import CODE_UNITS
 log = logging.getLogger("lmcb.run")
 
 
+#: energy.csv's columns: the domain's kinetic, thermal and (binary frame) Roche potential energy;
+#: what left it (accreted, lost) and entered it (initial, injected), each the sum of m (v^2/2 + eps
+#: + Phi) at the crossing; the signed budget error (E_domain + E_out - E_in) / |E_in|, whose
+#: magnitude is record.json's ``health.energy_error``; the cumulative rejected steps and particle-steps.
+ENERGY_COLUMNS = ("time", "kinetic", "thermal", "potential", "accreted", "lost", "initial", "injected",
+                  "budget_error", "rejected_steps", "particle_steps")
 LAST_RECORD = ".last_record.json"
 LAST_STATUS = ".last_status.json"  # the status alone, written by earlier versions (still read)
 
@@ -134,6 +142,7 @@ class Run:
         self._wall0 = self._cpu0 = None
         self._stop_signal = None
         self._baseline = None
+        self._energy_rows: list = []  # energy.csv, one row per rate sample (ENERGY_COLUMNS)
         self._initial = None
         self.accounting = Accounting()
         units = units_of_scene(scene)
@@ -181,6 +190,7 @@ class Run:
                  **{f"timed_{k}": v for k, v in self._timings().items()},
                  **{f"timed_from_{k}": v for k, v in self.record["timed_from"].items()}}
         loop = {"next_snapshot": next_snapshot, "rates": np.asarray(rates, dtype=float).reshape(-1, 5),
+                "energy": np.asarray(self._energy_rows, dtype=float).reshape(-1, len(ENERGY_COLUMNS)),
                 "momentum0": self._baseline["momentum"],
                 "accounting": np.bytes_(json.dumps(self.accounting.as_dict())),
                 "integration_changes": np.bytes_(json.dumps(self.record["integration_changes"], default=jsonable)),
@@ -218,8 +228,8 @@ class Run:
         """A fresh start must not mix with files of an earlier run in the same directory."""
         for path in list_snapshots(self.out):
             path.unlink()
-        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "record.json", LAST_RECORD, LAST_STATUS,
-                     rundir.PARTIAL):
+        for name in (checkpoint.CURRENT, checkpoint.PREVIOUS, "rates.csv", "energy.csv", "record.json", LAST_RECORD,
+                     LAST_STATUS, rundir.PARTIAL):
             (self.out / name).unlink(missing_ok=True)
 
     # -- set-up -----------------------------------------------------------------------------
@@ -245,6 +255,8 @@ class Run:
                 if "stiff_cap_ids" in loop:  # absent in checkpoints written before the caps were kept
                     sim.stiff_caps = {int(i): float(c) for i, c in zip(loop["stiff_cap_ids"], loop["stiff_cap_dt"])}
             self._baseline = {"energy": float(clock["energy0"]), "momentum": np.asarray(loop["momentum0"])}
+            # absent in older checkpoints: energy.csv then starts at the resume
+            self._energy_rows = [list(r) for r in loop["energy"]] if "energy" in loop else []
             self.record["resumed_from"] = str(path.name)
             log.info("%s: resumed from %s at t = %.6g (step %d)", self.case_id, path.name, sim.t, sim.step_count)
             now = [{"t": sim.t, "step": sim.step_count, **c} for c in changes]
@@ -279,6 +291,7 @@ class Run:
                                         particles.eint[: particles.n], phi)
         totals = sim.totals()
         self._baseline = {"energy": totals["energy"], "momentum": totals["momentum"]}
+        self._energy_rows = []
         self.record["timed_from"] = {"t": sim.t, "step": 0, "particle_steps": 0}
         self.record["legs"] = [self._leg(sim)]
         return sim, 0, []
@@ -474,6 +487,8 @@ class Run:
                     acc = self.accounting
                     rates.append([sim.t, sim.p.n, acc.injected.count, acc.accreted.count, acc.lost.count])
                     self._write_rates(rates)
+                    self._energy_rows.append(self._energy_row(sim))
+                    self._write_energy()
                 if next_snap < len(snap_times) and abs(t_event - snap_times[next_snap]) <= 1e-12 * max(1, abs(t_event)):
                     self.write_snapshot(sim, next_snap)
                     self._check_energy_budget(sim)
@@ -486,6 +501,30 @@ class Run:
         lines = ["time,n_domain,injected,accreted,lost"]
         lines += [f"{r[0]:.10g},{int(r[1])},{int(r[2])},{int(r[3])},{int(r[4])}" for r in rows]
         write_text_atomic(self.out / "rates.csv", "\n".join(lines) + "\n")
+
+    def _energy_row(self, sim: Simulation) -> list:
+        """One row of energy.csv (``ENERGY_COLUMNS``) for the state now."""
+        tot = sim.totals()
+        a = self.accounting
+        e_now, e0 = self._budget(tot)
+        return [sim.t, tot["kinetic"], tot["thermal"], tot["potential"], a.accreted.energy, a.lost.energy,
+                a.initial.energy, a.injected.energy, (e_now - e0) / abs(e0) if e0 else float("nan"),
+                sim.rejected_steps, sim.particle_steps]
+
+    def _write_energy(self) -> None:
+        lines = [",".join(ENERGY_COLUMNS)]
+        lines += [",".join(f"{v:.10g}" for v in r[:-2]) + f",{int(r[-2])},{int(r[-1])}" for r in self._energy_rows]
+        write_text_atomic(self.out / "energy.csv", "\n".join(lines) + "\n")
+
+    def _budget(self, tot: dict) -> tuple:
+        """(E_now, E_in) of the energy budget: what is in the domain plus what left, against what was
+        there plus what entered (the energy at t_start for a run nothing enters); E_in is None when
+        there is nothing to measure against."""
+        a = self.accounting
+        budget_in = a.initial.energy + a.injected.energy if (a.injected.count or a.initial.count) else None
+        e0 = budget_in if budget_in is not None and a.injected.count else (
+            self._baseline["energy"] if self._baseline else None)
+        return tot["energy"] + a.accreted.energy + a.lost.energy, e0
 
     def _check_energy_budget(self, sim: Simulation) -> None:
         """Say once, in the log and in record.json, when the energy budget's error first exceeds
@@ -506,12 +545,7 @@ class Run:
         scale = float(np.sum(p.mass[:n] * np.linalg.norm(p.vel[:n], axis=1))) or 1.0
         finite = bool(np.isfinite(p.rho[:n]).all() and np.isfinite(p.eint[:n]).all()
                       and np.isfinite(p.pos[:n]).all() and np.isfinite(p.vel[:n]).all())
-        a = self.accounting
-        # Energy budget: what is in the domain plus what left, against what was there plus what entered.
-        budget_in = a.initial.energy + a.injected.energy if (a.injected.count or a.initial.count) else None
-        e0 = budget_in if budget_in is not None and a.injected.count else (
-            self._baseline["energy"] if self._baseline else None)
-        e_now = tot["energy"] + a.accreted.energy + a.lost.energy
+        e_now, e0 = self._budget(tot)
         return {
             "nonfinite_events": 0 if finite and self.record.get("health_error") is None else 1,
             "min_density": float(p.rho[:n].min()) if n else None,

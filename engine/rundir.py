@@ -32,8 +32,8 @@ RECORDS = ("record.json", ".last_record.json", ".last_status.json")
 #: ``profiles.partial.nc``: the time series of the snapshots before a parked run was resumed here
 #: (``lmcb.study.parking``).
 PARTIAL = "profiles.partial.nc"
-RUN_FILES = frozenset({"scene.yaml", "rates.csv", "checkpoint.h5", "checkpoint.prev.h5", "snapshots", PARTIAL, LOCK,
-                       *RECORDS})
+RUN_FILES = frozenset({"scene.yaml", "rates.csv", "energy.csv", "checkpoint.h5", "checkpoint.prev.h5", "snapshots", PARTIAL,
+                       LOCK, *RECORDS})
 SNAPSHOT = re.compile(r"^snap_\d{5}\.h5$")
 
 

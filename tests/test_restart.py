@@ -74,6 +74,7 @@ def test_block_step_binary_resumes_bit_identically(tmp_path):
     assert second["status"] == "completed" and second["steps"] == whole["steps"]
     assert second["particle_steps"] == whole["particle_steps"]
     _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+    assert (tmp_path / "split" / "energy.csv").read_text() == (tmp_path / "whole" / "energy.csv").read_text()
     removed = {k: whole["accounting"][k]["count"] - first["accounting"][k]["count"] for k in ("accreted", "lost")}
     assert first["accounting"]["injected"]["count"] > 0 and sum(removed.values()) > 0, removed
 
@@ -370,3 +371,34 @@ def test_load_checkpoint_gives_the_state_a_resume_would_and_writes_nothing(tmp_p
         assert np.array_equal(sim.p.eint[:sim.p.n], f["particles/eint"][()])
     with pytest.raises(FileNotFoundError, match="no checkpoint"):
         load_checkpoint(tmp_path)
+
+
+def test_energy_csv_is_the_budget_record_json_reports_at_every_rate_sample(tmp_path):
+    """energy.csv (``lmcb.engine.run.ENERGY_COLUMNS``) has a row at each row of rates.csv; each row's
+    columns add up to its own signed budget error, whose last magnitude is record.json's
+    ``health.energy_error``; the energy carried out by accreted and lost particles is that of
+    record.json's accounting, and the counters only grow. The reduction carries it into profiles.nc."""
+    import pandas as pd
+
+    from lmcb.analysis.reduce import reduce_run
+    from lmcb.engine.run import ENERGY_COLUMNS
+
+    rec = run_scene(SCENES / "lmcb.yaml", tmp_path / "run", overrides=BINARY_BLOCKS)
+    energy = pd.read_csv(tmp_path / "run" / "energy.csv")
+    rates = pd.read_csv(tmp_path / "run" / "rates.csv")
+    assert tuple(energy.columns) == ENERGY_COLUMNS and np.array_equal(energy["time"], rates["time"])
+    e_in = energy["initial"] + energy["injected"]
+    e_out = energy["kinetic"] + energy["thermal"] + energy["potential"] + energy["accreted"] + energy["lost"]
+    rows = e_in != 0
+    # the row's own numbers, printed to 10 digits: their sum reproduces its error to ~1e-9 of |E_in|
+    assert np.allclose((e_out - e_in)[rows] / e_in[rows].abs(), energy["budget_error"][rows], rtol=0, atol=1e-8)
+    last = energy.iloc[-1]
+    assert abs(last["budget_error"]) == pytest.approx(rec["health"]["energy_error"], rel=1e-9)
+    for k in ("accreted", "lost", "injected"):
+        assert last[k] == pytest.approx(rec["accounting"][k]["energy"], rel=1e-9, abs=0)
+    assert rec["accounting"]["accreted"]["count"] > 0 and last["accreted"] != 0
+    assert (np.diff(energy["particle_steps"]) >= 0).all() and (np.diff(energy["rejected_steps"]) >= 0).all()
+    assert last["particle_steps"] == rec["particle_steps"] and last["rejected_steps"] == rec["health"]["rejected_steps"]
+    ds = reduce_run(tmp_path / "run")
+    assert np.array_equal(ds["budget_error"].values, energy["budget_error"].to_numpy(), equal_nan=True)
+    assert ds["energy_time"].size == len(energy) and ds["energy_kinetic"].attrs["units"].endswith(" erg")
