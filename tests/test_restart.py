@@ -326,10 +326,10 @@ def test_a_parked_run_resumes_in_another_directory_and_reduces_as_the_whole_run(
     assert parking.remove("smoke/case", root) and not (root / "smoke" / "case").exists()
 
 
-def test_the_workflow_job_goes_on_from_a_parking_of_its_scene_only(tmp_path, monkeypatch):
+def test_the_workflow_job_goes_on_from_a_parking_of_its_scene_and_takes_it_further(tmp_path, monkeypatch):
     """``lmcb run-job --parked NAME`` (the rule run_case) unparks into a run directory without a
-    checkpoint when the parking ran the job's scene, and says so in the job's log; a parking of
-    another scene is left alone."""
+    checkpoint when the parking ran the job's scene, or the same scene to another end time it has
+    not passed, and says so in the job's log; a parking of another scene is left alone."""
     import yaml
 
     from lmcb.study import jobs, parking
@@ -346,9 +346,18 @@ def test_the_workflow_job_goes_on_from_a_parking_of_its_scene_only(tmp_path, mon
     said = jobs._unpark_if_same("smoke/case", yaml.safe_dump(other), tmp_path / "a")
     assert said.startswith("results-in-progress/smoke/case: parked with another scene")
     assert not (tmp_path / "a" / "checkpoint.h5").exists()
+    earlier = dict(other, time=dict(other["time"], c_cfl=yaml.safe_load(scene_yaml)["time"]["c_cfl"], t_end=0.05))
+    assert parking.resumes_as("smoke/case", yaml.safe_dump(earlier)).startswith("parked at t = ")
     assert jobs.run_scene_job(scene_yaml, tmp_path / "b", tmp_path / "b.log", parked="smoke/case") == 0
     assert "resumed from its parked checkpoint at t = " in (tmp_path / "b.log").read_text()
     assert json.loads((tmp_path / "b" / "record.json").read_text())["resumed_from"] == "checkpoint.h5"
+    # a parking resumes as the same scene run further (the paper profile's first time units, then on)
+    further = dict(earlier, time=dict(earlier["time"], t_end=1.65))
+    assert parking.resumes_as("smoke/case", yaml.safe_dump(further)) is None
+    assert jobs.run_scene_job(yaml.safe_dump(further), tmp_path / "c", tmp_path / "c.log", parked="smoke/case") == 0
+    done = json.loads((tmp_path / "c" / "record.json").read_text())
+    assert done["status"] == "completed" and done["t_end"] == 1.65
+    assert [c["key"] for c in done["integration_changes"]] == ["time.t_end"]
 
 
 def test_load_checkpoint_gives_the_state_a_resume_would_and_writes_nothing(tmp_path):

@@ -105,15 +105,18 @@ def job_resources(spec: dict, case: str, profile: str, threads: int | None = Non
 
 
 def _unpark_if_same(name: str, scene_yaml: str, run_dir: Path) -> str | None:
-    """Copy the parking ``name`` into ``run_dir`` when it has no checkpoint and the parking ran
-    ``scene_yaml``; the sentence for the job's log when it did."""
+    """Copy the parking ``name`` into ``run_dir`` when it has no checkpoint and the parking's scene
+    resumes as ``scene_yaml`` (``lmcb.study.parking.resumes_as``: the same scene but for the keys a
+    resume may change, e.g. a run parked at the paper profile's first 10 time units goes on to 100);
+    the sentence for the job's log when it did."""
     from lmcb.engine import checkpoint
-    from lmcb.study import parking, record
+    from lmcb.study import parking
 
     if checkpoint.exists(run_dir) or name not in parking.read_manifest(parking.ROOT)["runs"]:
         return None
-    if not record.ran_scene(parking.ROOT, name, scene_yaml):
-        return f"{parking.ROOT}/{name}: parked with another scene, not resumed (the run starts from t = 0)"
+    why_not = parking.resumes_as(name, scene_yaml)
+    if why_not:
+        return f"{parking.ROOT}/{name}: {why_not}, not resumed (the run starts from t = 0)"
     t = parking.unpark(name, run_dir)
     return f"{parking.ROOT}/{name}: resumed from its parked checkpoint at t = {t:.6g}"
 

@@ -42,6 +42,29 @@ def _checkpoint_time(path: Path) -> float:
         return float(f["clock"].attrs["t"]) if "clock" in f and "t" in f["clock"].attrs else float("nan")
 
 
+def resumes_as(name: str, scene_yaml: str, root=ROOT) -> str | None:
+    """None when the parking ``name`` resumes as a run of ``scene_yaml``: its scene is that one but
+    for the keys a resume may change (``lmcb.engine.scene.RESUMABLE_KEYS``: the end time, the block
+    levels, recorded as the run's ``integration_changes``) and it has not passed the new end time;
+    else why not, in words."""
+    from lmcb.engine import scene as scene_mod
+
+    where = Path(root) / _safe_name(name)
+    if not (where / "scene.yaml").is_file() or not (where / "checkpoint.h5").is_file():
+        return "not a complete parking (no scene.yaml or checkpoint.h5)"
+    try:
+        changes = scene_mod.resumable_changes((where / "scene.yaml").read_text(), scene_yaml)
+    except scene_mod.SceneError as exc:
+        return f"the job's scene is not valid ({exc})"
+    if changes is None:
+        return "parked with another scene"
+    t_end = scene_mod.validate(scene_mod.load_yaml(scene_yaml))["time"]["t_end"]
+    t = _checkpoint_time(where / "checkpoint.h5")
+    if not t <= t_end * (1 + 1e-12):
+        return f"parked at t = {t:.6g}, past the scene's t_end = {t_end:.6g}"
+    return None
+
+
 def park(run_dir, name: str, root=ROOT) -> dict:
     """Park the unfinished run in ``run_dir`` as ``name``; returns its manifest entry."""
     from lmcb.analysis.reduce import PARTIAL, reduce_partial, write_dataset
