@@ -298,6 +298,21 @@ def overlay_figures(items) -> dict:
         axes[1].set_title("edge-on (x+y) emission line, normalised to the -z peak")
         axes[1].legend(fontsize=6)
         figs["Rates and emission lines"] = _png(fig)
+
+        budget = [it for it in with_ds if "energy_time" in it.dataset.coords]
+        if budget:
+            fig, ax = plt.subplots(figsize=(7, 3.4), layout="constrained")
+            for it in budget:
+                ax.plot(it.dataset["energy_time"].values, it.dataset["budget_error"].values, lw=1, label=it.label)
+            ax.axhline(0.0, color="0.6", lw=0.6)
+            ax.set_xlabel("t" + _code_unit(budget, "energy_time", "$t_0$"))
+            ax.set_ylabel(r"$(E_{domain} + E_{out} - E_{in})\,/\,|E_{in}|$")
+            # runs made before energy.csv (or resumed from a checkpoint older than it) have no series
+            missing = [it.label for it in with_ds if it not in budget]
+            ax.set_title("signed energy budget error (energy.csv)"
+                         + (f"; not recorded for {', '.join(missing)}" if missing else ""), fontsize=8)
+            ax.legend(fontsize=6)
+            figs["Energy budget against time"] = _png(fig)
     return figs
 
 

@@ -37,8 +37,10 @@ def keplerian_ring(n, radius, thickness, s, rng, eps_power=-1.5):
     return pos, vel, eint, rho
 
 
-def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="completed", profile="smoke", neighbours=20):
-    """A run directory as `lmcb run` leaves it: record.json, rates.csv and snapshots."""
+def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="completed", profile="smoke", neighbours=20,
+              budget=None):
+    """A run directory as `lmcb run` leaves it: record.json, rates.csv, snapshots and, given ``budget``
+    (the budget error's growth per unit time), energy.csv."""
     config = Grid.load(GRID_FILE).scene(case, profile)
     run_dir.mkdir(parents=True, exist_ok=True)
     for k, (t, pos, vel, eint, rho) in enumerate(snaps):
@@ -52,6 +54,12 @@ def write_run(run_dir, snaps, case="cubic-const-av-g1.1-inviscid", status="compl
     rows = ["time,n_domain,injected,accreted,lost"]
     rows += [f"{t},{int(10 * t)},{int(30 * t)},{int(12 * t)},{int(8 * t)}" for t in times]
     (run_dir / "rates.csv").write_text("\n".join(rows) + "\n")
+    if budget is not None:
+        from lmcb.engine.run import ENERGY_COLUMNS
+
+        rows = [",".join(ENERGY_COLUMNS)]
+        rows += [f"{t},1,1,-3,0,0,0,{-1 - t},{budget * t},0,{int(1000 * t)}" for t in times]
+        (run_dir / "energy.csv").write_text("\n".join(rows) + "\n")
     record = {"case_id": case, "config": config, "status": status, "error": None if status == "completed" else "x",
               "t_end": config["time"]["t_end"], "t_reached": snaps[-1][0], "steps": 100, "particle_steps": 10_000,
               "wall_s": 2.0, "cpu_s": 2.0, "compile_s": 1.0, "code_version": "test", "units": UNITS,
@@ -162,10 +170,10 @@ def test_run_without_record_or_snapshots_is_refused(tmp_path, rng):
 def two_cases(tmp_path, rng):
     paths = {}
     grid = Grid.load(GRID_FILE)
-    for case, radius in (("cubic-const-av-g1.1-inviscid", 0.2), ("erf-const-av-g1.01-inviscid", 0.3)):
+    for case, radius, budget in (("cubic-const-av-g1.1-inviscid", 0.2, 0.01), ("erf-const-av-g1.01-inviscid", 0.3, None)):
         run = tmp_path / "smoke" / case
         snaps = [(float(k), *keplerian_ring(800, radius, 0.05, 0.15, rng)) for k in range(2)]
-        write_run(run, snaps, case=case)
+        write_run(run, snaps, case=case, budget=budget)
         from lmcb.analysis.reduce import case_axes_coords
         ds = reduce_run(run, "smoke", case_axes_coords(grid.parse(case)))
         write_dataset(ds, run / "profiles.nc")
@@ -223,5 +231,11 @@ def test_comparison_report_flags_differences(two_cases, tmp_path):
     radius = diffs[diffs.metric == "disc_radius"]
     assert len(radius) == 1 and radius.relative.iloc[0] == pytest.approx(0.5, rel=0.05)  # 0.3 vs 0.2
     assert "physics.kernel" in md and "data:image/png;base64," in html_page
+    # the energy budget of the case that has energy.csv, the other named as lacking it
+    figs = compare.overlay_figures(items)
+    assert "Energy budget against time" in figs and "Energy budget against time" in html_page
+    ds = xr.open_dataset(paths["cubic-const-av-g1.1-inviscid"])
+    assert ds["budget_error"].values[-1] == pytest.approx(0.01) and "energy_time" not in xr.open_dataset(
+        paths["erf-const-av-g1.01-inviscid"]).coords
     with pytest.raises(compare.CompareError, match="no run directory"):
         compare.resolve_items(["cubic-const-av-g1.1-inviscid", "nope"], "smoke", results=root)
