@@ -182,6 +182,12 @@ def drift_and_predict(pos, vel, vpred, acc, eint, epred, deint, rho, rhopred, di
             rhopred[i] = rho[i] * math.exp(-lead * divv[i])
 
 
+#: A stiff term's step (the damped EoS) is rejected when it was longer than this many times the limit
+#: its particle ends it with: the global step retries it whole (``Simulation.step``), block steps cap
+#: the particle (``BlockCycle._find_overlong``).
+STIFF_OVERLONG = 2.0
+
+
 def _stiff_margin(rows, stiff, level):
     """A level lower where the stiff term sets the limit: half the step its limit allows, so that
     the limit may halve within the step before the cycle is rejected for it."""
@@ -369,13 +375,13 @@ class BlockCycle:
         return spread
 
     def _find_overlong(self, p, act, dt, delta, top, stiff_rows) -> bool:
-        """Record in ``overlong`` the particles of ``act`` whose step just taken exceeds twice
-        their new limit ``dt`` where the stiff term sets it (``stiff_rows``), or left eps <= 0 or
+        """Record in ``overlong`` the particles of ``act`` whose step just taken exceeds
+        ``STIFF_OVERLONG`` times their new limit ``dt`` where the stiff term sets it (``stiff_rows``), or left eps <= 0 or
         non-finite: the limit the damped EoS switches on within a step is invisible at its start."""
         taken = (p.tick_end[act] - p.tick_start[act]) * delta
         e = p.eint[act]
         broken = ~(e > 0.0) | ~np.isfinite(e) | ~np.isfinite(dt)
-        bad = broken | ((taken > 2.0 * dt) & stiff_rows(p, act))
+        bad = broken | ((taken > STIFF_OVERLONG * dt) & stiff_rows(p, act))
         if not bad.any():
             return False
         rows = act[bad]

@@ -10,6 +10,7 @@ import numpy as np
 from lmcb.engine.eos import ideal_gas
 from lmcb.engine.health import VIOLATIONS, HealthError, first_violation
 from lmcb.engine.integrate import final_kick, final_kick_rotating, kick_drift_predict, particle_timesteps, timestep_limits
+from lmcb.engine import blocksteps
 from lmcb.engine.blocksteps import BlockCycle
 from lmcb.engine.physics import evolved
 from lmcb.engine.physics.conduction import conduction_timestep, length_factor
@@ -149,7 +150,7 @@ class Simulation:
 
         With a stiff dissipation (``eos_damping``, whose pressure can grow by orders of
         magnitude within one step at a shock) the step is rejected and retried with the new
-        limit when that limit falls below half the step just taken: the lagged signal speed
+        limit when the step just taken exceeds ``blocksteps.STIFF_OVERLONG`` (2) times that limit: the lagged signal speed
         cannot see the damping switch on, and an accepted over-long step drives eps negative.
         """
         if dt is None:
@@ -164,7 +165,7 @@ class Simulation:
             for _ in range(30):
                 self._advance(dt)
                 limit = self._limit_after()
-                if dt <= 2.0 * limit:
+                if dt <= blocksteps.STIFF_OVERLONG * limit:
                     break
                 self._restore(backup)
                 self.rejected_steps += 1
