@@ -73,7 +73,7 @@ injection:
 initial_conditions:
   type: empty
 time:
-  t_end: 10.0
+  t_end: 100
   c_cfl: 0.3
   c_force: 0.25
   block_levels: 4
