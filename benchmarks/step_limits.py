@@ -26,19 +26,10 @@ import numpy as np
 LIMITS = ("courant", "div_v", "cooling", "viscous", "force", "orbital")
 
 
-def _orbital(pos, m1, m2, separation, c_orb):
-    """C_orb / Omega_K about each mass (``lmcb.engine.physics.external._orbital_dt``), per particle."""
-    r = np.linalg.norm(pos, axis=1)
-    dt = c_orb * np.sqrt(r**3 / m1)
-    if m2 > 0.0:
-        s = np.linalg.norm(pos - np.array([separation, 0.0, 0.0]), axis=1)
-        dt = np.minimum(dt, c_orb * np.sqrt(s**3 / m2))
-    return dt
-
-
 def step_limits(run_dir) -> dict:
     import h5py
 
+    from lmcb.engine.physics.external import orbital_timesteps
     from lmcb.engine.run import load_checkpoint
 
     run_dir = Path(run_dir)
@@ -48,16 +39,16 @@ def step_limits(run_dir) -> dict:
     with h5py.File(run_dir / "checkpoint.h5", "r") as f:
         t = float(f["clock"].attrs["t"])
         counters = f["loop/block_counters"][()] if "loop/block_counters" in f else np.zeros(0, np.int64)
-    p = {k: getattr(q, k)[:n] for k in ("hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "mixlen", "cs", "pos")
+    p = {k: getattr(q, k)[:n] for k in ("hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "mixlen", "cs")
          if getattr(q, k, None) is not None}
     h = p["hdt"]
     nu = p.get("nu", np.zeros(0))
+    orbital = np.full(n, np.inf)  # the engine's own C_orb / Omega_K about each mass, alone
     if sim.binary is not None:
-        orbital = _orbital(p["pos"], sim.binary.m1, sim.binary.m2, sim.binary.separation, ph.orbit_factor)
+        orbital_timesteps(q.pos, np.arange(n), sim.binary.m1, sim.binary.m2, sim.binary.separation, ph.orbit_factor,
+                          orbital)
     elif ph.point_mass is not None:
-        orbital = _orbital(p["pos"], ph.point_mass, 0.0, 0.0, ph.orbit_factor)
-    else:
-        orbital = np.full(n, np.inf)
+        orbital_timesteps(q.pos, np.arange(n), ph.point_mass, 0.0, 0.0, ph.orbit_factor, orbital)
     with np.errstate(divide="ignore", invalid="ignore"):
         terms = np.vstack([
             np.where(p["vsig"] > 0, c_cfl * h / p["vsig"], np.inf),
