@@ -262,13 +262,7 @@ class BlockCycle:
             # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
             sc.neighbours.update(p.pos, p.h, n, p.permute, reorder=False)
         every = np.arange(n)
-        # Levels of the new cycle from the limits of the last evaluation, neighbours within 4x.
-        levels_from_dt(sim.particle_dt(every), every, delta, top, p.level)
-        if stiff_rows is not None:
-            _stiff_margin(every, stiff_rows(p, every), p.level)
-        _apply_caps(caps, every, p.ids, delta, top, p.level)
-        spread = self._spread(p, stiff_rows)
-        limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb, spread)
+        self.plan_levels(sim, delta, caps, stiff_rows)
         p.tick_start[:n] = 0
         p.tick_end[:n] = 1 << p.level[:n]
         # Occupancy of the levels in use, counted from the cycle's own (top) level down.
@@ -340,6 +334,19 @@ class BlockCycle:
             kick_state(act)
         self.evaluations += evaluated
         return evaluated
+
+    def plan_levels(self, sim, delta: float, caps: dict | None = None, stiff_rows=None) -> None:
+        """Levels of a new cycle of ticks ``delta`` into ``p.level`` from the limits of the last
+        evaluation: each particle's own limit rounded down to a power of two of ticks, a level lower
+        where the stiff term sets it, ``caps`` applied, then within 4x of its neighbours' steps.
+        Needs current neighbour lists."""
+        p, sc = sim.p, sim.scheme
+        every = np.arange(p.n)
+        levels_from_dt(sim.particle_dt(every), every, delta, TICK_BITS, p.level)
+        if stiff_rows is not None:
+            _stiff_margin(every, stiff_rows(p, every), p.level)
+        _apply_caps(caps, every, p.ids, delta, TICK_BITS, p.level)
+        limit_by_neighbours(every, p.level, sc.neighbours.nbr, sc.neighbours.nnb, self._spread(p, stiff_rows))
 
     def counters(self) -> dict:
         """What record.json keeps of the cycles (``lmcb.engine.run``): ticks, steps cut by the
