@@ -77,6 +77,8 @@ def step_limits(run_dir) -> dict:
         depth = np.floor(np.log2(own / own.min()))
         return float(np.mean(1.0 / (own.min() * 2.0 ** np.minimum(depth, levels))))
 
+    # the steps the engine plans for the next cycle: its stiff margin, caps and neighbour rule on top
+    planned = float(np.mean(1.0 / next_steps(sim))) if sim.blocks is not None else None
     viscous = setter == LIMITS.index("viscous")
     what_sets_nu = {k: float(np.median(p[k][viscous])) for k in ("nu", "mixlen", "cs")
                     if viscous.any() and k in p and p[k].shape[0] == n}
@@ -84,7 +86,25 @@ def step_limits(run_dir) -> dict:
     last = int(np.flatnonzero(by_depth)[-1]) + 1 if by_depth.any() else 0
     return {"run": str(run_dir), "t": t, "n": n, "c_cfl": c_cfl, "c_force": c_force, "c_visc": c_visc,
             "c_orbit": ph.orbit_factor if np.isfinite(orbital).any() else None, "block_levels": ph.block_levels, "limits": rows, "dt_shortest": float(shortest),
-            "work": work, "viscous_medians": what_sets_nu, "evaluations_by_depth": by_depth[:last].tolist()}
+            "work": work, "planned": planned, "viscous_medians": what_sets_nu, "evaluations_by_depth": by_depth[:last].tolist()}
+
+
+def next_steps(sim) -> np.ndarray:
+    """The step each particle takes next: the global step, or under block steps its level in the
+    next cycle as the engine plans it (``BlockCycle.plan_levels``: stiff margin, caps, neighbours)."""
+    from lmcb.engine.blocksteps import TICK_BITS
+
+    p, n = sim.p, sim.p.n
+    cycle = sim.next_dt()
+    if sim.blocks is None:
+        return np.full(n, cycle)
+    delta = cycle / (1 << TICK_BITS)
+    kept = p.level[:n].copy()
+    term = sim.physics.term
+    sim.blocks.plan_levels(sim, delta, sim.stiff_caps, term.stiff_rows if term.stiff else None)
+    steps = delta * 2.0 ** p.level[:n]
+    p.level[:n] = kept
+    return steps
 
 
 def report(r, levels) -> list[str]:
@@ -109,6 +129,12 @@ def report(r, levels) -> list[str]:
         if any(row["limit"] == name and row["particles"] for row in r["limits"]):
             w = r["work"](levels[0], without=name)
             lines.append(f"| {levels[0]}, without the {name} limit | {w:.4g} | {w / base:.3f} |")
+    if r["planned"] is not None:
+        own = r["work"](r["block_levels"])
+        lines += ["", f"The engine's plan of the next cycle at L = {r['block_levels']} (the own steps above, then a level "
+                  "lower where the damped EoS sets the limit, its caps, and every step within 4x of its neighbours', "
+                  f"2x beside a damped one): {r['planned']:.4g} steps per particle per unit time, "
+                  f"{r['planned'] / own:.2f}x the own steps at that L."]
     ev = np.asarray(r["evaluations_by_depth"], dtype=float)
     if ev.size:
         share = ", ".join(f"{d}: {x / ev.sum():.1%}" for d, x in enumerate(ev))

@@ -125,24 +125,6 @@ def _mode(value, vector, sim, dt, step):
     }
 
 
-def next_steps(sim) -> np.ndarray:
-    """The step each particle takes next: the global step, or under block steps its level in the
-    next cycle as the engine plans it (``BlockCycle.plan_levels``: stiff margin, caps, neighbours)."""
-    from lmcb.engine.blocksteps import TICK_BITS
-
-    p, n = sim.p, sim.p.n
-    cycle = sim.next_dt()
-    if sim.blocks is None:
-        return np.full(n, cycle)
-    delta = cycle / (1 << TICK_BITS)
-    kept = p.level[:n].copy()
-    term = sim.physics.term
-    sim.blocks.plan_levels(sim, delta, sim.stiff_caps, term.stiff_rows if term.stiff else None)
-    steps = delta * 2.0 ** p.level[:n]
-    p.level[:n] = kept
-    return steps
-
-
 def _arnoldi(op, k, which, tol, seed=0):
     """``eigs`` of ``op`` from a seeded start, with a wide Krylov space (the Jacobian's modes are
     localised on a few particles each: a narrow one can converge on a cluster and miss an isolated
@@ -180,6 +162,7 @@ def velocity_jacobian(run_dir, modes: int = 4, terms: str = "all", tol: float = 
     from scipy.sparse.linalg import LinearOperator
 
     from lmcb.engine.run import load_checkpoint
+    from step_limits import next_steps
 
     if terms not in TERMS:
         raise SystemExit(f"terms: {terms!r} is not one of {', '.join(TERMS)}")

@@ -30,7 +30,8 @@ def binary_run(tmp_path_factory):
 def test_step_limits_splits_the_engines_own_steps_of_a_block_step_binary(binary_run):
     """``benchmarks/step_limits.py`` on an interrupted binary with block steps and the orbital limit:
     its per-limit split reproduces ``Simulation.particle_dt`` (asserted inside), every particle is set
-    by one limit, deeper hierarchies never cost more, and dropping a limit never adds steps."""
+    by one limit, deeper hierarchies never cost more, dropping a limit never adds steps, and the
+    engine's own plan of the next cycle takes at least the own steps."""
     r = step_limits.step_limits(binary_run)
     by = {row["limit"]: row["particles"] for row in r["limits"]}
     assert sum(by.values()) == r["n"] > 0 and by["orbital"] > 0
@@ -39,6 +40,7 @@ def test_step_limits_splits_the_engines_own_steps_of_a_block_step_binary(binary_
     for name, count in by.items():
         if count:
             assert r["work"](3, without=name) <= work[1] * (1 + 1e-12)
+    assert r["planned"] >= work[1] * (1 - 1e-12)  # the engine's margin, caps and neighbour rule only add steps
     lines = step_limits.report(r, [3, 6])
     assert any(line.startswith("| orbital |") for line in lines) and "C_orb = 0.03125" in lines[0]
     assert r["evaluations_by_depth"] and np.sum(r["evaluations_by_depth"]) > 0
