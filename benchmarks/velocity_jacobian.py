@@ -4,8 +4,9 @@ At fixed positions and energies the accelerations of the viscous runs depend on 
 through the viscous stress (A.14-A.17), the mixing length (D.11) and the damped EoS (B.41, p*
 from div v); the step limits of SPEC §3 (C_v h^2/nu for viscosity, C_cfl h / c* for the damped
 EoS) stand in for the stiffness these terms give. This measures it: matrix-free Arnoldi
-(``scipy.sparse.linalg.eigs``; the dense matrix for a few hundred particles) on the Jacobian J = dA/dv of a run's checkpoint, each product a
-central difference of two evaluations of every particle, for
+(``scipy.sparse.linalg.eigs``; the dense matrix for a few hundred particles) on the Jacobian
+J = dA/dv of a run's checkpoint, each product a central difference of two evaluations of every
+particle, for
 
 - the eigenvalues of largest modulus |lambda|: for dv/dt = lambda v (lambda < 0) the engine's
   leapfrog with a predicted velocity (``lmcb.engine.integrate``) is, in state (v_n, dt a_n),
@@ -26,7 +27,9 @@ limit); ``--terms viscosity`` takes the difference, the viscous stress and mixin
 whose z on the viscous limit itself (abs(lambda) C_v h^2/nu) says what C_v leaves in hand.
 
     python benchmarks/velocity_jacobian.py RUN_DIR [--modes 4] [--terms all|without-viscosity|viscosity]
-        [--json] [--publish FILE:BLOCK]
+        [--c-visc X] [--seed 0] [--json] [--publish FILE:BLOCK]
+
+``--c-visc X`` judges the same modes against the steps a run at C_v = X would plan.
 
 The run directory is read, not changed.
 """
@@ -185,7 +188,7 @@ def velocity_jacobian(run_dir, modes: int = 4, terms: str = "all", tol: float = 
             off = load_checkpoint(Path(run_dir))
             _viscosity_off(off)
             off.scheme.derivatives(off.p)
-            op_off, _, restore_off = jacobian_operator(off, frozen=frozen)
+            op_off, _, _ = jacobian_operator(off, frozen=frozen)  # ``off`` is dropped: nothing to restore
             op_full = op
             op = LinearOperator(op.shape, matvec=lambda x: op_full.matvec(x) - op_off.matvec(x), dtype=float)
         if 3 * n <= dense_below:

@@ -297,6 +297,7 @@ class CorePhysics:
             "PAIR_KERNEL": SYMMETRISATIONS[self.asph_symmetrisation],
             "GRAD_H": bool(self.asph_grad_h),
             "PAIR_STEP_LENGTH": self.step_length == "pair" and self.adaptive != "constant",
+            "EOS_APPROACH": float(getattr(self, "eos_approach", 0.0)) if self.dissipation == "eos_damping" else 0.0,
         }
 
     @property

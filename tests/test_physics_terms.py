@@ -114,3 +114,27 @@ def test_a_param_reports_what_its_schema_allows():
     assert p.problem("a") == "a number" and p.problem(True) == "a number"
     e = Param(None, "mode", "a", {"enum": ["a", "b"]})
     assert e.problem("b") is None and e.problem("c") == "a, b"
+
+
+def test_damped_excess_fades_in_with_the_approach_speed_when_asked():
+    """physics.eos_damping.approach: 0 (default) gives an approaching pair the whole excess
+    ex_i + ex_j at any approach speed, a jump as v_ij . r_ij changes sign; a > 0 scales it by
+    the approach speed over a c_ij, capped at 1: continuous in v, the same excess beyond a c_ij."""
+    import importlib
+
+    from lmcb.engine.scheme import Physics
+    from lmcb.engine.variants import load_variant
+
+    def dissipation(approach, vr, r=0.1, c=2.0):
+        ph = Physics(dissipation="eos_damping", eos_approach=approach, gamma=1.1)
+        loops = load_variant("lmcb.engine.step_loops", ph.variant_constants())
+        pair = importlib.import_module(loops.__name__ + ".pair")
+        return pair._pair_dissipation(vr, r * r, 1.0 / r, 0.05, c, c, 1.0, 1.0, 0.0, 0.0, 3.0, 4.0,
+                                      0.0, 0.0, 0.0, 0.0, 0.0, np.zeros(2), 0, 1)[2]
+
+    c, r = 2.0, 0.1
+    assert dissipation(0.0, -1e-9 * r * c) == dissipation(0.0, -r * c) == 7.0  # a jump at vr = 0
+    assert dissipation(0.0, +1e-9) == 0.0 and dissipation(0.3, +1e-9) == 0.0
+    assert dissipation(0.3, -0.15 * r * c) == pytest.approx(3.5, rel=1e-12)  # half way up the ramp
+    assert dissipation(0.3, -1e-9 * r * c) == pytest.approx(7.0 * 1e-9 / 0.3, rel=1e-9)
+    assert dissipation(0.3, -0.3 * r * c) == pytest.approx(7.0) and dissipation(0.3, -2 * r * c) == 7.0

@@ -83,6 +83,11 @@ register(Dissipation(
     params=(Param("eos_k", "k", 2.0e3, {"type": "number", "minimum": 0.0, "description": "K (paper §3.1: 2e3)."}),
             Param("eos_r", "r", 1.0e3, {"type": "number", "exclusiveMinimum": 0.0,
                                         "description": "R >> 1 of arccot(R x) (SPEC [decision]: 1e3)."}),
+            Param("eos_approach", "approach", 0.0, {
+                "type": "number", "minimum": 0.0,
+                "description": "0 (the paper's reading): a pair takes the excess whenever it approaches, a "
+                               "switch that jumps as v_ij . r_ij changes sign; a > 0: in proportion to its "
+                               "approach speed -v_ij . r_ij / |r_ij| up to a c_ij, continuous in v (docs/physics.md)."}),
             Param(None, "number_density", "particles", {
                 "enum": ["particles", "molecules"],
                 "description": "n of x = n^(-1/3) div v / (3c) (B.41): `particles`, the SPH particle number "

@@ -34,6 +34,7 @@ COUNT_EFFECTS = False
 PAIR_KERNEL = H_MEAN
 GRAD_H = False
 PAIR_STEP_LENGTH = False
+EOS_APPROACH = 0.0
 # </variant-header>
 
 NEEDS_W = REFINE or XSPH

@@ -9,7 +9,8 @@ from lmcb.engine.jitopts import FASTMATH
 from lmcb.engine.kernels import erf_self_weight
 from lmcb.engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
-from .config import (AV, AV_ALPHA, AV_SCALED, CONSTANT_H, DIM, DISSIPATION, EOS_DAMPING, KERNEL_MEAN, KERNEL_NORM,
+from .config import (AV, AV_ALPHA, AV_SCALED, CONSTANT_H, DIM, DISSIPATION, EOS_APPROACH, EOS_DAMPING, KERNEL_MEAN,
+                     KERNEL_NORM,
                      MONAGHAN97, NEEDS_W, OWN_H, PAIR_KERNEL, PERIODIC, SELF_TERM, kernel_df, kernel_f)
 
 
@@ -163,14 +164,20 @@ def _pair_dissipation(vr, r2, rinv, hij, ci, cj, rhoi, rhoj, pri, prj, exi, exj,
                       dcoef, i, j):
     """c_ij, eta_ij and the pair's dissipative term Pi_ij: eta_ij (pr_i + pr_j) (B.3-B.9), Monaghan's
     (1997) Pi_ij (B.14), plus the damped EoS's excess xi_ij = ex_i + ex_j, which acts, like the AV,
-    between approaching particles only (the pair's Riemann problem has a shock, B.37-B.38 -> B.41)."""
+    between approaching particles only (the pair's Riemann problem has a shock, B.37-B.38 -> B.41),
+    with ``physics.eos_damping.approach`` > 0 in proportion to the approach speed up to that many c_ij."""
     cij = 0.5 * (ci + cj)
     eta = _pair_eta(vr, r2, hij, cij, alpha, beta, xi_frac, dcoef, i, j)
     diss = eta * (pri + prj)
     if DISSIPATION == MONAGHAN97:
         diss = m97_pi(vr, rinv, ci, cj, 0.5 * (rhoi + rhoj), k97, b97)
     if DISSIPATION == EOS_DAMPING and vr < 0.0:
-        diss += exi + exj
+        if EOS_APPROACH > 0.0:
+            # Faded in over approach speeds 0 to EOS_APPROACH c_ij: the force is then continuous in v,
+            # where the bare switch jumps as v_ij . r_ij changes sign (docs/physics.md).
+            diss += (exi + exj) * min(1.0, -vr * rinv / (EOS_APPROACH * cij))
+        else:
+            diss += exi + exj
     return cij, eta, diss
 
 
