@@ -10,8 +10,7 @@ from lmcb.engine.kernels import erf_self_weight
 from lmcb.engine.physics.dissipation import av_eta, m97_pi, m97_signal
 
 from .config import (AV, AV_ALPHA, AV_SCALED, CONSTANT_H, DIM, DISSIPATION, EOS_APPROACH, EOS_DAMPING, KERNEL_MEAN,
-                     KERNEL_NORM,
-                     MONAGHAN97, NEEDS_W, OWN_H, PAIR_KERNEL, PERIODIC, SELF_TERM, kernel_df, kernel_f)
+                     KERNEL_NORM, MONAGHAN97, NEEDS_W, OWN_H, PAIR_KERNEL, PERIODIC, SELF_TERM, kernel_df, kernel_f)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
