@@ -46,6 +46,7 @@ physics:
     k: 2000.0
     r: 1000.0
     number_density: particles
+    approach: 0.0
   q_min: 0.001
   curl: false
   conduction:
