@@ -180,16 +180,16 @@ def velocity_jacobian(run_dir, modes: int = 4, terms: str = "all", tol: float = 
     step = next_steps(sim)
     work = float(np.sum(1.0 / step))
     sim.physics = sim.scheme.physics = ph
+    if terms == "viscosity":
+        off = load_checkpoint(Path(run_dir))  # the same state without M: dropped after, nothing to restore
+        _viscosity_off(off)
+        off.scheme.derivatives(off.p)
     frozen: set = set()
     products = 0
     for _ in range(JUMP_ROUNDS):
         op, calls, restore = jacobian_operator(sim, frozen=frozen)
         if terms == "viscosity":
-            off = load_checkpoint(Path(run_dir))
-            _viscosity_off(off)
-            off.scheme.derivatives(off.p)
-            op_off, _, _ = jacobian_operator(off, frozen=frozen)  # ``off`` is dropped: nothing to restore
-            op_full = op
+            op_full, op_off = op, jacobian_operator(off, frozen=frozen)[0]
             op = LinearOperator(op.shape, matvec=lambda x: op_full.matvec(x) - op_off.matvec(x), dtype=float)
         if 3 * n <= dense_below:
             values, vectors = np.linalg.eig(np.column_stack([op.matvec(e) for e in np.eye(3 * n)]))

@@ -257,10 +257,6 @@ class BlockCycle:
         def kick_state(rows):
             if ev is not None:
                 evolved.kick_rows(rows, p.tick_start, p.tick_end, delta, state, srate, scap)
-        if not sc.neighbours.current:
-            # The limiter needs the lists of the present particles; injection and removal since
-            # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
-            sc.neighbours.update(p.pos, p.h, n, p.permute, reorder=False)
         every = np.arange(n)
         self.plan_levels(sim, delta, caps, stiff_rows)
         p.tick_start[:n] = 0
@@ -338,9 +334,12 @@ class BlockCycle:
     def plan_levels(self, sim, delta: float, caps: dict | None = None, stiff_rows=None) -> None:
         """Levels of a new cycle of ticks ``delta`` into ``p.level`` from the limits of the last
         evaluation: each particle's own limit rounded down to a power of two of ticks, a level lower
-        where the stiff term sets it, ``caps`` applied, then within 4x of its neighbours' steps.
-        Needs current neighbour lists."""
+        where the stiff term sets it, ``caps`` applied, then within 4x of its neighbours' steps."""
         p, sc = sim.p, sim.scheme
+        if not sc.neighbours.current:
+            # The limiter needs the lists of the present particles; injection and removal since
+            # the last evaluation keep them (``NeighbourList.add``, ``remove``), a resume does not.
+            sc.neighbours.update(p.pos, p.h, p.n, p.permute, reorder=False)
         every = np.arange(p.n)
         levels_from_dt(sim.particle_dt(every), every, delta, TICK_BITS, p.level)
         if stiff_rows is not None:
