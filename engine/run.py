@@ -19,8 +19,8 @@ half-written file under a final name. Checkpoints are written at every snapshot,
 run; ``--resume`` continues from the newest valid one and reaches the same final state,
 bit for bit, as a run that was never interrupted. A resume may change how the run is
 integrated or where it ends, and nothing else (``lmcb.engine.scene.RESUMABLE_KEYS``: ``--resume
---set time.block_levels=3`` continues a global-step run with block steps, ``--set time.t_end=150``
-takes it further); record.json lists each such
+--set time.block_levels=3`` continues a global-step run with block steps, ``--set
+physics.viscosity.c_visc=1`` with longer viscous steps, ``--set time.t_end=150`` takes it further); record.json lists each such
 change under ``integration_changes`` with the time and step it took effect, and each invocation
 under ``legs`` with its code version and where it took the run up.
 """

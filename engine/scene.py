@@ -496,6 +496,7 @@ def dump(scene: dict) -> str:
 #: later ``t_end`` extends a run; an earlier one, not before the checkpoint, ends it there (as
 #: Phantom's tmax). Any other difference refuses the resume.
 RESUMABLE_KEYS = {"time.block_levels": "the run from here on is integrated differently",
+                  "physics.viscosity.c_visc": "the run from here on takes viscous steps of another length",
                   "time.t_end": "the run now ends at the new time",
                   "description": "the scene is described differently (nothing it computes changes)"}
 
@@ -514,9 +515,10 @@ def resumable_changes(old_yaml: str, new_yaml: str) -> list | None:
     new = validate(load_yaml(new_yaml))
     changes = []
     for dotted in RESUMABLE_KEYS:
-        *section, key = dotted.split(".")
-        where_old = old.setdefault(section[0], {}) if section else old
-        where_new = new.get(section[0], {}) if section else new
+        *sections, key = dotted.split(".")
+        where_old, where_new = old, new
+        for section in sections:
+            where_old, where_new = where_old.setdefault(section, {}), where_new.get(section, {})
         before, after = where_old.get(key), where_new.get(key)
         if before != after:
             changes.append({"key": dotted, "from": before, "to": after})

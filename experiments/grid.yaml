@@ -39,6 +39,13 @@ numerics:
   - when: {dissipation: eos_damping}
     scene: {time.c_cfl: 0.15}
     reason: "the damped EoS closes its energy budget only at half the Courant factor"
+# The viscous limit C_v h^2/nu (SPEC §3 leaves C_v open) sets most steps of the viscous cases, yet the
+# viscous operator's own modes sit far inside their stability bound: on three checkpoints of the quick
+# gamma = 5/3 cases (benchmarks/velocity_jacobian.py; docs/design.md, "Whether the steps resolve the
+# stiff terms") every mode at z = |lambda| dt <= 0.12 at C_v = 1, for 4x fewer steps than at 0.25.
+  - when: {viscosity: [ns1e-05, ns2e-05]}
+    scene: {physics.viscosity.c_visc: 1.0}
+    reason: "the viscous operator's measured stiffness leaves C_v = 1 inside its stability bound"
 
 # The paper's 25 runs (SPEC §7). t_end in code units (orbital period 2 pi); profiles scale it.
 selections:

@@ -273,6 +273,11 @@ def test_resumable_changes_admit_the_time_integration_and_t_end_only():
     assert resumable_changes(dump(base), dump(longer)) == [
         {"key": "time.t_end", "from": base["time"]["t_end"], "to": 2 * base["time"]["t_end"]}]
     assert resumable_changes(dump(base), dump(load_scene(SCENES / "sedov.yaml", [("time.c_cfl", 0.1)]))) is None
+    # a key two sections deep: the viscous step factor
+    longer_viscous_steps = load_scene(SCENES / "sedov.yaml", [("physics.viscosity.c_visc", 1.0)])
+    assert resumable_changes(dump(base), dump(longer_viscous_steps)) == [
+        {"key": "physics.viscosity.c_visc", "from": 0.25, "to": 1.0}]
+    assert resumable_changes(dump(longer_viscous_steps), dump(both)) is None
     # a calibration run continued as the grid's case: only its description differs
     renamed = {**base, "description": base["description"] + " Continued as another study's case."}
     assert resumable_changes(dump(base), dump(renamed)) == [

@@ -111,13 +111,14 @@ class Grid:
             if outside:
                 raise GridError(f"grid file: selections.{name}: {', '.join(outside)} not in the paper selection")
         for i, rule in enumerate(data.get("numerics", [])):
-            for axis, value in rule["when"].items():
+            for axis, wanted in rule["when"].items():
                 if axis not in self.axes:
                     raise GridError(f"grid file: numerics[{i}].when: {axis!r} is not an axis; "
                                     f"allowed: {', '.join(AXES)}")
-                if not any(_same(v, value) for v in self.axes[axis]):
-                    raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
-                                    f"allowed: {', '.join(self.axes[axis])}")
+                for value in _one_of(wanted):
+                    if not any(_same(v, value) for v in self.axes[axis]):
+                        raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
+                                        f"allowed: {', '.join(self.axes[axis])}")
         for prof in self.profiles.values():
             if prof.selection not in self.selection_names:
                 raise GridError(f"grid file: profiles.{prof.name}.selection: {prof.selection!r} does not exist; "
@@ -163,17 +164,18 @@ class Grid:
         """Refuse a combination an exclusion rule names."""
         values = axes.as_dict()
         for rule in self.data["exclude"]:
-            if all(_same(values[k], v) for k, v in rule["when"].items()):
+            if all(any(_same(values[k], v) for v in _one_of(wanted)) for k, wanted in rule["when"].items()):
                 cond = ", ".join(f"{k} = {v}" for k, v in rule["when"].items())
                 raise GridError(f"case {axes.case_id!r}: the combination {cond} is excluded: {rule['reason']}")
 
     def numerics(self, axes: CaseId) -> dict:
         """The scene keys the grid's ``numerics`` rules set on a case (every rule whose ``when``
-        matches, later rules winning): step factors that a physics asks for at every profile."""
+        matches, later rules winning; a list in ``when`` matches any of its values): step factors
+        that a physics asks for at every profile."""
         values = axes.as_dict()
         keys: dict = {}
         for rule in self.data.get("numerics", []):
-            if all(_same(values[k], v) for k, v in rule["when"].items()):
+            if all(any(_same(values[k], v) for v in _one_of(wanted)) for k, wanted in rule["when"].items()):
                 keys.update(rule["scene"])
         return keys
 
@@ -247,6 +249,11 @@ class Grid:
 
     def scene_yaml(self, case_id: str, profile: str = "quick") -> str:
         return scene_mod.dump(self.scene(case_id, profile))
+
+
+def _one_of(wanted) -> list:
+    """A ``when`` entry's values: one value, or a list of them (the rule matches any)."""
+    return list(wanted) if isinstance(wanted, list) else [wanted]
 
 
 def _same(value: str, wanted) -> bool:

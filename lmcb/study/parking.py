@@ -45,7 +45,7 @@ def _checkpoint_time(path: Path) -> float:
 def resumes_as(name: str, scene_yaml: str, root=ROOT) -> str | None:
     """None when the parking ``name`` resumes as a run of ``scene_yaml``: its scene is that one but
     for the keys a resume may change (``lmcb.engine.scene.RESUMABLE_KEYS``: the end time, the block
-    levels, recorded as the run's ``integration_changes``) and it has not passed the new end time;
+    levels, the viscous step factor, recorded as the run's ``integration_changes``) and it has not passed the new end time;
     else why not, in words."""
     from lmcb.engine import scene as scene_mod
 
