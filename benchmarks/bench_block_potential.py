@@ -35,7 +35,7 @@ def per_particle_limits(sim) -> tuple[np.ndarray, np.ndarray]:
     p, ph = sim.p, sim.physics
     n = p.n
     dtc, dtf = np.empty(n), np.empty(n)
-    timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, n, ph.c_cfl, ph.c_force, ph.c_visc,
+    timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.vrate, n, ph.c_cfl, ph.c_force, ph.c_visc,
                     dtc, dtf)
     dto = np.full(n, np.inf)
     b = sim.binary

@@ -2,7 +2,8 @@
 
 Reads a run's latest checkpoint and splits each particle's step into the limits of SPEC §3
 (``lmcb.engine.simulation.Simulation.particle_dt``): Courant C_cfl h/v_sig, density change
-C_cfl/|div v|, cooling C_cfl eps/|deps/dt|, viscous C_v h^2/nu, force C_f sqrt(h/|a|) and, in a
+C_cfl/|div v|, cooling C_cfl eps/|deps/dt|, viscous C_v / vrate (the rate of the viscous pair
+terms, ``velocity_gradient``), force C_f sqrt(h/|a|) and, in a
 binary or about a point mass, orbital C_orb/Omega_K about each mass. It reports how many
 particles each limit sets and the spread of their steps, then the work per unit time the per-particle
 steps imply with L block levels (each particle at its own step rounded down to a power of two of
@@ -39,10 +40,10 @@ def step_limits(run_dir) -> dict:
     with h5py.File(run_dir / "checkpoint.h5", "r") as f:
         t = float(f["clock"].attrs["t"])
         counters = f["loop/block_counters"][()] if "loop/block_counters" in f else np.zeros(0, np.int64)
-    p = {k: getattr(q, k)[:n] for k in ("hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "mixlen", "cs")
+    p = {k: getattr(q, k)[:n] for k in ("hdt", "vsig", "acc", "divv", "eint", "deint", "nu", "vrate", "mixlen", "cs")
          if getattr(q, k, None) is not None}
     h = p["hdt"]
-    nu = p.get("nu", np.zeros(0))
+    vrate = p.get("vrate", np.zeros(0))
     orbital = np.full(n, np.inf)  # the engine's own C_orb / Omega_K about each mass, alone
     if sim.binary is not None:
         orbital_timesteps(q.pos, np.arange(n), sim.binary.m1, sim.binary.m2, sim.binary.separation, ph.orbit_factor,
@@ -54,7 +55,7 @@ def step_limits(run_dir) -> dict:
             np.where(p["vsig"] > 0, c_cfl * h / p["vsig"], np.inf),
             np.where(p["divv"] != 0, c_cfl / np.abs(p["divv"]), np.inf),
             np.where(p["deint"] < 0, -c_cfl * p["eint"] / p["deint"], np.inf),
-            np.where(nu > 0, c_visc * h * h / nu, np.inf) if nu.shape[0] == n else np.full(n, np.inf),
+            np.where(vrate > 0, c_visc / vrate, np.inf) if vrate.shape[0] == n else np.full(n, np.inf),
             np.where(np.linalg.norm(p["acc"], axis=1) > 0, c_force * np.sqrt(h / np.linalg.norm(p["acc"], axis=1)), np.inf),
             orbital,
         ])
@@ -80,7 +81,7 @@ def step_limits(run_dir) -> dict:
     # the steps the engine plans for the next cycle: its stiff margin, caps and neighbour rule on top
     planned = float(np.mean(1.0 / next_steps(sim))) if sim.blocks is not None else None
     viscous = setter == LIMITS.index("viscous")
-    what_sets_nu = {k: float(np.median(p[k][viscous])) for k in ("nu", "mixlen", "cs")
+    what_sets_nu = {k: float(np.median(p[k][viscous])) for k in ("nu", "vrate", "mixlen", "cs")
                     if viscous.any() and k in p and p[k].shape[0] == n}
     by_depth = counters[4:]
     last = int(np.flatnonzero(by_depth)[-1]) + 1 if by_depth.any() else 0

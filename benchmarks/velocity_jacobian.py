@@ -2,7 +2,7 @@
 
 At fixed positions and energies the accelerations of the viscous runs depend on the velocities
 through the viscous stress (A.14-A.17), the mixing length (D.11) and the damped EoS (B.41, p*
-from div v); the step limits of SPEC §3 (C_v h^2/nu for viscosity, C_cfl h / c* for the damped
+from div v); the step limits of SPEC §3 (C_v / vrate for viscosity, the pairs' viscous rate; C_cfl h / c* for the damped
 EoS) stand in for the stiffness these terms give. This measures it: matrix-free Arnoldi
 (``scipy.sparse.linalg.eigs``; the dense matrix for a few hundred particles) on the Jacobian
 J = dA/dv of a run's checkpoint, each product a central difference of two evaluations of every
@@ -24,7 +24,7 @@ damped EoS sets the limit).
 ``--terms without-viscosity`` evaluates with the viscosity coefficients M at 1e-300 (the same
 compiled step; what is left is the damped EoS's share, the steps planned without the viscous
 limit); ``--terms viscosity`` takes the difference, the viscous stress and mixing length alone,
-whose z on the viscous limit itself (abs(lambda) C_v h^2/nu) says what C_v leaves in hand.
+whose z on the viscous limit itself (abs(lambda) C_v / vrate) says what C_v leaves in hand.
 
     python benchmarks/velocity_jacobian.py RUN_DIR [--modes 4] [--terms all|without-viscosity|viscosity]
         [--c-visc X] [--seed 0] [--json] [--publish FILE:BLOCK]
@@ -48,7 +48,8 @@ SHARE = 0.05  # particles carrying at least this share of a mode's |v|^2 count a
 #: A(v) is smooth the two give one eigenvalue; where it jumps (a switch of the scheme flipping
 #: between v - eps and v + eps) the quotient grows as 1/eps, and the "mode" is that jump.
 COARSE_EPS = 1e-4
-JUMP_ROUNDS = 4  # rounds of leaving out the particles of jumps before the modes are reported
+JUMP_ROUNDS = 8  # rounds of leaving out the particles of jumps before the modes are reported (a binary
+# with artificial viscosity needed 5: each round finds as many jumps as modes are asked for)
 
 
 def jacobian_operator(sim, rel_eps: float = 1e-6, frozen=None):
@@ -121,8 +122,8 @@ def _mode(value, vector, sim, dt, step):
         "step_max": float(step[support].max()), "z": float(abs(value) * step[support].max()),
         "growth_dt": float(value.real * step[support].max()),
         "nu_median": float(np.median(p.nu[support])) if getattr(p, "nu", None) is not None else None,
-        "z_viscous": (float(abs(value) * np.max(sim.physics.c_visc * p.hdt[support] ** 2 / p.nu[support]))
-                      if getattr(p, "nu", None) is not None and np.all(p.nu[support] > 0) else None),
+        "z_viscous": (float(abs(value) * np.max(sim.physics.c_visc / p.vrate[support]))
+                      if getattr(p, "vrate", None) is not None and np.all(p.vrate[support] > 0) else None),
         "div_v_median": float(np.median(p.divv[support])),
         "r_median": float(np.median(r)),
     }
@@ -234,7 +235,7 @@ def report(result: dict) -> list[str]:
              f"{result['dt_limit_min']:.3g} (shortest) to {result['dt_limit_median']:.3g} (median); the next cycle's "
              f"steps {result['work']:.3g} particle-steps per unit time.", "",
              "| mode | lambda | particles (share) | their longest step dt (own limit) | z = abs(lambda) dt (on "
-             "the limit) | abs(lambda) C_v h^2/nu | Re(lambda) dt | median nu | median div v | median r |",
+             "the limit) | abs(lambda) C_v / vrate | Re(lambda) dt | median nu | median div v | median r |",
              "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|"]
 
     for kind, rows in (("stiffest", result["largest"]), ("growing", result["growing"])):

@@ -97,29 +97,29 @@ def rotating_kick_row(i, vel, acc, eint, deint, rho, divv, half, k, inv, continu
 
 
 @njit(cache=True, inline="always")
-def _limits(i, h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc):
+def _limits(i, h, vsig, acc, divv, eint, deint, vrate, c_cfl, c_force, c_visc):
     """Particle i's Courant and force steps (``timestep_limits``)."""
     dtc = c_cfl * h[i] / vsig[i] if vsig[i] > 0.0 else math.inf
     if divv[i] != 0.0:
         dtc = min(dtc, c_cfl / abs(divv[i]))
     if deint[i] < 0.0:
         dtc = min(dtc, -c_cfl * eint[i] / deint[i])
-    if nu.shape[0] > 0 and nu[i] > 0.0:
-        dtc = min(dtc, c_visc * h[i] * h[i] / nu[i])  # viscous limit (SPEC §3)
+    if vrate.shape[0] > 0 and vrate[i] > 0.0:
+        dtc = min(dtc, c_visc / vrate[i])  # viscous limit (SPEC §3, on the pairs' rate: velocity_gradient)
     a = math.sqrt(acc[i, 0] ** 2 + acc[i, 1] ** 2 + acc[i, 2] ** 2)
     return dtc, (c_force * math.sqrt(h[i] / a) if a > 0.0 else math.inf)
 
 
 @njit(cache=True, **PRANGE)
-def particle_timesteps(h, vsig, acc, divv, eint, deint, nu, rows, c_cfl, c_force, c_visc, out):
+def particle_timesteps(h, vsig, acc, divv, eint, deint, vrate, rows, c_cfl, c_force, c_visc, out):
     """out[a] = min(Courant, force) step of particle rows[a] (``timestep_limits``, one by one)."""
     for a in prange(rows.shape[0]):
-        dtc, dtf = _limits(rows[a], h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc)
+        dtc, dtf = _limits(rows[a], h, vsig, acc, divv, eint, deint, vrate, c_cfl, c_force, c_visc)
         out[a] = min(dtc, dtf)
 
 
 @njit(cache=True, **PRANGE)
-def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_visc, dtc, dtf):
+def timestep_limits(h, vsig, acc, divv, eint, deint, vrate, n, c_cfl, c_force, c_visc, dtc, dtf):
     """Smallest Courant step C_cfl h_i / v_sig,i and force step C_f sqrt(h_i / |a_i|) (SPEC §3).
 
     ``h`` is the particles' time-step length (``hdt``: h, or a closer Werf neighbour's distance).
@@ -127,13 +127,14 @@ def timestep_limits(h, vsig, acc, divv, eint, deint, nu, n, c_cfl, c_force, c_vi
     than a fraction C_cfl in one step: with Werf, a close pair's continuity rate can exceed
     v_sig / h by orders of magnitude. Likewise a cooling particle may lose at most a
     fraction C_cfl of eps per step (C_cfl eps / |deps/dt|), so that a linear update cannot
-    step eps through zero in a violent expansion.
+    step eps through zero in a violent expansion. A viscous particle's Courant step is also
+    capped by C_v / vrate_i, the rate of its pairs' viscous terms (``velocity_gradient``).
 
     ``dtc`` and ``dtf`` are scratch rows (kept by the caller: the step allocates nothing).
     Returns (dt_courant, dt_force, index of the limiting particle of the smaller one).
     """
     for i in prange(n):
-        dtc[i], dtf[i] = _limits(i, h, vsig, acc, divv, eint, deint, nu, c_cfl, c_force, c_visc)
+        dtc[i], dtf[i] = _limits(i, h, vsig, acc, divv, eint, deint, vrate, c_cfl, c_force, c_visc)
     ic = np.argmin(dtc[:n])
     jf = np.argmin(dtf[:n])
     if dtc[ic] <= dtf[jf]:

@@ -39,7 +39,8 @@ FIELDS = {
     "rhoscratch": (np.float64, 1, "new densities of a Shepard summation (shepard only) [rho0]"),
     "shep": (np.float64, 1, "Shepard sum S_i = sum_j (m_j/rho_j) W_ij, own term included (A.37; refine_sums only)"),
     "tau": (np.float64, 6, "viscous stress tau / rho^2 as xx, yy, zz, xy, xz, yz (viscosity only) [p0/rho0^2]"),
-    "nu": (np.float64, 1, "largest kinematic viscosity, for the time step (viscosity only) [r0 v0]"),
+    "nu": (np.float64, 1, "largest kinematic viscosity max(nu_s, nu_b) (viscosity only) [r0 v0]"),
+    "vrate": (np.float64, 1, "viscous rate of the time step, 4 sum_j (c nu)_ij a_ij^2 (viscosity only) [1/t0]"),
     "nu_s": (np.float64, 1, "shear kinematic viscosity nu_i (viscosity only) [r0 v0]"),
     "nu_b": (np.float64, 1, "bulk kinematic viscosity (viscosity only) [r0 v0]"),
     "mixlen": (np.float64, 1, "mixing length l_i of D.11 (turbulent viscosity only) [r0]"),
@@ -53,7 +54,7 @@ FIELDS = {
 }
 #: Fields that exist only when an effect needs them: field -> the effect's name. An effect
 #: that is off leaves them as empty placeholders (the compiled loops never touch them).
-OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "xsph_dv": "xsph", "rhoscratch": "shepard", "shep": "refine_sums", "tau": "viscosity", "nu": "viscosity",
+OPTIONAL_FIELDS = {"rhopred": "continuity", "drho": "continuity", "curlv": "curl", "xsph_dv": "xsph", "rhoscratch": "shepard", "shep": "refine_sums", "tau": "viscosity", "nu": "viscosity", "vrate": "viscosity",
                    "vheat": "viscosity", "nu_s": "viscosity", "nu_b": "viscosity", "mixlen": "turbulent",
                    "aux": "turbulent", "kappa": "conduction", "fgradh": "grad_h", "tick_start": "block_steps",
                    "tick_end": "block_steps", "level": "block_steps"}
@@ -67,7 +68,7 @@ INITIAL_VALUES = {name: value for t in terms.DISSIPATIONS.values() for name, val
 INITIAL_VALUES["shep"] = 1.0
 #: Fields every force evaluation of the global step recomputes after the sort, before any use:
 #: permuted only under block steps, where a particle not evaluated at a tick keeps its own.
-DERIVED_FIELDS = frozenset({"shep", "tau", "nu", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
+DERIVED_FIELDS = frozenset({"shep", "tau", "nu", "vrate", "vheat", "nu_s", "nu_b", "mixlen", "aux", "kappa", "fgradh"})
 
 
 class Particles:

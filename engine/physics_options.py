@@ -109,7 +109,7 @@ class CorePhysics:
     viscosity, nu_shear, nu_bulk, c_visc : str, float
         ``none``, ``constant`` (constant kinematic shear and bulk viscosities, the verification
         mode of SPEC §6) or ``turbulent`` (D.13 with the mixing length D.11); the factor of the
-        viscous time-step limit C_v h^2 / nu.
+        viscous time-step limit C_v / vrate (``lmcb.engine.step_loops.viscosity``).
     ns_m_shear, ns_m_bulk, ns_bracket_per_m, mixing_length_max : float
         D.13's M factors of the shear and bulk parts, the dimensionless bracket
         N_A rho0 s r0 / mu per unit M (from the scene's units), and the cap L of the mixing length.

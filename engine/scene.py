@@ -105,7 +105,7 @@ PHYSICS_SCHEMA = {
                 "nu_shear": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Shear nu."},
                 "nu_bulk": {"type": "number", "minimum": 0.0, "default": 0.0, "description": "Bulk nu."},
                 "c_visc": {"type": "number", "exclusiveMinimum": 0.0, "maximum": 1.0, "default": 0.25,
-                           "description": "Factor of the viscous time-step limit C_v h^2 / nu."},
+                           "description": "Factor of the viscous time-step limit C_v / vrate_i, vrate_i the decay rate of the stiffest viscous mode of particle i's pairs (docs/physics.md); at most 1."},
             },
         },
         "conduction": {

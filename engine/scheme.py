@@ -244,7 +244,7 @@ class Scheme:
                                            p.mixlen, p.nu_s, p.nu_b)
         if ph.viscosity != "none":
             self.loops.velocity_gradient(p.pos, p.vpred, p.mass, p.h, rho, nbr, nnb, rows, self.box, self.qmin,
-                                         p.nu_s, p.nu_b, p.tau, p.nu, p.vheat)
+                                         p.nu_s, p.nu_b, p.tau, p.nu, p.vrate, p.vheat)
         if ph.conduction == "constant":
             p.kappa[:n] = ph.kappa
         elif ph.conduction == "viscous":

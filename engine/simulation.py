@@ -94,7 +94,7 @@ class Simulation:
             self._dtc = np.empty(p.capacity)
             self._dtf = np.empty(p.capacity)
         ph = self.physics
-        dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, p.n, ph.c_cfl, ph.c_force,
+        dtc, dtf, limiter = timestep_limits(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.vrate, p.n, ph.c_cfl, ph.c_force,
                                       ph.c_visc, self._dtc, self._dtf)
         dto = self._orbital_dt()
         # Explicit heat diffusion: C_cond h^2 / kappa (lmcb.engine.physics.conduction).
@@ -127,7 +127,7 @@ class Simulation:
         step is the minimum of (block steps take them one by one)."""
         p, ph = self.p, self.physics
         dt = np.empty(rows.shape[0])
-        particle_timesteps(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.nu, rows, ph.c_cfl, ph.c_force,
+        particle_timesteps(p.hdt, p.vsig, p.acc, p.divv, p.eint, p.deint, p.vrate, rows, ph.c_cfl, ph.c_force,
                            ph.c_visc, dt)
         if self.binary is not None or ph.point_mass is not None:
             b = self.binary

@@ -30,8 +30,7 @@ exclude:
   - when: {kernel: erf, adaptive: asph}
     reason: "Werf is used with constant h only (SPEC §5: ASPH is for compact kernels)"
 
-# Step factors a physics asks for (set after the profile's own scene keys), at every profile unless
-# the rule names its `profiles`.
+# Step factors a physics asks for at every profile (set after the profile's own scene keys).
 # The damped EoS's stiff excess pressure answers a compression within a step, which the lagged
 # Courant limit on c (1 - C x) follows only at a shorter step: at C_cfl = 0.3 the quick Werf
 # gamma = 1.1 case's energy budget opens to 5 % of the injected energy by t = 10, at 0.15 it stays
@@ -40,16 +39,6 @@ numerics:
   - when: {dissipation: eos_damping}
     scene: {time.c_cfl: 0.15}
     reason: "the damped EoS closes its energy budget only at half the Courant factor"
-# The viscous limit C_v h^2/nu (SPEC §3 leaves C_v open) sets most steps of the viscous cases, yet the
-# viscous operator's own modes sit far inside their stability bound: on three checkpoints of the quick
-# gamma = 5/3 cases (benchmarks/velocity_jacobian.py; docs/design.md, "Whether the steps resolve the
-# stiff terms") every mode at z = |lambda| dt <= 0.12 at C_v = 1, for 4x fewer steps than at 0.25.
-# Quick only: the operator's stiffness per h^2/nu grows as the disc fills with neighbours, so the
-# paper profile keeps 0.25 until its own checkpoints are measured.
-  - when: {viscosity: [ns1e-05, ns2e-05]}
-    profiles: [quick]
-    scene: {physics.viscosity.c_visc: 1.0}
-    reason: "the viscous operator's measured stiffness in the quick discs leaves C_v = 1 inside its stability bound"
 
 # The paper's 25 runs (SPEC §7). t_end in code units (orbital period 2 pi); profiles scale it.
 selections:

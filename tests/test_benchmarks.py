@@ -36,7 +36,8 @@ def test_step_limits_splits_the_engines_own_steps_of_a_block_step_binary(binary_
     by = {row["limit"]: row["particles"] for row in r["limits"]}
     assert sum(by.values()) == r["n"] > 0 and by["orbital"] > 0
     work = [r["work"](levels) for levels in (0, 3, 6, 12)]
-    assert work[0] == 1.0 / r["dt_shortest"] and all(a >= b for a, b in zip(work, work[1:]))
+    assert work[0] == pytest.approx(1.0 / r["dt_shortest"], rel=1e-12)  # the mean of n equal values, to round-off
+    assert all(a >= b for a, b in zip(work, work[1:]))
     for name, count in by.items():
         if count:
             assert r["work"](3, without=name) <= work[1] * (1 + 1e-12)

@@ -128,17 +128,12 @@ def test_profile_block_steps_go_only_where_the_physics_allows_them(grid):
 
 def test_numerics_rules_set_their_keys_on_the_cases_they_name_at_every_profile(grid):
     """grid.yaml `numerics`: the damped EoS takes C_cfl = 0.15 (its energy budget), every other
-    case keeps the base scene's 0.3, at every profile; the viscous cases (a rule listing two values
-    of an axis) take C_v = 1 at the quick profile (the rule names it), the others keep the schema's
-    0.25."""
+    case keeps the base scene's 0.3, at every profile."""
     for profile in grid.profiles:
         for cid in grid.cases("paper"):
             scene = grid.scene(cid, profile)
             damped = scene["physics"]["dissipation"] == "eos_damping"
             assert scene["time"]["c_cfl"] == (0.15 if damped else 0.3), (cid, profile)
-            viscous = not cid.endswith("-inviscid")
-            wide = viscous and profile == "quick"
-            assert scene["physics"]["viscosity"]["c_visc"] == (1.0 if wide else 0.25), (cid, profile)
 
 
 def test_a_numerics_rule_off_the_grid_is_refused_on_load(grid, tmp_path):
@@ -152,12 +147,6 @@ def test_a_numerics_rule_off_the_grid_is_refused_on_load(grid, tmp_path):
     bad.write_text(text.replace("  - when: {dissipation: eos_damping}\n    scene: {time.c_cfl: 0.15}",
                                 "  - when: {dissipaton: eos_damping}\n    scene: {time.c_cfl: 0.15}"))
     with pytest.raises(GridError, match="'dissipaton' is not an axis"):
-        Grid.load(bad)
-    bad.write_text(text.replace("when: {viscosity: [ns1e-05, ns2e-05]}", "when: {viscosity: [ns1e-05, ns3e-05]}"))
-    with pytest.raises(GridError, match=r"numerics.1..when.viscosity: 'ns3e-05' is not on the grid; allowed: inviscid"):
-        Grid.load(bad)
-    bad.write_text(text.replace("profiles: [quick]", "profiles: [quik]"))
-    with pytest.raises(GridError, match=r"numerics.1..profiles: 'quik' is not a profile; allowed: paper"):
         Grid.load(bad)
     bad.write_text(text.replace("scene: {time.c_cfl: 0.15}", "scene: {time.c_cfll: 0.15}"))
     with pytest.raises(GridError, match="c_cfll"):

@@ -27,8 +27,14 @@ def _pair_gradient(i, j, xi, yi, zi, hi, pos, h, mass, box, inv_box, qmin):
     return dx, dy, dz, g
 
 
+@njit(cache=True, inline="always")
+def _stiffness(nu_shear, nu_bulk):
+    """c nu of a pair's stiffest (longitudinal) mode: (2 - 2/d) nu_s + nu_b (``velocity_gradient``)."""
+    return (2.0 - 2.0 / DIM) * nu_shear + nu_bulk
+
+
 @njit(parallel=PARALLEL, cache=True, fastmath=FASTMATH, error_model="numpy")
-def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, nu_b, tau, nu, vheat):
+def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, nu_b, tau, nu, vrate, vheat):
     """Navier-Stokes stress of every particle (A.14-A.17), kinematic viscosities ``nu_s``, ``nu_b``.
 
     V_i = (1/rho_i) sum_j m_j (v_j - v_i) (x) grad_i W_ij, the velocity gradient whose trace is
@@ -40,6 +46,16 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, n
 
     with eta = rho nu_s and zeta = rho nu_b. The momentum term of ``forces`` then removes
     exactly the kinetic energy this heating adds.
+
+    ``vrate`` is the rate the viscous time step divides (**[decision]**, SPEC §3's C_v h^2/nu
+    made to follow the pairs): vrate_i = 4 sum_j max(c_i nu_i, c_j nu_j) a_ij^2, a_ij =
+    (m_j/rho_j) |grad_i W_ij|, c nu = (2 - 2/d) nu_s + nu_b. For one isolated pair it is the
+    relative mode's decay rate exactly (v_j - v_i along r_ij decays at 4 c nu a^2: the pair's
+    gradient V_i = V_j and both stresses act on it); on periodic lattices, regular and
+    disordered, cubic and Werf, the stiffest mode of the viscous Jacobian measured 0.47-0.98 of
+    max vrate (``tests/test_viscous_step.py``). h^2/nu knows neither how far the neighbours
+    are nor how steep the kernel is between them: a close Werf pair (grad W ~ 1/q^3) is stiffer
+    than any length squared the step could use, a sparse disc far softer.
     """
     inv_box = _inverse_box(box)
     for a in prange(rows.shape[0]):
@@ -47,6 +63,8 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, n
         xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
         vxi, vyi, vzi = vel[i, 0], vel[i, 1], vel[i, 2]
         hi = h[i]
+        stiff_i = _stiffness(nu_s[i], nu_b[i])
+        rate = 0.0
         g00 = 0.0
         g01 = 0.0
         g02 = 0.0
@@ -72,6 +90,10 @@ def velocity_gradient(pos, vel, mass, h, rho, nbr, nnb, rows, box, qmin, nu_s, n
             g20 += uz * dx * g
             g21 += uz * dy * g
             g22 += uz * dz * g
+            # a_ij = (m_j / rho_j) |grad_i W_ij| = |g| r_ij / rho_j
+            a_ij = abs(g) * math.sqrt(dx * dx + dy * dy + dz * dz) / rho[j]
+            rate += max(stiff_i, _stiffness(nu_s[j], nu_b[j])) * a_ij * a_ij
+        vrate[i] = 4.0 * rate
         ri = 1.0 / rho[i]
         g00 *= ri
         g01 *= ri

@@ -53,8 +53,6 @@ GRID_SCHEMA = {
         "numerics": {"type": "array", "items": {
             "type": "object", "additionalProperties": False, "required": ["when", "scene", "reason"],
             "properties": {"when": {"type": "object", "minProperties": 1},
-                           # the profiles the rule holds at (default: every profile)
-                           "profiles": {"type": "array", "minItems": 1, "items": {"type": "string"}},
                            "scene": {"type": "object", "minProperties": 1}, "reason": {"type": "string"}}}},
         "selections": {"type": "object", "required": ["paper", "full_t_end"], "properties": {
             "paper": {"type": "object", "minProperties": 1, "additionalProperties": {
@@ -113,18 +111,13 @@ class Grid:
             if outside:
                 raise GridError(f"grid file: selections.{name}: {', '.join(outside)} not in the paper selection")
         for i, rule in enumerate(data.get("numerics", [])):
-            for axis, wanted in rule["when"].items():
+            for axis, value in rule["when"].items():
                 if axis not in self.axes:
                     raise GridError(f"grid file: numerics[{i}].when: {axis!r} is not an axis; "
                                     f"allowed: {', '.join(AXES)}")
-                for value in _one_of(wanted):
-                    if not any(_same(v, value) for v in self.axes[axis]):
-                        raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
-                                        f"allowed: {', '.join(self.axes[axis])}")
-            for name in rule.get("profiles", []):
-                if name not in data["profiles"]:
-                    raise GridError(f"grid file: numerics[{i}].profiles: {name!r} is not a profile; "
-                                    f"allowed: {', '.join(data['profiles'])}")
+                if not any(_same(v, value) for v in self.axes[axis]):
+                    raise GridError(f"grid file: numerics[{i}].when.{axis}: {value!r} is not on the grid; "
+                                    f"allowed: {', '.join(self.axes[axis])}")
         for prof in self.profiles.values():
             if prof.selection not in self.selection_names:
                 raise GridError(f"grid file: profiles.{prof.name}.selection: {prof.selection!r} does not exist; "
@@ -170,20 +163,17 @@ class Grid:
         """Refuse a combination an exclusion rule names."""
         values = axes.as_dict()
         for rule in self.data["exclude"]:
-            if all(any(_same(values[k], v) for v in _one_of(wanted)) for k, wanted in rule["when"].items()):
+            if all(_same(values[k], v) for k, v in rule["when"].items()):
                 cond = ", ".join(f"{k} = {v}" for k, v in rule["when"].items())
                 raise GridError(f"case {axes.case_id!r}: the combination {cond} is excluded: {rule['reason']}")
 
-    def numerics(self, axes: CaseId, profile: str) -> dict:
-        """The scene keys the grid's ``numerics`` rules set on a case at ``profile`` (every rule whose
-        ``when`` matches, later rules winning; a list in ``when`` matches any of its values; a rule
-        with ``profiles`` holds at those only): step factors that a physics asks for."""
+    def numerics(self, axes: CaseId) -> dict:
+        """The scene keys the grid's ``numerics`` rules set on a case (every rule whose ``when``
+        matches, later rules winning): step factors that a physics asks for at every profile."""
         values = axes.as_dict()
         keys: dict = {}
         for rule in self.data.get("numerics", []):
-            if profile not in rule.get("profiles", [profile]):
-                continue
-            if all(any(_same(values[k], v) for v in _one_of(wanted)) for k, wanted in rule["when"].items()):
+            if all(_same(values[k], v) for k, v in rule["when"].items()):
                 keys.update(rule["scene"])
         return keys
 
@@ -245,7 +235,7 @@ class Grid:
         scene.setdefault("output", {}).update(dt_snapshot=prof.dt_snapshot, dt_rates=prof.dt_rates)
         for key, value in (prof.scene or {}).items():
             scene_mod.set_key(scene, key, value)
-        for key, value in self.numerics(axes, profile).items():
+        for key, value in self.numerics(axes).items():
             scene_mod.set_key(scene, key, value)
         try:
             resolved = scene_mod.validate(scene)
@@ -257,11 +247,6 @@ class Grid:
 
     def scene_yaml(self, case_id: str, profile: str = "quick") -> str:
         return scene_mod.dump(self.scene(case_id, profile))
-
-
-def _one_of(wanted) -> list:
-    """A ``when`` entry's values: one value, or a list of them (the rule matches any)."""
-    return list(wanted) if isinstance(wanted, list) else [wanted]
 
 
 def _same(value: str, wanted) -> bool:
