@@ -34,6 +34,7 @@ import h5py
 import numpy as np
 
 from lmcb.engine.atomic import fsync_directory, io_error, write_hdf5_file
+from lmcb.engine.particles import DERIVED_FIELDS
 
 log = logging.getLogger("lmcb.checkpoint")
 
@@ -44,6 +45,11 @@ FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 #: Particle fields a checkpoint need not hold: set for every particle when a block-step cycle starts.
 PER_CYCLE = frozenset({"tick_start", "tick_end", "level"})
+#: Key of the loop state ``load_latest`` returns: the derived arrays (``Particles.DERIVED_FIELDS``)
+#: the checkpoint lacks, written before the code derived them. Every particle was evaluated at the
+#: state a checkpoint holds (it is written between cycles), so one evaluation of that state gives
+#: them, and the stored derivatives again (``Run`` does so and says it in the log).
+ABSENT_DERIVED = "absent_derived"
 #: Fields that must be finite besides those of the health rule (predictors, the AV coefficient).
 FINITE_FIELDS = ("vpred", "epred", "rhopred", "alpha", "alphapred", "mass")
 JSON_LOOP_FIELDS = ("accounting", "integration_changes", "legs")
@@ -253,11 +259,13 @@ def _read(path: Path, particles, scene_yaml: str, accepts, check=None):
         raise CheckpointError(f"{path} belongs to a different scene configuration than the one given; "
                               "resume with the scene (and --set overrides) the run started with")
     missing = [name for name in particles.fields if name not in arrays and name not in PER_CYCLE]
-    if missing:
-        raise CheckpointError(f"{path} lacks particle arrays {missing}")
+    if [name for name in missing if name not in DERIVED_FIELDS]:
+        raise CheckpointError(f"{path} lacks particle arrays {[m for m in missing if m not in DERIVED_FIELDS]}")
     _check_state(path, n, next_id, arrays, clock, loop, check)
     _remember(path)
     arrays = {name: a for name, a in arrays.items() if name in particles.fields}
+    # A derived array a later version added (e.g. vrate): the caller evaluates the state again.
+    loop[ABSENT_DERIVED] = [name for name in missing if name in DERIVED_FIELDS]
     return n, next_id, arrays, clock, loop, changes
 
 

@@ -246,6 +246,11 @@ class Run:
             sim = Simulation(physics, particles, t0=float(clock["t"]), dt_max=self._dt_max(), initialise=False,
                              effects=effects_from_scene(self.scene, physics, self.accounting),
                              dt_empty=self._dt_empty(physics))
+            absent = loop.get(checkpoint.ABSENT_DERIVED, [])
+            if absent:
+                log.warning("%s: %s lacks the derived arrays %s (written before this version derived them): "
+                            "evaluating the checkpoint's state again", self.case_id, path.name, ", ".join(absent))
+                sim.scheme.derivatives(sim.p)
             sim.step_count = int(clock["step"])
             sim.particle_steps = int(clock["particle_steps"])
             sim.rejected_steps = int(clock.get("rejected_steps", 0))  # absent in older checkpoints

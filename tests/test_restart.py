@@ -174,6 +174,42 @@ def test_corrupt_checkpoint_falls_back_then_refuses(tmp_path):
     assert state() == before
 
 
+def _rewrite_without(path, name):
+    """Rewrite checkpoint ``path`` as a version that did not keep the array ``name`` would have."""
+    import types
+
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        scene_yaml, n, next_id = f.attrs["scene_yaml"], int(f.attrs["n"]), int(f.attrs["next_id"])
+        arrays = {k: f["particles"][k][...] for k in f["particles"] if k != name}
+        clock = dict(f["clock"].attrs)
+        loop = {k: f["loop"][k][...] for k in f["loop"]}
+    older = types.SimpleNamespace(n=n, next_id=next_id, fields=list(arrays), **arrays)
+    checkpoint.save(path.parent, older, clock, loop, scene_yaml)
+
+
+def test_a_checkpoint_lacking_a_derived_array_of_a_later_version_resumes_bit_identical(tmp_path, caplog):
+    """A checkpoint written before the code derived ``vrate`` (the viscous step's rate) resumes: every
+    particle was evaluated at the state a checkpoint holds, so one evaluation of it gives the array
+    (and the stored derivatives again); the run reaches the uninterrupted run's state bit for bit."""
+    viscous = SEDOV_SMALL + [("physics.viscosity.model", "constant"), ("physics.viscosity.nu_shear", 1e-4),
+                             ("time.block_levels", 2)]
+    whole = run_scene(SCENES / "sedov.yaml", tmp_path / "whole", overrides=viscous)
+    first = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=viscous, stop_after_steps=5)
+    assert whole["status"] == "completed" and first["status"] == "interrupted"
+    _rewrite_without(tmp_path / "split" / checkpoint.CURRENT, "vrate")
+    second = run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=viscous, resume=True)
+    assert second["status"] == "completed" and second["steps"] == whole["steps"]
+    assert "lacks the derived arrays vrate" in caplog.text
+    _assert_same_snapshots(tmp_path / "whole", tmp_path / "split")
+    # an array the state itself is made of is not derived: refused, named
+    _rewrite_without(tmp_path / "split" / checkpoint.CURRENT, "eint")
+    (tmp_path / "split" / checkpoint.PREVIOUS).unlink()
+    with pytest.raises(checkpoint.CheckpointError, match=r"lacks particle arrays \['eint'\]"):
+        run_scene(SCENES / "sedov.yaml", tmp_path / "split", overrides=viscous + [("time.t_end", 0.04)], resume=True)
+
+
 def test_resume_refuses_a_checkpoint_of_another_scene(tmp_path):
     out = tmp_path / "run"
     run_scene(SCENES / "sedov.yaml", out, overrides=SEDOV_SMALL, stop_after_steps=3)
