@@ -24,7 +24,8 @@ damped EoS sets the limit).
 ``--terms without-viscosity`` evaluates with the viscosity coefficients M at 1e-300 (the same
 compiled step; what is left is the damped EoS's share, the steps planned without the viscous
 limit); ``--terms viscosity`` takes the difference, the viscous stress and mixing length alone,
-whose z on the viscous limit itself (abs(lambda) C_v / vrate) says what C_v leaves in hand.
+whose z on the viscous limit itself (abs(lambda) C_v / vrate, vrate weighted by the mode's shares)
+says what C_v leaves in hand.
 
     python benchmarks/velocity_jacobian.py RUN_DIR [--modes 4] [--terms all|without-viscosity|viscosity]
         [--c-visc X] [--seed 0] [--json] [--publish FILE:BLOCK]
@@ -122,7 +123,9 @@ def _mode(value, vector, sim, dt, step):
         "step_max": float(step[support].max()), "z": float(abs(value) * step[support].max()),
         "growth_dt": float(value.real * step[support].max()),
         "nu_median": float(np.median(p.nu[support])) if getattr(p, "nu", None) is not None else None,
-        "z_viscous": (float(abs(value) * np.max(sim.physics.c_visc / p.vrate[support]))
+        # against the mode's share-weighted vrate: a particle carrying 5 % of it with a small vrate
+        # is not where it lives
+        "z_viscous": (float(abs(value) * sim.physics.c_visc / np.average(p.vrate[support], weights=amp[support]))
                       if getattr(p, "vrate", None) is not None and np.all(p.vrate[support] > 0) else None),
         "div_v_median": float(np.median(p.divv[support])),
         "r_median": float(np.median(r)),
@@ -235,7 +238,7 @@ def report(result: dict) -> list[str]:
              f"{result['dt_limit_min']:.3g} (shortest) to {result['dt_limit_median']:.3g} (median); the next cycle's "
              f"steps {result['work']:.3g} particle-steps per unit time.", "",
              "| mode | lambda | particles (share) | their longest step dt (own limit) | z = abs(lambda) dt (on "
-             "the limit) | abs(lambda) C_v / vrate | Re(lambda) dt | median nu | median div v | median r |",
+             "the limit) | abs(lambda) C_v / vrate (share-weighted) | Re(lambda) dt | median nu | median div v | median r |",
              "|:--|--:|--:|--:|--:|--:|--:|--:|--:|--:|"]
 
     for kind, rows in (("stiffest", result["largest"]), ("growing", result["growing"])):
