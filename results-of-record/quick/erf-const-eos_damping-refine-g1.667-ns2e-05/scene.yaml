@@ -2,7 +2,7 @@ name: erf-const-eos_damping-refine-g1.667-ns2e-05
 description: 'Grid case erf-const-eos_damping-refine-g1.667-ns2e-05 at the ''quick''
   profile (2x h and delta (1/8 the particle mass), t_end = 20 (three orbits), block
   steps: the default reproduction; its selection leaves out the viscous damped-EoS
-  and XSPH cases); base scene lmcb.yaml.'
+  cases); base scene lmcb.yaml.'
 dimension: 3
 physics:
   kernel: erf
@@ -45,8 +45,8 @@ physics:
   eos_damping:
     k: 2000.0
     r: 1000.0
-    number_density: particles
     approach: 0.0
+    number_density: particles
   q_min: 0.001
   curl: false
   conduction:
