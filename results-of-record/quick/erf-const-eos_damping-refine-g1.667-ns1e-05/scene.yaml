@@ -45,8 +45,8 @@ physics:
   eos_damping:
     k: 2000.0
     r: 1000.0
-    number_density: particles
     approach: 0.0
+    number_density: particles
   q_min: 0.001
   curl: false
   conduction:
