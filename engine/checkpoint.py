@@ -259,8 +259,9 @@ def _read(path: Path, particles, scene_yaml: str, accepts, check=None):
         raise CheckpointError(f"{path} belongs to a different scene configuration than the one given; "
                               "resume with the scene (and --set overrides) the run started with")
     missing = [name for name in particles.fields if name not in arrays and name not in PER_CYCLE]
-    if [name for name in missing if name not in DERIVED_FIELDS]:
-        raise CheckpointError(f"{path} lacks particle arrays {[m for m in missing if m not in DERIVED_FIELDS]}")
+    lacking = [name for name in missing if name not in DERIVED_FIELDS]
+    if lacking:
+        raise CheckpointError(f"{path} lacks particle arrays {lacking}")
     _check_state(path, n, next_id, arrays, clock, loop, check)
     _remember(path)
     arrays = {name: a for name, a in arrays.items() if name in particles.fields}
